@@ -1,0 +1,30 @@
+# The two-command contract: `make reproduce` and `make test` (see README).
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PROFILE ?= quick
+STAMP := $(VENV)/.installed
+
+.PHONY: test reproduce bootstrap lint clean-venv
+
+bootstrap: $(STAMP)
+
+# Re-install whenever the pins or the package metadata change. Everything goes into .venv; nothing
+# is registered globally (the Jupyter kernel papermill uses is the venv's own bundled python3).
+$(STAMP): requirements.txt pyproject.toml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+lint: bootstrap
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/nbstripout --verify notebooks/*.ipynb
+
+test: lint
+	$(PY) -m pytest
+
+reproduce: bootstrap
+	$(PY) -m safediff_core notebooks --profile $(PROFILE)
+
+clean-venv:
+	rm -rf $(VENV)

@@ -1,0 +1,26 @@
+# conda env create -f environment.yml && conda activate safediff && pip install --no-deps -e .
+# Same versions as requirements.txt (tests/test_packaging.py checks that they agree).
+name: safediff
+channels:
+  - conda-forge
+dependencies:
+  - python=3.11
+  - pip
+  - pip:
+      - torch==2.13.0
+      - pybullet==3.2.7
+      - numpy==2.4.6
+      - pandas==3.1.2
+      - pyarrow==26.0.1
+      - matplotlib==3.11.2
+      - pillow==13.0.0
+      - tabulate==0.10.0
+      - tqdm==4.70.1
+      - gymnasium==1.4.0
+      - meshcat==0.3.2
+      - papermill==2.7.0
+      - ipykernel==7.4.0
+      - jupyterlab==4.6.7
+      - nbstripout==0.9.2
+      - ruff==0.17.7
+      - pytest==9.2.0

@@ -1,0 +1,80 @@
+"""Command line: ``python -m safediff_core evaluate ...`` (the contract of DESIGN.md).
+
+Bad input (unknown method, split, profile or door; episodes <= 0) gives one clear error line on
+stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from safediff_core.methods import METHODS, EvalConfig
+from safediff_core.profiles import PROFILES, SPLIT_DOORS, get_profile
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m safediff_core", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    ev = sub.add_parser("evaluate", help="run a method on a scenario set; writes metrics.json and traces.parquet")
+    ev.add_argument("--method", required=True, help=f"one of {', '.join(METHODS)}")
+    ev.add_argument("--split", required=True, help=f"one of {', '.join(SPLIT_DOORS)}")
+    ev.add_argument("--episodes", type=int, default=None, help="scenarios to run (default: the profile's)")
+    ev.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets defaults)")
+    ev.add_argument("--seed", type=int, default=0, help="base seed of the scenario set")
+    ev.add_argument("--disturbance", action="store_true", help="periodic 1.5 Hz, 0.03 m impulses")
+    ev.add_argument("--hinge-noise", type=float, default=0.03, help="geometric planner's hinge error (m)")
+    ev.add_argument("--lateral-offset", type=float, default=0.0, help="geometric planner's target offset (m)")
+    ev.add_argument("--checkpoint", default=None, help="run directory of a trained model")
+    ev.add_argument("--workers", type=int, default=None, help="worker processes (default: the profile's)")
+    ev.add_argument("--out", required=True, type=Path, help="output directory")
+    nb = sub.add_parser("notebooks", help="run every notebook with papermill (make reproduce)")
+    nb.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
+    nb.add_argument("--seed", type=int, default=0)
+    return parser
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    profile = get_profile(args.profile)
+    config = EvalConfig(
+        method=args.method,
+        split=args.split,
+        episodes=args.episodes if args.episodes is not None else profile.eval_episodes,
+        seed=args.seed,
+        disturbance=args.disturbance,
+        hinge_noise_m=args.hinge_noise,
+        lateral_offset_m=args.lateral_offset,
+        workers=args.workers if args.workers is not None else profile.workers,
+        checkpoint=args.checkpoint,
+    )
+    from safediff_core.evaluate import evaluate, write_results  # loads the simulator
+
+    start = time.perf_counter()
+    metrics, traces = evaluate(config)
+    metrics["wall_time_s"] = round(time.perf_counter() - start, 2)
+    write_results(args.out, metrics, traces)
+    summary = ", ".join(
+        f"{k} {metrics[k]:.2f}" for k in ("SuR", "AHF", "MHF", "SaR95@5", "SaR95@10") if metrics[k] == metrics[k]
+    )
+    print(f"{config.method} on {config.split} ({metrics['episodes']} episodes): {summary} -> {args.out}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "evaluate":
+            return _evaluate(args)
+        if args.command == "notebooks":
+            from safediff_core.notebook_runner import run_all
+
+            get_profile(args.profile)
+            run_all(args.profile, args.seed)
+            return 0
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 1

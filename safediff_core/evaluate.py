@@ -1,0 +1,121 @@
+"""Run a method on a scenario set and write ``metrics.json`` + ``traces.parquet`` (DESIGN.md).
+
+Episodes run in worker processes (``spawn`` start method, one BLAS/OpenMP thread each) when
+``workers > 1``. An episode that raises is reported in ``metrics.json`` under ``errors`` and the rest
+of the set still finishes; the metrics are then computed over the episodes that ran, and the count
+says so.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing as mp
+import os
+import traceback
+from dataclasses import asdict
+from pathlib import Path
+
+import pandas as pd
+from tqdm.auto import tqdm
+
+from safediff_core.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
+from safediff_core.methods import REFERENCE_METHODS, EvalConfig
+from safediff_core.metrics import compute_metrics
+from safediff_core.policies import GeometricPlanner, OraclePlanner, Planner, run_episode
+from safediff_core.scenarios import Scenario, scenario_set
+
+
+def make_planner(config: EvalConfig) -> Planner:
+    """Build the planner of ``config.method``."""
+    if config.method == "oracle":
+        return OraclePlanner()
+    if config.method == "geometric":
+        return GeometricPlanner(hinge_error_m=config.hinge_noise_m, lateral_offset_m=config.lateral_offset_m)
+    raise ValueError(
+        f"method {config.method!r} is not trained in this version of safediff yet: "
+        f"available now are {', '.join(REFERENCE_METHODS)}"
+    )
+
+
+def make_env_config(config: EvalConfig) -> EnvConfig:
+    """Environment of an evaluation: no camera for the non-learned planners (they need no image)."""
+    disturbance = DisturbanceConfig() if config.disturbance else None
+    camera = None if config.method in REFERENCE_METHODS else EnvConfig().camera
+    return EnvConfig(camera=camera, disturbance=disturbance)
+
+
+_worker_env: DoorOpeningEnv | None = None
+_worker_planner: Planner | None = None
+
+
+def _init_worker(config: EvalConfig) -> None:
+    global _worker_env, _worker_planner
+    _worker_env = DoorOpeningEnv(make_env_config(config))
+    _worker_planner = make_planner(config)
+
+
+def _run_scenario(scenario: Scenario) -> tuple[int, pd.DataFrame | None, str | None]:
+    try:
+        result = run_episode(
+            _worker_env, _worker_planner, seed=scenario.seed, door_id=scenario.door_id, episode=scenario.index
+        )
+        return scenario.index, result.trace, None
+    except Exception:  # noqa: BLE001 - one broken episode must not lose the set; it is reported
+        return scenario.index, None, traceback.format_exc(limit=3)
+
+
+def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFrame]:
+    """Run ``config`` and return (metrics dict, per-step traces)."""
+    make_planner(config)  # fail fast, before starting workers
+    scenarios = scenario_set(config.split, config.episodes, config.seed)
+    results: list[tuple[int, pd.DataFrame | None, str | None]] = []
+    bar = tqdm(total=len(scenarios), desc=f"{config.method}/{config.split}", disable=not progress)
+    if config.workers == 1:
+        _init_worker(config)
+        try:
+            for scenario in scenarios:
+                results.append(_run_scenario(scenario))
+                bar.update()
+        finally:
+            _worker_env.close()
+    else:
+        ctx = mp.get_context("spawn")
+        os.environ.setdefault("OMP_NUM_THREADS", "1")
+        with ctx.Pool(config.workers, initializer=_init_worker, initargs=(config,)) as pool:
+            for item in pool.imap_unordered(_run_scenario, scenarios):
+                results.append(item)
+                bar.update()
+    bar.close()
+    results.sort(key=lambda item: item[0])
+    errors = {index: err for index, _, err in results if err is not None}
+    traces = [trace for _, trace, _ in results if trace is not None]
+    if not traces:
+        raise RuntimeError(f"every episode failed; first error:\n{next(iter(errors.values()))}")
+    trace_df = pd.concat(traces, ignore_index=True)
+    trace_df.insert(0, "seed", trace_df["episode"].map({s.index: s.seed for s in scenarios}))
+    metrics = {"method": config.method, "split": config.split, **compute_metrics(trace_df)}
+    metrics["config"] = asdict(config)
+    if errors:
+        metrics["errors"] = {str(k): v for k, v in errors.items()}
+    return metrics, trace_df
+
+
+def _json_safe(value):
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    return value
+
+
+def write_results(out_dir: Path, metrics: dict, traces: pd.DataFrame) -> None:
+    """Write ``metrics.json`` and ``traces.parquet`` atomically (temp name, then rename)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp_traces = out_dir / ".traces.parquet.tmp"
+    traces.to_parquet(tmp_traces, index=False)
+    os.replace(tmp_traces, out_dir / "traces.parquet")
+    tmp_metrics = out_dir / ".metrics.json.tmp"
+    tmp_metrics.write_text(json.dumps(_json_safe(metrics), indent=2))
+    os.replace(tmp_metrics, out_dir / "metrics.json")

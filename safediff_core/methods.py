@@ -1,0 +1,45 @@
+"""Which methods exist and what one evaluation run is: light to import (no PyBullet), so the CLI
+can check its arguments and answer in one line before the simulator loads."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from safediff_core.profiles import SPLIT_DOORS
+
+REFERENCE_METHODS = ("oracle", "geometric")
+"""Non-learned planners available now."""
+LEARNED_METHODS = ("safediff", "safediff_v", "shf", "unidoormanip", "haptic_act")
+"""Learned methods: they plan from a trained checkpoint (``--checkpoint``)."""
+METHODS = REFERENCE_METHODS + LEARNED_METHODS
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """One evaluation run."""
+
+    method: str
+    split: str
+    episodes: int
+    seed: int = 0
+    """Base seed of the scenario set (the same for every method)."""
+    disturbance: bool = False
+    """Periodic impulsive disturbance (1.5 Hz, 0.03 m) of the commanded target."""
+    hinge_noise_m: float = 0.03
+    """Hinge-estimate error of the ``geometric`` planner."""
+    lateral_offset_m: float = 0.0
+    """Constant lateral target offset of the ``geometric`` planner."""
+    workers: int = 1
+    checkpoint: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"unknown method {self.method!r}: choose one of {', '.join(METHODS)}")
+        if self.split not in SPLIT_DOORS:
+            raise ValueError(f"unknown split {self.split!r}: choose one of {', '.join(SPLIT_DOORS)}")
+        if self.episodes <= 0:
+            raise ValueError(f"--episodes must be > 0, got {self.episodes}")
+        if self.workers <= 0:
+            raise ValueError(f"--workers must be > 0, got {self.workers}")
+        if self.method in LEARNED_METHODS and self.checkpoint is None:
+            raise ValueError(f"method {self.method!r} is learned and needs --checkpoint RUN_DIR")

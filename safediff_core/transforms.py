@@ -1,0 +1,92 @@
+"""Small rigid-body helpers on plain numpy arrays.
+
+Quaternions follow PyBullet's convention everywhere in safediff: ``(x, y, z, w)``. The helpers are
+hand-written (not scipy) because they run inside the 500 Hz control loop, where scipy's
+``Rotation`` object construction costs more than the arithmetic itself.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a * b`` of two ``(x, y, z, w)`` quaternions."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
+
+
+def quat_conjugate(q: np.ndarray) -> np.ndarray:
+    """Inverse of a unit quaternion."""
+    return np.array([-q[0], -q[1], -q[2], q[3]])
+
+
+def quat_from_axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Unit quaternion rotating by ``angle`` (rad) about ``axis`` (need not be normalised)."""
+    axis = np.asarray(axis, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    half = 0.5 * angle
+    return np.concatenate([axis * np.sin(half), [np.cos(half)]])
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """3x3 rotation matrix of a unit quaternion."""
+    x, y, z, w = q
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def rotate_vector(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vector ``v`` by unit quaternion ``q``."""
+    return quat_to_matrix(q) @ v
+
+
+def orientation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis * angle, rad, world frame) that turns ``current`` into ``target``.
+
+    Takes the short way round, so the impedance controller never spins the wrist by 2 pi - e.
+    """
+    dq = quat_multiply(target, quat_conjugate(current))
+    if dq[3] < 0.0:
+        dq = -dq
+    vec = dq[:3]
+    s = np.linalg.norm(vec)
+    if s < 1e-12:
+        return 2.0 * vec
+    angle = 2.0 * np.arctan2(s, dq[3])
+    return vec * (angle / s)
+
+
+def quat_slerp(a: np.ndarray, b: np.ndarray, fraction: float) -> np.ndarray:
+    """Spherical interpolation between unit quaternions (short arc)."""
+    dot = float(np.dot(a, b))
+    if dot < 0.0:
+        b = -b
+        dot = -dot
+    if dot > 0.9995:
+        out = a + fraction * (b - a)
+        return out / np.linalg.norm(out)
+    theta = np.arccos(np.clip(dot, -1.0, 1.0))
+    return (np.sin((1 - fraction) * theta) * a + np.sin(fraction * theta) * b) / np.sin(theta)
+
+
+def canonical_hemisphere(q: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Return ``q`` or ``-q`` (the same rotation), whichever lies on ``reference``'s hemisphere.
+
+    Learning targets must not jump between ``q`` and ``-q``; we keep every quaternion of an episode on
+    the hemisphere of the episode's first one.
+    """
+    return q if float(np.dot(q, reference)) >= 0.0 else -q

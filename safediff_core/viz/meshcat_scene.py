@@ -1,0 +1,183 @@
+"""Meshcat scenes of an episode, saved as one self-contained HTML file (no server, no browser).
+
+meshcat normally talks to a ZMQ server process; here a :class:`RecordingWindow` stands in for it and
+keeps the scene tree in memory, exactly as the server would, so ``static_html()`` works headless.
+Never call ``vis.wait()`` or ``vis.get_image()`` here: they wait for a browser that never comes.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+import pybullet_data
+
+from safediff_core.transforms import quat_to_matrix
+
+_HTML = """<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>{title}</title>
+<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}</style>
+</head><body><div id="meshcat-pane"></div>
+<script>{viewer_js}</script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+{commands}
+</script></body></html>
+"""
+
+
+class RecordingWindow:
+    """A meshcat window that records commands into a scene tree instead of sending them."""
+
+    def __init__(self) -> None:
+        from meshcat.servers.tree import SceneTree
+
+        self.tree = SceneTree()
+
+    def send(self, command) -> None:
+        import umsgpack
+        from meshcat.servers.tree import find_node
+
+        data = command.lower()
+        path = [part for part in data["path"].split("/") if part] if "path" in data else []
+        packed = umsgpack.packb(data)
+        kind = data["type"]
+        node = find_node(self.tree, path)
+        if kind == "set_object":
+            node.object, node.properties = packed, []
+        elif kind == "set_transform":
+            node.transform = packed
+        elif kind == "set_property":
+            node.properties.append(packed)
+        elif kind == "set_animation":
+            node.animation = packed
+        elif kind == "delete":
+            raise NotImplementedError("a recorded scene only grows")
+
+    def get_scene(self, title: str = "safediff") -> str:
+        import meshcat
+        from meshcat.servers.tree import walk
+        from meshcat.servers.zmqserver import create_command
+
+        commands = []
+        for node in walk(self.tree):
+            for blob in (node.object, *node.properties, node.transform, node.animation):
+                if blob is not None:
+                    commands.append(create_command(blob))
+        js_path = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+        return _HTML.format(title=title, viewer_js=js_path.read_text(), commands="".join(commands))
+
+
+@dataclass
+class SceneRecorder:
+    """Collects per-tick poses of robot, door and force arrows during an episode."""
+
+    link_poses: list[list[np.ndarray]] = field(default_factory=list)
+    door_pose: list[np.ndarray] = field(default_factory=list)
+    handle_point: list[np.ndarray] = field(default_factory=list)
+    forces: list[np.ndarray] = field(default_factory=list)
+    tangents: list[np.ndarray] = field(default_factory=list)
+
+    def capture(self, env) -> None:
+        """Record the current state of ``env`` (a :class:`~safediff_core.env.DoorOpeningEnv`)."""
+        c = env._client
+        poses = [_matrix(*p.getBasePositionAndOrientation(env._robot, physicsClientId=c))]
+        for link in range(7):
+            state = p.getLinkState(env._robot, link, computeForwardKinematics=1, physicsClientId=c)
+            poses.append(_matrix(state[4], state[5]))
+        self.link_poses.append(poses)
+        panel = p.getLinkState(env._door, 0, computeForwardKinematics=1, physicsClientId=c)
+        self.door_pose.append(_matrix(panel[4], panel[5]))
+        angle = float(p.getJointState(env._door, 0, physicsClientId=c)[0])
+        self.handle_point.append(env.arc.position(angle))
+        self.forces.append(np.asarray(env._force, dtype=float))
+        self.tangents.append(env.arc.tangent(angle))
+
+
+def _matrix(pos, quat) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = quat_to_matrix(np.asarray(quat))
+    m[:3, 3] = pos
+    return m
+
+
+def _arrow_transform(origin: np.ndarray, vector: np.ndarray, scale_n: float) -> tuple[np.ndarray, list[float]]:
+    """Transform and scale that stretch a unit cylinder (three.js: along y) from ``origin`` by ``vector``."""
+    norm = float(np.linalg.norm(vector))
+    length = max(norm * scale_n, 1e-4)
+    y = vector / norm if norm > 1e-9 else np.array([0.0, 0.0, 1.0])
+    helper = np.array([1.0, 0.0, 0.0]) if abs(y[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    x = np.cross(y, helper)
+    x /= np.linalg.norm(x)
+    z = np.cross(x, y)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2] = x, y, z
+    m[:3, 3] = origin + 0.5 * length * y
+    return m, [1.0, length, 1.0]
+
+
+def save_episode_scene(
+    env,
+    recorder: SceneRecorder,
+    path: Path,
+    planned_arc: np.ndarray | None = None,
+    force_scale_m_per_n: float = 0.01,
+    title: str = "safediff episode",
+) -> Path:
+    """Write an animated meshcat scene of a recorded episode to ``path`` (self-contained HTML).
+
+    Shows the iiwa14 meshes, the door panel, the true handle arc (grey), an optional planned path
+    (blue), and at the handle the measured force split into its effective (green, along the arc)
+    and harmful (red) parts, ``force_scale_m_per_n`` metres per newton.
+    """
+    import meshcat
+    import meshcat.geometry as g
+    from meshcat.animation import Animation
+
+    spec = env._spec
+    scale = env.params.scale
+    vis = meshcat.Visualizer(window=RecordingWindow())
+    mesh_dir = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "meshes"
+    grey = g.MeshPhongMaterial(color=0xB0B4BA)
+    orange = g.MeshPhongMaterial(color=0xFF7A1A)
+    for i in range(8):
+        material = orange if i in (0, 7) else grey
+        vis["robot"][f"link_{i}"].set_object(g.StlMeshGeometry.from_file(str(mesh_dir / f"link_{i}.stl")), material)
+    panel_colour = int(255 * spec.panel_rgb[0]) << 16 | int(255 * spec.panel_rgb[1]) << 8 | int(255 * spec.panel_rgb[2])
+    vis["door"]["panel"].set_object(
+        g.Box([spec.thickness * scale, spec.width * scale, spec.height * scale]),
+        g.MeshLambertMaterial(color=panel_colour),
+    )
+    vis["door"]["panel"].set_transform(
+        _matrix([0.0, spec.side_sign * 0.5 * spec.width * scale, 0.5 * spec.height * scale], [0, 0, 0, 1])
+    )
+    angles = np.linspace(0.0, np.radians(60.0), 61)
+    arc_pts = np.stack([env.arc.position(a) for a in angles]).T.astype(np.float32)
+    vis["arc"].set_object(g.Line(g.PointsGeometry(arc_pts), g.LineBasicMaterial(color=0x888888, linewidth=2)))
+    if planned_arc is not None:
+        pts = np.asarray(planned_arc, dtype=np.float32)[:, :3].T
+        vis["plan"].set_object(g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=0x1F6FEB, linewidth=2)))
+    vis["effective"].set_object(g.Cylinder(1.0, 0.006), g.MeshLambertMaterial(color=0x2DA44E))
+    vis["harmful"].set_object(g.Cylinder(1.0, 0.006), g.MeshLambertMaterial(color=0xD1242F))
+    anim = Animation(default_framerate=env.config.control_hz)
+    for frame, poses in enumerate(recorder.link_poses):
+        with anim.at_frame(vis, frame) as f:
+            for i, m in enumerate(poses):
+                f["robot"][f"link_{i}"].set_transform(m)
+            f["door"].set_transform(recorder.door_pose[frame])
+            force, tangent, point = recorder.forces[frame], recorder.tangents[frame], recorder.handle_point[frame]
+            effective = float(force @ tangent) * tangent
+            for name, vector in (("effective", effective), ("harmful", force - effective)):
+                m, s = _arrow_transform(point, vector, force_scale_m_per_n)
+                f[name].set_transform(m)
+                f[name].set_property("scale", "vector3", s)
+    vis.set_animation(anim, play=True, repetitions=0)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(vis.window.get_scene(title))
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,39 @@
+"""Shared fixtures: one environment per test module (creating PyBullet clients is cheap but not free)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from safediff_core.env import DoorOpeningEnv, EnvConfig
+from safediff_core.randomization import EpisodeParams
+
+MID_DOOR = 4
+"""A seen door of middle size (handle radius about 0.43 m at scale 0.9)."""
+
+
+@pytest.fixture(scope="module")
+def env():
+    environment = DoorOpeningEnv(EnvConfig(camera=None, handle_ft_sensor=True))
+    yield environment
+    environment.close()
+
+
+def nominal_params(door_id: int = MID_DOOR, **changes) -> EpisodeParams:
+    """The paper table's means, no offset and no perturbation: a reproducible reference episode."""
+    params = EpisodeParams(
+        door_id=door_id,
+        scale=0.9,
+        position_offset=(0.0, 0.0, 0.0),
+        hinge_friction=5.5,
+        hinge_stiffness=5.5,
+        ee_stiffness=3000.0,
+        ee_damping=100.0,
+        light=0.5,
+        perturbation_amplitudes=(),
+        perturbation_decays=(),
+        perturbation_directions=(),
+        perturbation_starts=(),
+    )
+    return dataclasses.replace(params, **changes)
