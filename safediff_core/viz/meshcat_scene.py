@@ -119,6 +119,22 @@ def _arrow_transform(origin: np.ndarray, vector: np.ndarray, scale_n: float) -> 
     return m, [1.0, length, 1.0]
 
 
+def _place_frame(target, recorder: SceneRecorder, frame: int, scale_m_per_n: float) -> None:
+    """Set every moving object of ``frame`` on ``target`` (a visualizer or an animation frame)."""
+    for i, m in enumerate(recorder.link_poses[frame]):
+        target["robot"][f"link_{i}"].set_transform(m)
+    target["door"].set_transform(recorder.door_pose[frame])
+    force, tangent, point = recorder.forces[frame], recorder.tangents[frame], recorder.handle_point[frame]
+    effective = float(force @ tangent) * tangent
+    for name, vector in (("effective", effective), ("harmful", force - effective)):
+        m, s = _arrow_transform(point, vector, scale_m_per_n)
+        target[name].set_transform(m)
+        if hasattr(target, "current_frame"):
+            target[name].set_property("scale", "vector3", s)
+        else:
+            target[name].set_property("scale", s)
+
+
 def save_episode_scene(
     env,
     recorder: SceneRecorder,
@@ -154,6 +170,8 @@ def save_episode_scene(
     vis["door"]["panel"].set_transform(
         _matrix([0.0, spec.side_sign * 0.5 * spec.width * scale, 0.5 * spec.height * scale], [0, 0, 0, 1])
     )
+    vis["floor"].set_object(g.Box([2.5, 2.5, 0.01]), g.MeshLambertMaterial(color=0x9A9EA6))
+    vis["floor"].set_transform(_matrix([0.4, 0.0, -0.005], [0, 0, 0, 1]))
     angles = np.linspace(0.0, np.radians(60.0), 61)
     arc_pts = np.stack([env.arc.position(a) for a in angles]).T.astype(np.float32)
     vis["arc"].set_object(g.Line(g.PointsGeometry(arc_pts), g.LineBasicMaterial(color=0x888888, linewidth=2)))
@@ -163,18 +181,17 @@ def save_episode_scene(
     vis["effective"].set_object(g.Cylinder(1.0, 0.006), g.MeshLambertMaterial(color=0x2DA44E))
     vis["harmful"].set_object(g.Cylinder(1.0, 0.006), g.MeshLambertMaterial(color=0xD1242F))
     anim = Animation(default_framerate=env.config.control_hz)
-    for frame, poses in enumerate(recorder.link_poses):
+    for frame in range(len(recorder.link_poses)):
         with anim.at_frame(vis, frame) as f:
-            for i, m in enumerate(poses):
-                f["robot"][f"link_{i}"].set_transform(m)
-            f["door"].set_transform(recorder.door_pose[frame])
-            force, tangent, point = recorder.forces[frame], recorder.tangents[frame], recorder.handle_point[frame]
-            effective = float(force @ tangent) * tangent
-            for name, vector in (("effective", effective), ("harmful", force - effective)):
-                m, s = _arrow_transform(point, vector, force_scale_m_per_n)
-                f[name].set_transform(m)
-                f[name].set_property("scale", "vector3", s)
+            _place_frame(f, recorder, frame, force_scale_m_per_n)
+    _place_frame(vis, recorder, 0, force_scale_m_per_n)  # the still scene before the animation plays
     vis.set_animation(anim, play=True, repetitions=0)
+    # Look at the handle from behind the robot's left shoulder (three.js cameras are y-up).
+    centre = recorder.handle_point[0] if recorder.handle_point else np.zeros(3)
+    vis["/Cameras/default"].set_transform(_matrix(centre - np.array([0.25, 0.0, 0.1]), [0, 0, 0, 1]))
+    vis["/Axes"].set_property("visible", False)
+    vis["/Grid"].set_property("visible", False)
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [-1.1, 0.9, 1.3])
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
