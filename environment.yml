@@ -17,6 +17,10 @@ dependencies:
       - tabulate==0.10.0
       - tqdm==4.70.1
       - gymnasium==1.4.0
+      - zarr==3.1.6
+      - numcodecs==0.16.6
+      - dask==2026.11.0
+      - distributed==2026.11.0
       - meshcat==0.3.2
       - papermill==2.7.0
       - ipykernel==7.4.0

@@ -30,6 +30,15 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--checkpoint", default=None, help="run directory of a trained model")
     ev.add_argument("--workers", type=int, default=None, help="worker processes (default: the profile's)")
     ev.add_argument("--out", required=True, type=Path, help="output directory")
+    gen = sub.add_parser("generate", help="generate a scenario set of demonstrations (resumable)")
+    gen.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
+    gen.add_argument("--split", required=True, help=f"one of {', '.join(SPLIT_DOORS)}")
+    gen.add_argument("--out", required=True, type=Path, help="dataset directory (one folder per split inside)")
+    gen.add_argument("--episodes", type=int, default=None, help="scenarios (default: the profile's split size)")
+    gen.add_argument("--seed", type=int, default=0, help="base seed of the scenario set")
+    gen.add_argument("--workers", type=int, default=None, help="local worker processes (default: the profile's)")
+    gen.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (the cluster extra)")
+    gen.add_argument("--episodes-per-shard", type=int, default=16)
     nb = sub.add_parser("notebooks", help="run every notebook with papermill (make reproduce)")
     nb.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
     nb.add_argument("--seed", type=int, default=0)
@@ -62,12 +71,42 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _generate(args: argparse.Namespace) -> int:
+    from safediff_core.data.generate import GenerateConfig, generate
+    from safediff_core.data.storage import DatasetError
+
+    profile = get_profile(args.profile)
+    config = GenerateConfig(
+        split=args.split,
+        out=args.out,
+        profile=args.profile,
+        episodes=args.episodes,
+        seed=args.seed,
+        workers=args.workers if args.workers is not None else profile.workers,
+        scheduler=args.scheduler,
+        episodes_per_shard=args.episodes_per_shard,
+    )
+    try:
+        report = generate(config)
+    except DatasetError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(
+        f"{report.split}: {report.episodes} episodes in {report.shards} shards ({report.skipped_shards} already "
+        f"complete); generated {report.generated_episodes} in {report.seconds:.1f} s "
+        f"({report.generated_episodes / report.seconds:.2f} episodes/s) -> {config.split_dir}"
+    )
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
     try:
         if args.command == "evaluate":
             return _evaluate(args)
+        if args.command == "generate":
+            return _generate(args)
         if args.command == "notebooks":
             from safediff_core.notebook_runner import run_all
 

@@ -1,0 +1,358 @@
+"""Generate scenario sets of demonstrations at any scale, resumably, locally or on a Dask cluster.
+
+A split's scenarios (``safediff_core.scenarios``) are cut into contiguous work units of
+``episodes_per_shard``; each unit becomes one shard, written whole or not at all. Re-running the
+same command skips the shards that are complete and redoes the rest, so an interrupted generation
+(a killed worker, a lost machine) finishes with exactly the dataset an uninterrupted run writes.
+Every shard is produced by a fresh environment from its scenarios' seeds alone, so the result does
+not depend on the number of workers or on which worker ran which shard.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import multiprocessing as mp
+import os
+import shutil
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm.auto import tqdm
+
+from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard, shard_name, write_shard
+from safediff_core.doors import get_door
+from safediff_core.env import CameraConfig, EnvConfig
+from safediff_core.profiles import SPLIT_DOORS, get_profile, split_size
+from safediff_core.scenarios import Scenario, scenario_set
+
+
+@dataclass(frozen=True)
+class GenerateConfig:
+    """One generation run of one split."""
+
+    split: str
+    out: Path
+    profile: str = "quick"
+    episodes: int | None = None
+    """Scenarios to generate (default: the profile's size of the split)."""
+    seed: int = 0
+    """Base seed of the scenario set."""
+    workers: int = 1
+    scheduler: str | None = None
+    """``tcp://HOST:PORT`` of a Dask scheduler; local worker processes when ``None``."""
+    episodes_per_shard: int = 16
+    horizon: int = 16
+    """L: safe states per label."""
+    image_size: int = 64
+
+    def __post_init__(self) -> None:
+        get_profile(self.profile)
+        if self.split not in SPLIT_DOORS:
+            raise ValueError(f"unknown split {self.split!r}: choose one of {', '.join(SPLIT_DOORS)}")
+        for name in ("workers", "episodes_per_shard", "horizon", "image_size"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.episodes is not None and self.episodes <= 0:
+            raise ValueError(f"--episodes must be > 0, got {self.episodes}")
+
+    @property
+    def n_episodes(self) -> int:
+        return self.episodes if self.episodes is not None else split_size(get_profile(self.profile), self.split)
+
+    @property
+    def split_dir(self) -> Path:
+        return Path(self.out) / self.split
+
+    def env_config(self) -> EnvConfig:
+        camera = CameraConfig(width=self.image_size, height=self.image_size)
+        return EnvConfig(camera=camera, door_ids=SPLIT_DOORS[self.split])
+
+    def fingerprint(self) -> str:
+        """What makes two shards interchangeable: format, environment, label horizon, seeds, sharding."""
+        text = repr((FORMAT_VERSION, self.env_config(), self.horizon, self.split, self.seed, self.episodes_per_shard))
+        return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class ShardTask:
+    index: int
+    scenarios: tuple[Scenario, ...]
+    path: str
+    fingerprint: str
+    env_config: EnvConfig
+    horizon: int
+
+
+@dataclass
+class GenerateReport:
+    split: str
+    episodes: int
+    shards: int
+    generated_shards: int
+    skipped_shards: int
+    generated_episodes: int
+    seconds: float
+
+
+def _episode_record(scenario: Scenario, demo, shard: int) -> dict:
+    params = demo.params
+    record = {
+        "index": scenario.index,
+        "seed": scenario.seed,
+        "split": scenario.split,
+        "seen": get_door(scenario.door_id).seen,
+        "shard": shard,
+        "steps": demo.length,
+        "final_angle_deg": float(demo.meta["final_angle_deg"]),
+        "radius": float(demo.meta["radius"]),
+        "opened": bool(demo.meta["final_angle_deg"] > 30.0),
+        "failure": demo.failure or "",
+        "peak_harmful": float(demo.harmful.max()),
+        "mean_harmful": float(demo.harmful.mean()),
+        "peak_effective": float(np.abs(demo.effective).max()),
+        **params.as_flat_dict(),
+        "params": json.loads(json.dumps(dataclasses.asdict(params))),
+    }
+    return record
+
+
+def run_shard(task: ShardTask) -> tuple[int, int]:
+    """Generate and write one shard; returns (shard index, episodes). Runs in a worker."""
+    from safediff_core.env import DoorOpeningEnv
+    from safediff_core.expert import record_demonstration
+
+    env = DoorOpeningEnv(task.env_config)
+    try:
+        demos, records = [], []
+        for scenario in task.scenarios:
+            demo = record_demonstration(env, seed=scenario.seed, door_id=scenario.door_id, horizon=task.horizon)
+            demos.append(demo)
+            records.append(_episode_record(scenario, demo, task.index))
+    finally:
+        env.close()
+    write_shard(Path(task.path), demos, records, task.fingerprint)
+    return task.index, len(demos)
+
+
+def _plan(config: GenerateConfig) -> list[ShardTask]:
+    scenarios = scenario_set(config.split, config.n_episodes, config.seed)
+    per = config.episodes_per_shard
+    env_config = config.env_config()
+    return [
+        ShardTask(
+            index=i,
+            scenarios=tuple(scenarios[start : start + per]),
+            path=str(config.split_dir / shard_name(i)),
+            fingerprint=config.fingerprint(),
+            env_config=env_config,
+            horizon=config.horizon,
+        )
+        for i, start in enumerate(range(0, len(scenarios), per))
+    ]
+
+
+def _pending(config: GenerateConfig, tasks: list[ShardTask]) -> list[ShardTask]:
+    """Tasks whose shard is missing; complete shards are checked, leftovers of a crash removed."""
+    for leftover in config.split_dir.glob(".shard_*.tmp-*"):
+        shutil.rmtree(leftover, ignore_errors=True)
+    pending = []
+    for task in tasks:
+        path = Path(task.path)
+        if not path.exists():
+            pending.append(task)
+            continue
+        shard = read_shard(path, config.fingerprint(), arrays=("episode_ends",))
+        if [r["index"] for r in shard["episodes"]] != [s.index for s in task.scenarios]:
+            raise DatasetError(f"shard {path} holds other episodes than this run plans: generate into another folder")
+    return pending
+
+
+def _run_local(tasks: list[ShardTask], workers: int) -> Iterator[tuple[int, int]]:
+    if workers == 1:
+        for task in tasks:
+            yield run_shard(task)
+        return
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    with mp.get_context("spawn").Pool(workers, maxtasksperchild=8) as pool:
+        yield from pool.imap_unordered(run_shard, tasks)
+
+
+def _run_dask(tasks: list[ShardTask], scheduler: str) -> Iterator[tuple[int, int]]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError as err:
+        raise RuntimeError("--scheduler needs Dask: pip install 'safediff[cluster]'") from err
+    with Client(scheduler) as client:
+        futures = client.map(run_shard, tasks, pure=False)
+        for future in as_completed(futures):
+            yield future.result()
+
+
+def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
+    """Generate (or finish generating) ``config.split`` under ``config.out``."""
+    start = time.perf_counter()
+    config.split_dir.mkdir(parents=True, exist_ok=True)
+    tasks = _plan(config)
+    pending = _pending(config, tasks)
+    done_episodes = sum(len(t.scenarios) for t in tasks) - sum(len(t.scenarios) for t in pending)
+    bar = tqdm(
+        total=config.n_episodes, initial=done_episodes, desc=f"generate {config.split}", unit="ep", disable=not progress
+    )
+    runner = _run_dask(pending, config.scheduler) if config.scheduler else _run_local(pending, config.workers)
+    for _, n in runner:
+        bar.update(n)
+    bar.close()
+    index = build_index(config.split_dir, config.fingerprint())
+    _write_json(
+        config.split_dir / "generation.json",
+        {
+            "split": config.split,
+            "profile": config.profile,
+            "episodes": config.n_episodes,
+            "seed": config.seed,
+            "episodes_per_shard": config.episodes_per_shard,
+            "horizon": config.horizon,
+            "image_size": config.image_size,
+            "fingerprint": config.fingerprint(),
+            "format_version": FORMAT_VERSION,
+            "command": generate_command(config),
+        },
+    )
+    write_dataset_card(Path(config.out))
+    if len(index) != config.n_episodes:
+        raise DatasetError(f"{config.split_dir} holds {len(index)} episodes, expected {config.n_episodes}")
+    return GenerateReport(
+        config.split,
+        config.n_episodes,
+        len(tasks),
+        len(pending),
+        len(tasks) - len(pending),
+        sum(len(t.scenarios) for t in pending),
+        time.perf_counter() - start,
+    )
+
+
+def generate_command(config: GenerateConfig) -> str:
+    """The CLI command that reproduces ``config`` (recorded in the dataset card)."""
+    command = f"python -m safediff_core generate --profile {config.profile} --split {config.split} --out {config.out}"
+    if config.episodes is not None:
+        command += f" --episodes {config.episodes}"
+    if config.seed:
+        command += f" --seed {config.seed}"
+    if config.episodes_per_shard != GenerateConfig.episodes_per_shard:
+        command += f" --episodes-per-shard {config.episodes_per_shard}"
+    return command
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def build_index(split_dir: Path, fingerprint: str | None = None) -> pd.DataFrame:
+    """Rebuild ``episodes.parquet`` (one row per episode) from the shards' records, atomically."""
+    rows = []
+    for path in sorted(Path(split_dir).glob("shard_*.zarr")):
+        shard = read_shard(path, fingerprint, arrays=("episode_ends",))
+        for record in shard["episodes"]:
+            rows.append(
+                {k: v for k, v in record.items() if k != "params"} | {"params_json": json.dumps(record["params"])}
+            )
+    index = pd.DataFrame(rows).sort_values("index").reset_index(drop=True)
+    if index["index"].duplicated().any():
+        raise DatasetError(f"{split_dir}: episode indices appear in more than one shard")
+    tmp = Path(split_dir) / ".episodes.parquet.tmp"
+    index.to_parquet(tmp, index=False)
+    os.replace(tmp, Path(split_dir) / "episodes.parquet")
+    return index
+
+
+def load_index(dataset_dir: Path, split: str) -> pd.DataFrame:
+    """The episode index of one split, with a clear error when it is missing."""
+    path = Path(dataset_dir) / split / "episodes.parquet"
+    if not path.exists():
+        raise DatasetError(f"no index at {path}: generate the split first (python -m safediff_core generate ...)")
+    return pd.read_parquet(path)
+
+
+def dataset_digest(split_dir: Path) -> str:
+    """SHA-256 over every shard's decoded arrays, in order: equal digests mean identical data."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(split_dir).glob("shard_*.zarr")):
+        shard = read_shard(path)
+        for name in sorted(k for k in shard if k != "episodes"):
+            digest.update(name.encode())
+            digest.update(np.ascontiguousarray(shard[name]).tobytes())
+        digest.update(json.dumps(shard["episodes"], sort_keys=True).encode())
+    return digest.hexdigest()
+
+
+def _describe(series: pd.Series) -> str:
+    return f"{series.min():.3g} / {series.mean():.3g} / {series.max():.3g}"
+
+
+def write_dataset_card(dataset_dir: Path) -> Path:
+    """Write ``DATASET.md`` next to the data: sizes, distributions, how it was made."""
+    dataset_dir = Path(dataset_dir)
+    lines = [
+        "# safediff dataset card",
+        "",
+        "Open SafeDoorManip-style demonstrations (the paper's SafeDoorManip50k was never released), generated by",
+        "`safediff_core.data.generate`: the oracle's safe plan on the true handle arc, executed with 5-6 decaying",
+        "perturbation cycles orthogonal to the arc (A = a exp(-k (t - t0)), a ~ U(3, 18) mm, k ~ U(1.2, 1.8) 1/s),",
+        "recorded at 10 Hz. Label = the next L safe states; see `safediff_core/expert.py`.",
+        "",
+        "| split | episodes | steps | shards | doors | size on disk (MB) | command |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    splits = []
+    for split_dir in sorted(p for p in dataset_dir.iterdir() if (p / "episodes.parquet").exists()):
+        index = pd.read_parquet(split_dir / "episodes.parquet")
+        generation = (
+            json.loads((split_dir / "generation.json").read_text()) if (split_dir / "generation.json").exists() else {}
+        )
+        size = sum(f.stat().st_size for f in split_dir.rglob("*") if f.is_file()) / 1e6
+        lines.append(
+            f"| {split_dir.name} | {len(index)} | {int(index.steps.sum())} | {index.shard.nunique()} | "
+            f"{index.door_id.nunique()} | {size:.1f} | `{generation.get('command', '?')}` |"
+        )
+        splits.append((split_dir.name, index))
+    lines += ["", "## Distributions (min / mean / max)", ""]
+    columns = [
+        "scale",
+        "offset_x",
+        "offset_y",
+        "offset_z",
+        "hinge_friction",
+        "hinge_stiffness",
+        "ee_stiffness",
+        "ee_damping",
+        "light",
+        "perturbation_cycles",
+        "radius",
+        "final_angle_deg",
+        "peak_harmful",
+        "mean_harmful",
+    ]
+    lines.append("| parameter | " + " | ".join(name for name, _ in splits) + " |")
+    lines.append("|---" * (len(splits) + 1) + "|")
+    for column in columns:
+        lines.append(f"| {column} | " + " | ".join(_describe(index[column]) for _, index in splits) + " |")
+    lines += [
+        "",
+        f"Dataset format version {FORMAT_VERSION}. Each split folder holds `shard_*.zarr` (flat per-step arrays",
+        "plus `episode_ends`), `episodes.parquet` (one row per episode, every randomised parameter) and",
+        "`generation.json`.",
+    ]
+    path = dataset_dir / "DATASET.md"
+    tmp = dataset_dir / ".DATASET.md.tmp"
+    tmp.write_text("\n".join(lines) + "\n")
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,111 @@
+"""Shards: one zarr group per work unit, flat per-step arrays plus ``episode_ends``.
+
+The layout follows Diffusion Policy's ``ReplayBuffer``: every per-tick array has the steps of all the
+shard's episodes stacked on axis 0 (chunked per episode), and ``episode_ends[i]`` is one past the last
+step of episode ``i``. A shard is written under a temporary name and renamed when complete, so a
+folder named ``shard_NNNNN.zarr`` is always whole; its attributes carry the dataset format version,
+the fingerprint of the generating config and one metadata record per episode.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from safediff_core.expert import Demonstration
+
+FORMAT_VERSION = 1
+"""Bumped whenever what a shard holds changes; older shards are refused, never misread."""
+
+STEP_ARRAYS: dict[str, str] = {
+    "images": "uint8",
+    "states": "float32",
+    "force_histories": "float32",
+    "door_angles": "float32",
+    "labels": "float32",
+    "actions": "float32",
+    "offsets": "float32",
+    "harmful": "float32",
+    "effective": "float32",
+}
+"""Per-step arrays of a shard and their dtypes (shapes in :class:`~safediff_core.expert.Demonstration`)."""
+
+
+class DatasetError(RuntimeError):
+    """A shard or dataset folder that cannot be used; the message names the file and the problem."""
+
+
+def shard_name(index: int) -> str:
+    return f"shard_{index:05d}.zarr"
+
+
+def write_shard(path: Path, demos: list[Demonstration], records: list[dict], fingerprint: str) -> None:
+    """Write ``demos`` as one shard at ``path`` atomically (temporary folder, then rename)."""
+    import zarr
+    from zarr.codecs import BloscCodec
+
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    group = zarr.open_group(str(tmp), mode="w")
+    lengths = np.array([d.length for d in demos], dtype=np.int64)
+    chunk = int(max(1, lengths.max()))
+    compressor = BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
+    for name, dtype in STEP_ARRAYS.items():
+        data = np.concatenate([getattr(d, name) for d in demos]).astype(dtype)
+        group.create_array(name, data=data, chunks=(chunk, *data.shape[1:]), compressors=compressor)
+    group.create_array("episode_ends", data=np.cumsum(lengths))
+    group.attrs.update({"format_version": FORMAT_VERSION, "fingerprint": fingerprint, "episodes": records})
+    os.replace(tmp, path)
+
+
+def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ...] | None = None) -> dict:
+    """Read and validate a shard; returns ``{"episodes": records, "episode_ends": ..., name: array}``.
+
+    Raises :class:`DatasetError` naming the shard when it is truncated, corrupt, of another format
+    version or (when ``fingerprint`` is given) written by another configuration.
+    """
+    import zarr
+
+    path = Path(path)
+    try:
+        group = zarr.open_group(str(path), mode="r")
+        attrs = dict(group.attrs)
+    except Exception as err:  # noqa: BLE001 - any failure to open means the shard is unusable
+        raise DatasetError(f"corrupt shard {path}: cannot open it ({err})") from err
+    version = attrs.get("format_version")
+    if version != FORMAT_VERSION:
+        raise DatasetError(
+            f"shard {path} has dataset format version {version}, this safediff reads version {FORMAT_VERSION}: "
+            "regenerate it"
+        )
+    if fingerprint is not None and attrs.get("fingerprint") != fingerprint:
+        raise DatasetError(
+            f"shard {path} was generated with another configuration (fingerprint {attrs.get('fingerprint')}, "
+            f"expected {fingerprint}): delete it or generate into another folder"
+        )
+    out: dict = {"episodes": attrs.get("episodes", [])}
+    try:
+        for name in STEP_ARRAYS:  # cheap metadata check that every array is present with the right length
+            if name not in group:
+                raise DatasetError(f"corrupt shard {path}: array {name!r} is missing")
+        ends = np.asarray(group["episode_ends"][:])
+        out["episode_ends"] = ends
+        for name in arrays if arrays is not None else tuple(STEP_ARRAYS):
+            if name == "episode_ends":
+                continue
+            data = np.asarray(group[name][:])
+            if len(data) != (int(ends[-1]) if len(ends) else 0):
+                raise DatasetError(f"corrupt shard {path}: array {name!r} has {len(data)} steps, expected {ends[-1]}")
+            out[name] = data
+    except DatasetError:
+        raise
+    except Exception as err:  # noqa: BLE001 - truncated chunks surface as codec or key errors
+        raise DatasetError(f"corrupt shard {path}: {type(err).__name__}: {err}") from err
+    if len(out["episodes"]) != len(ends):
+        raise DatasetError(f"corrupt shard {path}: {len(ends)} episodes stored but {len(out['episodes'])} records")
+    return out

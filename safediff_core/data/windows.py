@@ -1,0 +1,146 @@
+"""Training windows for the learned planners: (image, state, force history) -> the next L safe states.
+
+Normalisation follows LeRobot's hard-won lessons: min/max per dimension mapped to [-1, 1], with a
+floor on the range so a constant dimension (the door height, a quaternion component that never
+moves) becomes 0 instead of dividing by zero; forces get one symmetric scale per axis. The
+normaliser is fitted on the training episodes only and saved as JSON next to every checkpoint.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from safediff_core.data.generate import load_index
+from safediff_core.data.storage import read_shard
+
+RANGE_FLOOR = 1e-3
+"""Smallest min/max range treated as informative (state units: m, rad, m/s)."""
+FORCE_FLOOR_N = 1.0
+"""Smallest force scale (N)."""
+
+
+@dataclass(frozen=True)
+class Normalizer:
+    """Per-dimension affine maps of states, labels and forces (plain lists so it is JSON)."""
+
+    state_min: list[float]
+    state_max: list[float]
+    label_min: list[float]
+    label_max: list[float]
+    force_scale: list[float]
+
+    @classmethod
+    def fit(cls, states: np.ndarray, labels: np.ndarray, forces: np.ndarray) -> Normalizer:
+        """Fit on training arrays: states (N, 27), labels (N, L, 7), forces (N, K, 3)."""
+        flat_labels = labels.reshape(-1, labels.shape[-1])
+        force_scale = np.maximum(np.abs(forces.reshape(-1, 3)).max(axis=0), FORCE_FLOOR_N)
+        return cls(
+            state_min=states.min(axis=0).tolist(),
+            state_max=states.max(axis=0).tolist(),
+            label_min=flat_labels.min(axis=0).tolist(),
+            label_max=flat_labels.max(axis=0).tolist(),
+            force_scale=force_scale.tolist(),
+        )
+
+    @staticmethod
+    def _scale(lo: list[float], hi: list[float]) -> tuple[np.ndarray, np.ndarray]:
+        lo_a, hi_a = np.asarray(lo, dtype=np.float32), np.asarray(hi, dtype=np.float32)
+        return lo_a, np.maximum(hi_a - lo_a, RANGE_FLOOR)
+
+    def normalize_state(self, x: np.ndarray) -> np.ndarray:
+        lo, span = self._scale(self.state_min, self.state_max)
+        return (2.0 * (x - lo) / span - 1.0).astype(np.float32)
+
+    def normalize_label(self, x: np.ndarray) -> np.ndarray:
+        lo, span = self._scale(self.label_min, self.label_max)
+        return (2.0 * (x - lo) / span - 1.0).astype(np.float32)
+
+    def unnormalize_label(self, x: np.ndarray) -> np.ndarray:
+        lo, span = self._scale(self.label_min, self.label_max)
+        return ((x + 1.0) * 0.5 * span + lo).astype(np.float32)
+
+    def normalize_force(self, x: np.ndarray) -> np.ndarray:
+        return (x / np.asarray(self.force_scale, dtype=np.float32)).astype(np.float32)
+
+    def save(self, path: Path) -> None:
+        Path(path).write_text(json.dumps(asdict(self), indent=2))
+
+    @classmethod
+    def load(cls, path: Path) -> Normalizer:
+        data = json.loads(Path(path).read_text())
+        try:
+            return cls(**data)
+        except TypeError as err:
+            raise ValueError(f"{path} is not a safediff normaliser: {err}") from err
+
+
+def split_episodes(index: pd.DataFrame, val_fraction: float = 0.1, seed: int = 0) -> tuple[list[int], list[int]]:
+    """Train/validation split **by episode** (never by window, which would leak near-duplicates)."""
+    if not 0.0 <= val_fraction < 1.0:
+        raise ValueError(f"val_fraction must lie in [0, 1), got {val_fraction}")
+    episodes = np.sort(index["index"].to_numpy())
+    rng = np.random.default_rng(seed)
+    n_val = int(round(val_fraction * len(episodes)))
+    val = set(rng.choice(episodes, size=n_val, replace=False).tolist()) if n_val else set()
+    return [int(e) for e in episodes if e not in val], sorted(int(e) for e in val)
+
+
+class WindowDataset:
+    """A torch ``Dataset`` (map-style) of training windows from one split's shards, held in memory.
+
+    Each item: ``image`` (3, H, W) float32 in [0, 1], ``state`` (27,), ``force_history`` (K, 3) and
+    ``label`` (L, 7), normalised; ``episode`` and ``step`` say where it came from.
+    """
+
+    def __init__(
+        self, dataset_dir: Path, split: str, episodes: list[int] | None = None, normalizer: Normalizer | None = None
+    ) -> None:
+        index = load_index(dataset_dir, split)
+        wanted = set(index["index"].tolist() if episodes is None else episodes)
+        parts: dict[str, list[np.ndarray]] = {k: [] for k in ("images", "states", "force_histories", "labels")}
+        episode_ids, steps = [], []
+        for shard_id in sorted(index["shard"].unique()):
+            shard = read_shard(
+                Path(dataset_dir) / split / f"shard_{shard_id:05d}.zarr",
+                arrays=("images", "states", "force_histories", "labels"),
+            )
+            starts = np.concatenate([[0], shard["episode_ends"][:-1]])
+            for record, start, end in zip(shard["episodes"], starts, shard["episode_ends"], strict=True):
+                if record["index"] not in wanted:
+                    continue
+                for key in parts:
+                    parts[key].append(shard[key][start:end])
+                episode_ids.append(np.full(end - start, record["index"]))
+                steps.append(np.arange(end - start))
+        if not episode_ids:
+            raise ValueError(f"no episodes of {sorted(wanted)[:5]}... in split {split!r} of {dataset_dir}")
+        self.images = np.concatenate(parts["images"])
+        self.states = np.concatenate(parts["states"])
+        self.force_histories = np.concatenate(parts["force_histories"])
+        self.labels = np.concatenate(parts["labels"])
+        self.episode = np.concatenate(episode_ids)
+        self.step = np.concatenate(steps)
+        self.normalizer = normalizer or Normalizer.fit(self.states, self.labels, self.force_histories)
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    def __getitem__(self, i: int) -> dict:
+        import torch
+
+        n = self.normalizer
+        return {
+            "image": torch.from_numpy(
+                np.ascontiguousarray(self.images[i].transpose(2, 0, 1), dtype=np.float32) / 255.0
+            ),
+            "state": torch.from_numpy(n.normalize_state(self.states[i])),
+            "force_history": torch.from_numpy(n.normalize_force(self.force_histories[i])),
+            "label": torch.from_numpy(n.normalize_label(self.labels[i])),
+            "episode": int(self.episode[i]),
+            "step": int(self.step[i]),
+        }
