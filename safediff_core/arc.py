@@ -8,6 +8,7 @@ and harmful parts) and the inverse map from a point to the angle it implies.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,11 +50,15 @@ class DoorArc:
         return self.hinge + self._rotation(angle) @ self.grasp_offset
 
     def tangent(self, angle: float) -> np.ndarray:
-        """Unit tangent of the arc at ``angle``, pointing in the opening direction."""
-        radial = self._rotation(angle) @ self.grasp_offset
-        radial[2] = 0.0
-        t = self.axis_sign * np.cross(Z_AXIS, radial)
-        return t / np.linalg.norm(t)
+        """Unit tangent of the arc at ``angle``, pointing in the opening direction.
+
+        ``axis_sign * (z x radial) / |radial|``, written out in scalars: it runs at 500 Hz.
+        """
+        c, s = math.cos(self.axis_sign * angle), math.sin(self.axis_sign * angle)
+        gx, gy = float(self.grasp_offset[0]), float(self.grasp_offset[1])
+        rx, ry = c * gx - s * gy, s * gx + c * gy
+        norm = math.hypot(rx, ry)
+        return np.array([-self.axis_sign * ry / norm, self.axis_sign * rx / norm, 0.0])
 
     def orientation(self, angle: float) -> np.ndarray:
         """Safe tool orientation at ``angle``: the grasp orientation turned with the door."""
@@ -87,5 +92,5 @@ def decompose_force(force: np.ndarray, tangent: np.ndarray) -> tuple[float, floa
     only strains handle, hinge and arm, which is what the paper's force safety is about.
     """
     effective = float(force @ tangent)
-    harmful = float(np.linalg.norm(force - effective * tangent))
-    return effective, harmful
+    fx, fy, fz = force - effective * tangent
+    return effective, math.sqrt(fx * fx + fy * fy + fz * fz)

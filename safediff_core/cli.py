@@ -39,6 +39,9 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--workers", type=int, default=None, help="local worker processes (default: the profile's)")
     gen.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (the cluster extra)")
     gen.add_argument("--episodes-per-shard", type=int, default=16)
+    bench = sub.add_parser("bench", help="measure the performance figures (with their references) into a JSON")
+    bench.add_argument("--out", required=True, type=Path)
+    bench.add_argument("--quick", action="store_true", help="tiny version (seconds), for tests")
     nb = sub.add_parser("notebooks", help="run every notebook with papermill (make reproduce)")
     nb.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
     nb.add_argument("--seed", type=int, default=0)
@@ -107,6 +110,13 @@ def main(argv: list[str] | None = None) -> int:
             return _evaluate(args)
         if args.command == "generate":
             return _generate(args)
+        if args.command == "bench":
+            from safediff_core.bench import run_bench
+
+            record = run_bench(args.out, quick=args.quick)
+            for key, value in record["figures"].items():
+                print(f"{key:32s} {'pending' if value is None else f'{value:.3f}'}")
+            return 0
         if args.command == "notebooks":
             from safediff_core.notebook_runner import run_all
 

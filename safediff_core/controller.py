@@ -44,6 +44,9 @@ class ImpedanceGains:
                 raise ValueError(f"ImpedanceGains.{name} must be > 0, got {getattr(self, name)}")
 
 
+_EPS6 = 1e-6 * np.eye(6)
+
+
 def impedance_torques(
     gains: ImpedanceGains,
     jacobian: np.ndarray,
@@ -58,16 +61,18 @@ def impedance_torques(
     """Joint torques of the impedance law (before clipping).
 
     ``jacobian`` is the 6x7 geometric Jacobian of the tool point (linear rows first); ``bias_torques``
-    are gravity plus Coriolis, ``posture_error = q0 - q``.
+    are gravity plus Coriolis, ``posture_error = q0 - q``. Written for the 500 Hz loop: few numpy
+    calls, since each costs about a microsecond whatever its size.
     """
     twist = jacobian @ qd  # (6,) linear then angular velocity of the tool
-    wrench = np.empty(6)
-    wrench[:3] = gains.stiffness * (target_pos - tool_pos) - gains.damping * twist[:3]
-    wrench[3:] = gains.rot_stiffness * orientation_error(target_quat, tool_quat) - gains.rot_damping * twist[3:]
-    jt = jacobian.T
-    # Null-space projector with the damped pseudo-inverse: posture torques that do not move the tool.
-    jjt = jacobian @ jt + 1e-6 * np.eye(6)
-    pinv_t = np.linalg.solve(jjt, jacobian)  # (6, 7) = (J J^T)^-1 J = pinv(J)^T
+    wrench = np.concatenate(
+        (
+            gains.stiffness * (target_pos - tool_pos) - gains.damping * twist[:3],
+            gains.rot_stiffness * orientation_error(target_quat, tool_quat) - gains.rot_damping * twist[3:],
+        )
+    )
+    # Posture torques projected into the Jacobian's null space with the damped pseudo-inverse,
+    # N^T t = t - J^T (J J^T)^-1 J t, so that they do not move the tool.
     posture = gains.nullspace_stiffness * posture_error - gains.nullspace_damping * qd
-    null = posture - jt @ (pinv_t @ posture)
-    return jt @ wrench + bias_torques + null
+    correction = np.linalg.solve(jacobian @ jacobian.T + _EPS6, jacobian @ posture)  # (6,)
+    return jacobian.T @ (wrench - correction) + posture + bias_torques

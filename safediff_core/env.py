@@ -457,9 +457,13 @@ class DoorOpeningEnv(gym.Env):
         stiffness = self.params.hinge_stiffness
         angle_before = self._door_angle
         harmful_peak = 0.0
+        tool_offset = self._tool_in_link[2]
+        delta = action[:3] - start_pos
+        max_force_sq = self.config.max_force_n**2
+        door_q = self._door_angle
         for i in range(n):
             frac = (i + 1) / n
-            pos_t = start_pos + frac * (action[:3] - start_pos)
+            pos_t = start_pos + frac * delta
             quat_t = quat_slerp(start_quat, target_quat, frac)
             offset = self._disturbance_offset(self._time + dt)
             if offset is not None:
@@ -468,31 +472,35 @@ class DoorOpeningEnv(gym.Env):
             q = [s[0] for s in states]
             qd = [s[1] for s in states]
             link = p.getLinkState(robot, EE_LINK, physicsClientId=c)
-            quat = np.asarray(link[5])
-            tool = np.asarray(link[4]) + quat_to_matrix(quat) @ self._tool_in_link
+            x, y, z, w = quat = link[5]
+            # tool = link origin + R(quat) @ (0, 0, d): the third column of R, scaled.
+            tool = np.array(link[4]) + tool_offset * np.array(
+                [2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)]
+            )
             lin, ang = p.calculateJacobian(
                 robot, EE_LINK, self._tool_in_link_list, q, qd, self._zeros7, physicsClientId=c
             )
-            jac = np.vstack([lin, ang])
-            bias = np.asarray(p.calculateInverseDynamics(robot, q, qd, self._zeros7, physicsClientId=c))
-            qa = np.asarray(q)
-            tau = impedance_torques(gains, jac, tool, quat, np.asarray(qd), pos_t, quat_t, self._q_rest - qa, bias)
-            if not np.all(np.isfinite(tau)):
+            jac = np.array((*lin, *ang))
+            bias = np.array(p.calculateInverseDynamics(robot, q, qd, self._zeros7, physicsClientId=c))
+            qd_a = np.array(qd)
+            tau = impedance_torques(gains, jac, tool, quat, qd_a, pos_t, quat_t, self._q_rest - np.array(q), bias)
+            if not math.isfinite(tau.sum()):
                 self._failure = "physics: non-finite torques"
                 break
             tau = np.clip(tau, -IIWA14_TORQUE_LIMITS, IIWA14_TORQUE_LIMITS)
             p.setJointMotorControlArray(robot, ARM_JOINTS, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c)
-            door_q = p.getJointState(door, 0, physicsClientId=c)[0]
             p.setJointMotorControl2(door, 0, p.TORQUE_CONTROL, force=-stiffness * door_q, physicsClientId=c)
             p.stepSimulation(physicsClientId=c)
             self._time += dt
-            force = self._read_force()
-            self._door_angle = p.getJointState(door, 0, physicsClientId=c)[0]
-            _, harmful = decompose_force(force, self.arc.tangent(self._door_angle))
-            harmful_peak = max(harmful_peak, harmful)
-            if not np.all(np.isfinite(force)) or float(np.linalg.norm(force)) > self.config.max_force_n:
+            force = p.getConstraintState(self._grasp, physicsClientId=c)
+            door_q = p.getJointState(door, 0, physicsClientId=c)[0]
+            force_sq = force[0] * force[0] + force[1] * force[1] + force[2] * force[2]
+            if not force_sq <= max_force_sq:  # also catches NaN
                 self._failure = "physics: handle force above limit"
                 break
+            _, harmful = decompose_force(np.array(force), self.arc.tangent(door_q))
+            harmful_peak = max(harmful_peak, harmful)
+        self._door_angle = door_q
         self._force = self._read_force()
         self._target = np.concatenate([action[:3], target_quat])
         self._tick += 1

@@ -52,6 +52,10 @@ class RandomizationConfig:
     """Decay rate ``k`` (1/s) of each perturbation cycle, uniform."""
     perturbation_cycles: tuple[int, int] = (5, 6)
     """Number of perturbation cycles per episode, inclusive range."""
+    perturbation_window_s: float = 2.4
+    """The cycles start at evenly spaced (jittered) times in [0.3 s, 0.3 s + window]: the smallest doors
+    reach the goal angle after about 2 s, so a window spanning the whole time limit would leave most
+    of their cycles unplayed."""
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
@@ -122,7 +126,7 @@ def draw_episode_params(
     decays = rng.uniform(*config.perturbation_decay_range, size=n_cycles)
     directions = rng.uniform(0.0, 2.0 * np.pi, size=n_cycles)
     # Cycles start at evenly spaced times with a little jitter, the first after 0.3 s of travel.
-    slot = duration_s / n_cycles
+    slot = min(duration_s, config.perturbation_window_s) / n_cycles
     starts = 0.3 + slot * np.arange(n_cycles) + rng.uniform(0.0, 0.3 * slot, size=n_cycles)
     return EpisodeParams(
         door_id=int(door_id),

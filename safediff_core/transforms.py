@@ -7,6 +7,8 @@ hand-written (not scipy) because they run inside the 500 Hz control loop, where 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -58,16 +60,19 @@ def orientation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
     """Rotation vector (axis * angle, rad, world frame) that turns ``current`` into ``target``.
 
     Takes the short way round, so the impedance controller never spins the wrist by 2 pi - e.
+    Scalar arithmetic: it runs at 500 Hz.
     """
-    dq = quat_multiply(target, quat_conjugate(current))
-    if dq[3] < 0.0:
-        dq = -dq
-    vec = dq[:3]
-    s = np.linalg.norm(vec)
-    if s < 1e-12:
-        return 2.0 * vec
-    angle = 2.0 * np.arctan2(s, dq[3])
-    return vec * (angle / s)
+    ax, ay, az, aw = target
+    bx, by, bz, bw = -current[0], -current[1], -current[2], current[3]
+    x = aw * bx + ax * bw + ay * bz - az * by
+    y = aw * by - ax * bz + ay * bw + az * bx
+    z = aw * bz + ax * by - ay * bx + az * bw
+    w = aw * bw - ax * bx - ay * by - az * bz
+    if w < 0.0:
+        x, y, z, w = -x, -y, -z, -w
+    s = math.sqrt(x * x + y * y + z * z)
+    scale = 2.0 if s < 1e-12 else 2.0 * math.atan2(s, w) / s
+    return np.array([x * scale, y * scale, z * scale])
 
 
 def quat_slerp(a: np.ndarray, b: np.ndarray, fraction: float) -> np.ndarray:

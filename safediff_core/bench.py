@@ -1,0 +1,150 @@
+"""Performance figures, each measured next to its reference in the same run (issue #7).
+
+Absolute times depend on the machine; the ratios (our environment step against a bare physics
+step of the same scene, generation with 2 workers against 1) are what carries over. Learned-model
+figures (plan latency, closed-loop evaluation, training throughput) join once those models exist;
+until then their keys are present with ``null`` and a reason, never a made-up number.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+
+from safediff_core.env import DoorOpeningEnv, EnvConfig
+from safediff_core.policies import OraclePlanner, PlannerContext, run_episode
+from safediff_core.profiles import PROFILES
+from safediff_core.provenance import git_commit, machine_description
+
+BENCH_DOOR = 4
+BENCH_SEED = 11
+PENDING_MODEL_KEYS = (
+    "plan_ms_p50",
+    "plan_ms_p90",
+    "plan_ms_batch32_per_env",
+    "eval_scenarios_per_s",
+    "train_samples_per_s",
+)
+
+
+def _timed(fn, repeats: int) -> list[float]:
+    out = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - start)
+    return out
+
+
+def measure_steps(ticks: int = 20) -> dict[str, float]:
+    """``physics_step_us`` (bare ``stepSimulation`` of the grasped scene) and ``env_step_us`` (one 500 Hz
+    step with the impedance controller and force readout, i.e. a control tick / substeps)."""
+    env = DoorOpeningEnv(EnvConfig(camera=None))
+    try:
+        obs, _ = env.reset(seed=BENCH_SEED, options={"door_id": BENCH_DOOR})
+        planner = OraclePlanner()
+        planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+        tick_s = []
+        for _ in range(ticks):
+            target = planner.plan(obs)[0]
+            start = time.perf_counter()
+            obs, *_ = env.step(target)
+            tick_s.append(time.perf_counter() - start)
+        n = env.config.substeps
+        client = env._client
+        physics_s = _timed(lambda: [p.stepSimulation(physicsClientId=client) for _ in range(n)], ticks)
+    finally:
+        env.close()
+    env_us = 1e6 * statistics.median(tick_s) / n
+    physics_us = 1e6 * statistics.median(physics_s) / n
+    return {"physics_step_us": physics_us, "env_step_us": env_us, "env_overhead_ratio": env_us / physics_us}
+
+
+def measure_episode(repeats: int = 3) -> dict[str, float]:
+    """``episode_s``: one oracle door opening with 10 Hz camera frames; ``frame_ms`` for one frame."""
+    env = DoorOpeningEnv(EnvConfig())
+    try:
+        results = []
+
+        def episode():
+            results.append(run_episode(env, OraclePlanner(), seed=BENCH_SEED, door_id=BENCH_DOOR))
+
+        episode_s = statistics.median(_timed(episode, repeats))
+        frame_s = statistics.median(_timed(env.render, 20))
+        simulated = float(results[-1].trace["t"].iloc[-1])
+    finally:
+        env.close()
+    return {
+        "episode_s": episode_s,
+        "episode_simulated_s": simulated,
+        "episode_realtime_factor": simulated / episode_s,
+        "frame_ms": 1e3 * frame_s,
+    }
+
+
+def measure_generation(workers: tuple[int, ...] = (1, 2), episodes: int = 16) -> dict[str, float]:
+    """``generate_eps_per_s`` for each worker count, and the projected hours of the ``paper`` profile."""
+    from safediff_core.data.generate import GenerateConfig, generate
+
+    out: dict[str, float] = {}
+    for n in workers:
+        folder = Path(tempfile.mkdtemp(prefix="safediff-bench-"))
+        try:
+            config = GenerateConfig(
+                split="train",
+                out=folder,
+                profile="smoke",
+                episodes=episodes,
+                episodes_per_shard=max(1, episodes // (2 * n)),
+                workers=n,
+            )
+            report = generate(config, progress=False)
+            out[f"generate_eps_per_s_{n}w"] = report.generated_episodes / report.seconds
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+    paper = PROFILES["paper"]
+    total = paper.train_episodes + paper.test_seen_episodes + paper.test_unseen_episodes
+    best = max(out.values())
+    out["paper_profile_projected_hours"] = total / best / 3600.0
+    if len(workers) > 1:
+        out["generate_speedup_2w"] = out["generate_eps_per_s_2w"] / out["generate_eps_per_s_1w"]
+    return out
+
+
+def run_bench(out_path: Path, quick: bool = False) -> dict:
+    """Measure every available figure and write them, with the machine and commit, to ``out_path``."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    start = time.perf_counter()
+    figures: dict = {}
+    figures.update(measure_steps(ticks=5 if quick else 20))
+    figures.update(measure_episode(repeats=1 if quick else 3))
+    figures.update(measure_generation(workers=(1,) if quick else (1, 2), episodes=2 if quick else 16))
+    for key in PENDING_MODEL_KEYS:
+        figures[key] = None
+    record = {
+        "figures": figures,
+        "pending": {key: "needs the SafeDiff model (issue #4)" for key in PENDING_MODEL_KEYS},
+        "targets": {
+            "episode_s": "<= 0.2",
+            "env_overhead_ratio": "<= 3",
+            "plan_ms_p50": "<= 10",
+            "eval_scenarios_per_s": ">= 4",
+        },
+        "git_commit": git_commit(),
+        "machine": machine_description(),
+        "bench_wall_time_s": time.perf_counter() - start,
+    }
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out_path.with_name(f".{out_path.name}.tmp")
+    tmp.write_text(json.dumps(record, indent=2))
+    os.replace(tmp, out_path)
+    return record
