@@ -21,6 +21,8 @@ dependencies:
       - numcodecs==0.16.6
       - dask==2026.11.0
       - distributed==2026.11.0
+      - diffusers==0.43.0
+      - safetensors==0.8.0
       - meshcat==0.3.2
       - papermill==2.7.0
       - ipykernel==7.4.0

@@ -14,14 +14,17 @@ from safediff_core import __version__
 
 
 def git_commit(repo: Path | None = None) -> str:
-    """Current commit hash (with ``-dirty`` if the tree has changes), or ``unknown`` outside git."""
+    """Current commit hash, ``-dirty`` if tracked source files have changes, ``unknown`` outside git.
+
+    Changes under ``figures/`` do not count: regenerating the figures is what a run is for.
+    """
     cwd = repo or Path(__file__).resolve().parent
     try:
         commit = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(top,exclude)figures"],
             cwd=cwd,
             capture_output=True,
             text=True,

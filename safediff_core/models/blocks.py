@@ -1,0 +1,168 @@
+"""Building blocks shared by every learned method (SafeDiff and the baselines)."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+from torch.nn import functional as F  # noqa: N812
+
+
+def group_count(channels: int, preferred: int = 8) -> int:
+    """Largest group count <= ``preferred`` that divides ``channels`` (GroupNorm needs a divisor)."""
+    for groups in range(min(preferred, channels), 0, -1):
+        if channels % groups == 0:
+            return groups
+    return 1
+
+
+class SinusoidalEmbedding(nn.Module):
+    """Transformer-style sinusoidal embedding of a scalar (diffusion step, token time)."""
+
+    def __init__(self, dim: int) -> None:
+        super().__init__()
+        if dim % 2:
+            raise ValueError(f"SinusoidalEmbedding dim must be even, got {dim}")
+        self.dim = dim
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B,) -> (B, dim)
+        half = self.dim // 2
+        freqs = torch.exp(-math.log(10000.0) * torch.arange(half, device=x.device, dtype=torch.float32) / (half - 1))
+        args = x.float()[:, None] * freqs[None, :]
+        return torch.cat([args.sin(), args.cos()], dim=-1)
+
+
+class Conv1dBlock(nn.Module):
+    """Conv1d -> GroupNorm -> Mish over time: (B, C_in, L) -> (B, C_out, L)."""
+
+    def __init__(self, c_in: int, c_out: int, kernel: int = 5) -> None:
+        super().__init__()
+        self.block = nn.Sequential(
+            nn.Conv1d(c_in, c_out, kernel, padding=kernel // 2), nn.GroupNorm(group_count(c_out), c_out), nn.Mish()
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.block(x)
+
+
+class ResidualBlock1d(nn.Module):
+    """Two conv blocks with the diffusion-step embedding added in between, plus a skip: ``Res(.)``."""
+
+    def __init__(self, c_in: int, c_out: int, step_dim: int) -> None:
+        super().__init__()
+        self.first = Conv1dBlock(c_in, c_out)
+        self.second = Conv1dBlock(c_out, c_out)
+        self.step = nn.Sequential(nn.Mish(), nn.Linear(step_dim, c_out))
+        self.skip = nn.Conv1d(c_in, c_out, 1) if c_in != c_out else nn.Identity()
+
+    def forward(self, x: torch.Tensor, step_emb: torch.Tensor) -> torch.Tensor:  # (B, C, L), (B, E)
+        h = self.first(x) + self.step(step_emb)[:, :, None]
+        return self.second(h) + self.skip(x)
+
+
+class FiLM(nn.Module):
+    """Feature-wise modulation from a condition: ``[alpha, beta] = MLP(cond)``, ``alpha * x + beta``.
+
+    ``alpha`` is parameterised as ``1 + delta`` so a fresh layer starts as the identity.
+    """
+
+    def __init__(self, cond_dim: int, channels: int) -> None:
+        super().__init__()
+        self.mlp = nn.Sequential(nn.Mish(), nn.Linear(cond_dim, 2 * channels))
+
+    def forward(self, x: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:  # (B, C, L), (B, cond_dim)
+        delta, beta = self.mlp(cond).chunk(2, dim=-1)
+        return (1.0 + delta)[:, :, None] * x + beta[:, :, None]
+
+
+class SelfAttention1d(nn.Module):
+    """Multi-head self-attention over time with a residual: ``x + Attn(Norm(x))`` on (B, C, L)."""
+
+    def __init__(self, channels: int, heads: int = 4) -> None:
+        super().__init__()
+        self.norm = nn.GroupNorm(group_count(channels), channels)
+        self.attn = nn.MultiheadAttention(channels, num_heads=min(heads, channels // 8) or 1, batch_first=True)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = self.norm(x).transpose(1, 2)  # (B, L, C)
+        out, _ = self.attn(h, h, h, need_weights=False)
+        return x + out.transpose(1, 2)
+
+
+class CrossAttention1d(nn.Module):
+    """Cross-attention from trajectory features (queries) to condition tokens (keys, values).
+
+    Returns only the attended update, (B, C, L); the caller adds it as a residual (SafeDiff Eq. 5).
+    The output projection starts at zero, so a fresh decoder behaves as if it ignored the tokens
+    and learns how much to trust touch.
+    """
+
+    def __init__(self, channels: int, token_dim: int, heads: int = 4) -> None:
+        super().__init__()
+        self.norm = nn.GroupNorm(group_count(channels), channels)
+        self.attn = nn.MultiheadAttention(
+            channels, num_heads=min(heads, channels // 8) or 1, kdim=token_dim, vdim=token_dim, batch_first=True
+        )
+        nn.init.zeros_(self.attn.out_proj.weight)
+        nn.init.zeros_(self.attn.out_proj.bias)
+        self.last_weights: torch.Tensor | None = None
+
+    def forward(self, x: torch.Tensor, tokens: torch.Tensor, keep_weights: bool = False) -> torch.Tensor:
+        q = self.norm(x).transpose(1, 2)  # (B, L, C)
+        out, weights = self.attn(q, tokens, tokens, need_weights=keep_weights)  # tokens (B, K, token_dim)
+        self.last_weights = weights.detach() if keep_weights else None  # (B, L, K)
+        return out.transpose(1, 2)
+
+
+class ImageEncoder(nn.Module):
+    """Small CNN (GroupNorm, not BatchNorm, so EMA weights stay consistent): (B, 3, H, W) -> (B, E).
+
+    Random-shift augmentation (pad by ``shift`` and crop back, as in DrQ and Diffusion Policy) is
+    applied in training mode only.
+    """
+
+    def __init__(self, image_size: int = 64, out_dim: int = 128, shift: int = 4) -> None:
+        super().__init__()
+        if image_size % 16:
+            raise ValueError(f"ImageEncoder needs an image size divisible by 16, got {image_size}")
+        self.shift = shift
+        channels = (32, 64, 128, 128)
+        layers: list[nn.Module] = []
+        c_in = 3
+        for c in channels:
+            layers += [nn.Conv2d(c_in, c, 3, stride=2, padding=1), nn.GroupNorm(group_count(c), c), nn.Mish()]
+            c_in = c
+        self.conv = nn.Sequential(*layers)
+        flat = channels[-1] * (image_size // 16) ** 2
+        self.head = nn.Sequential(nn.Flatten(), nn.Linear(flat, out_dim), nn.Mish())
+
+    def _random_shift(self, image: torch.Tensor) -> torch.Tensor:
+        b, _, h, w = image.shape
+        padded = F.pad(image, (self.shift,) * 4, mode="replicate")
+        dx = torch.randint(0, 2 * self.shift + 1, (b,), device=image.device)
+        dy = torch.randint(0, 2 * self.shift + 1, (b,), device=image.device)
+        rows = torch.arange(h, device=image.device)[None, :] + dy[:, None]  # (B, H)
+        cols = torch.arange(w, device=image.device)[None, :] + dx[:, None]  # (B, W)
+        batch = torch.arange(b, device=image.device)[:, None, None]
+        return padded.permute(0, 2, 3, 1)[batch, rows[:, :, None], cols[:, None, :]].permute(0, 3, 1, 2)
+
+    def forward(self, image: torch.Tensor) -> torch.Tensor:
+        if self.training and self.shift > 0:
+            image = self._random_shift(image)
+        return self.head(self.conv(image * 2.0 - 1.0))
+
+
+class ForceTokenizer(nn.Module):
+    """One token per force reading, with a sinusoidal encoding of its age: (B, K, 3) -> (B, K, E)."""
+
+    def __init__(self, token_dim: int = 64) -> None:
+        super().__init__()
+        self.value = nn.Linear(3, token_dim)
+        self.age = SinusoidalEmbedding(token_dim)
+        self.mlp = nn.Sequential(nn.Mish(), nn.Linear(token_dim, token_dim), nn.Mish(), nn.Linear(token_dim, token_dim))
+
+    def forward(self, forces: torch.Tensor) -> torch.Tensor:
+        k = forces.shape[1]
+        ages = self.age(torch.arange(k - 1, -1, -1, device=forces.device))  # newest reading has age 0
+        return self.mlp(self.value(forces) + ages[None])

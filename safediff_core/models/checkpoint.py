@@ -1,0 +1,91 @@
+"""Checkpoints: weights as safetensors, config and normaliser as JSON. Loading never unpickles code.
+
+A checkpoint is a folder: ``model.safetensors``, ``config.json`` (format version, method, model and
+diffusion configs) and ``normalizer.json``. Loading checks the format and the method, rebuilds the
+model from the stored config and loads the weights strictly, so a checkpoint of another method or
+architecture is refused with a message instead of half-loading.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+
+from safediff_core.data.windows import Normalizer
+from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
+from safediff_core.models.safediff import SafeDiffConfig
+
+CHECKPOINT_FORMAT = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint folder that cannot be used for what was asked; the message says why."""
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def save_checkpoint(
+    run_dir: Path, model: ConditionalDiffusion, method: str, normalizer: Normalizer, extra: dict | None = None
+) -> Path:
+    """Write ``model`` (its current weights) into ``run_dir``; each file is replaced atomically."""
+    from safetensors.torch import save_file
+
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    tmp = run_dir / ".model.safetensors.tmp"
+    save_file({k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}, str(tmp))
+    os.replace(tmp, run_dir / "model.safetensors")
+    config = {
+        "format": CHECKPOINT_FORMAT,
+        "method": method,
+        "model_config": dataclasses.asdict(model.model_config),
+        "diffusion_config": dataclasses.asdict(model.diffusion_config),
+        **(extra or {}),
+    }
+    _atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
+    _atomic_write_text(run_dir / "normalizer.json", json.dumps(dataclasses.asdict(normalizer), indent=2))
+    return run_dir
+
+
+def _build_config(cls, data: dict, where: Path):
+    fields = {f.name for f in dataclasses.fields(cls)}
+    unknown = set(data) - fields
+    if unknown:
+        raise CheckpointError(f"{where}: {cls.__name__} has no field(s) {sorted(unknown)}: written by another version")
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+    return cls(**values)
+
+
+def load_checkpoint(
+    run_dir: Path, expected_method: str | None = None, expected_config: SafeDiffConfig | None = None
+) -> tuple[ConditionalDiffusion, Normalizer, dict]:
+    """Load a checkpoint folder; returns (model in eval mode, normaliser, the stored config dict)."""
+    from safetensors.torch import load_file
+
+    run_dir = Path(run_dir)
+    config_path = run_dir / "config.json"
+    if not config_path.exists():
+        raise CheckpointError(f"{run_dir} is not a safediff checkpoint (no config.json)")
+    meta = json.loads(config_path.read_text())
+    if meta.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(
+            f"{run_dir}: checkpoint format {meta.get('format')}, this safediff reads {CHECKPOINT_FORMAT}"
+        )
+    if expected_method is not None and meta.get("method") != expected_method:
+        raise CheckpointError(f"{run_dir} holds a {meta.get('method')!r} model, not {expected_method!r}")
+    model_config = _build_config(SafeDiffConfig, meta["model_config"], run_dir)
+    if expected_config is not None and model_config != expected_config:
+        raise CheckpointError(f"{run_dir} was trained with {model_config}, expected {expected_config}")
+    model = ConditionalDiffusion(model_config, _build_config(DiffusionConfig, meta["diffusion_config"], run_dir))
+    try:
+        model.load_state_dict(load_file(str(run_dir / "model.safetensors")), strict=True)
+    except (RuntimeError, OSError) as err:
+        raise CheckpointError(f"{run_dir}: weights do not match the stored config: {err}") from err
+    model.eval()
+    return model, Normalizer.load(run_dir / "normalizer.json"), meta

@@ -1,0 +1,87 @@
+"""Diffusion training and sampling around a noise-prediction network, with ``diffusers`` schedulers.
+
+DDPM for training (``squaredcos_cap_v2``, epsilon prediction, 100 steps) and DDIM for sampling (10
+steps by default), the choice of Diffusion Policy and LeRobot; nothing here hand-writes a schedule.
+Everything works in normalised units; the policy maps to and from metres and quaternions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional as F  # noqa: N812
+
+from safediff_core.models.safediff import SafeDiffConfig, SafeDiffNet
+
+BATCH_KEYS = ("image", "state", "force_history", "label")
+"""Keys of a training batch (see :class:`safediff_core.data.windows.WindowDataset`)."""
+
+
+@dataclass(frozen=True)
+class DiffusionConfig:
+    """The noise schedule and the sampler."""
+
+    train_steps: int = 100
+    beta_schedule: str = "squaredcos_cap_v2"
+    sample_steps: int = 10
+    """DDIM steps at planning time."""
+
+    def __post_init__(self) -> None:
+        if not 0 < self.sample_steps <= self.train_steps:
+            raise ValueError(f"sample_steps must lie in 1..{self.train_steps}, got {self.sample_steps}")
+
+
+class ConditionalDiffusion(nn.Module):
+    """``compute_loss`` for training and ``sample`` for planning; owns the network and schedulers."""
+
+    def __init__(self, model_config: SafeDiffConfig, diffusion_config: DiffusionConfig | None = None) -> None:
+        super().__init__()
+        from diffusers import DDIMScheduler, DDPMScheduler
+
+        self.model_config = model_config
+        self.diffusion_config = diffusion_config or DiffusionConfig()
+        schedule = {
+            "num_train_timesteps": self.diffusion_config.train_steps,
+            "beta_schedule": self.diffusion_config.beta_schedule,
+            "prediction_type": "epsilon",
+            "clip_sample": True,
+        }
+        self.train_scheduler = DDPMScheduler(**schedule)
+        self.sample_scheduler = DDIMScheduler(**schedule, set_alpha_to_one=True)
+        self.net = SafeDiffNet(model_config)
+
+    def compute_loss(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """MSE between the true and the predicted noise, on a batch of normalised windows."""
+        label = batch["label"]  # (B, L, D)
+        noise = torch.randn_like(label)
+        steps = torch.randint(0, self.diffusion_config.train_steps, (label.shape[0],), device=label.device)
+        noisy = self.train_scheduler.add_noise(label, noise, steps)
+        conditions = self.net.encode_conditions(batch["image"], batch["state"], batch["force_history"])
+        return F.mse_loss(self.net(noisy, steps, conditions), noise)
+
+    @torch.no_grad()
+    def sample(
+        self,
+        image: torch.Tensor,
+        state: torch.Tensor,
+        force_history: torch.Tensor,
+        generator: torch.Generator | None = None,
+        steps: int | None = None,
+        keep_attention: bool = False,
+        return_intermediates: bool = False,
+    ) -> torch.Tensor | tuple[torch.Tensor, list[torch.Tensor]]:
+        """Denoise from Gaussian noise to normalised plans, (B, L, D)."""
+        conditions = self.net.encode_conditions(image, state, force_history)
+        b = image.shape[0]
+        shape = (b, self.model_config.horizon, self.model_config.state_dim)
+        x = torch.randn(shape, generator=generator, device=image.device)
+        scheduler = self.sample_scheduler
+        scheduler.set_timesteps(steps or self.diffusion_config.sample_steps)
+        intermediates = [x]
+        for t in scheduler.timesteps:
+            eps = self.net(x, t.expand(b).to(image.device), conditions, keep_attention=keep_attention)
+            x = scheduler.step(eps, t, x, generator=generator).prev_sample
+            intermediates.append(x)
+        return (x, intermediates) if return_intermediates else x
