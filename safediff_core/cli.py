@@ -39,6 +39,14 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--workers", type=int, default=None, help="local worker processes (default: the profile's)")
     gen.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (the cluster extra)")
     gen.add_argument("--episodes-per-shard", type=int, default=16)
+    tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
+    tr.add_argument("--method", required=True, help="safediff or safediff_v")
+    tr.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets the epochs)")
+    tr.add_argument("--data", required=True, type=Path, help="dataset directory (with a train/ split)")
+    tr.add_argument("--out", required=True, type=Path, help="run directory for checkpoints and the log")
+    tr.add_argument("--epochs", type=int, default=None)
+    tr.add_argument("--batch-size", type=int, default=256)
+    tr.add_argument("--seed", type=int, default=0)
     bench = sub.add_parser("bench", help="measure the performance figures (with their references) into a JSON")
     bench.add_argument("--out", required=True, type=Path)
     bench.add_argument("--quick", action="store_true", help="tiny version (seconds), for tests")
@@ -71,6 +79,30 @@ def _evaluate(args: argparse.Namespace) -> int:
         f"{k} {metrics[k]:.2f}" for k in ("SuR", "AHF", "MHF", "SaR95@5", "SaR95@10") if metrics[k] == metrics[k]
     )
     print(f"{config.method} on {config.split} ({metrics['episodes']} episodes): {summary} -> {args.out}")
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    from safediff_core.data.storage import DatasetError
+    from safediff_core.training import DIFFUSION_METHODS, TrainConfig, train_diffusion
+
+    if args.method not in METHODS:
+        raise ValueError(f"unknown method {args.method!r}: choose one of {', '.join(METHODS)}")
+    if args.method not in DIFFUSION_METHODS:
+        raise ValueError(
+            f"training {args.method!r} is not available yet: trainable now are {', '.join(DIFFUSION_METHODS)}"
+        )
+    profile = get_profile(args.profile)
+    config = TrainConfig(epochs=args.epochs or profile.train_epochs, batch_size=args.batch_size, seed=args.seed)
+    try:
+        report = train_diffusion(args.data, args.out, args.method, train_config=config)
+    except DatasetError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(
+        f"{args.method}: {report['epochs']} epochs over {report['windows']} windows in {report['seconds']:.0f} s, "
+        f"best validation loss {report['best_val_loss']:.4f} -> {args.out}"
+    )
     return 0
 
 
@@ -108,6 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "evaluate":
             return _evaluate(args)
+        if args.command == "train":
+            return _train(args)
         if args.command == "generate":
             return _generate(args)
         if args.command == "bench":

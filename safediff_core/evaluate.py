@@ -32,6 +32,10 @@ def make_planner(config: EvalConfig) -> Planner:
         return OraclePlanner()
     if config.method == "geometric":
         return GeometricPlanner(hinge_error_m=config.hinge_noise_m, lateral_offset_m=config.lateral_offset_m)
+    if config.method in ("safediff", "safediff_v"):
+        from safediff_core.policies.learned import DiffusionPlanner
+
+        return DiffusionPlanner(Path(config.checkpoint), method=config.method, threads=1 if config.workers > 1 else 2)
     raise ValueError(
         f"method {config.method!r} is not trained in this version of safediff yet: "
         f"available now are {', '.join(REFERENCE_METHODS)}"

@@ -27,20 +27,46 @@ class Profile:
     """Size of the ``test_unseen`` scenario set."""
     workers: int
     """Default worker processes."""
+    train_epochs: int
+    """Training epochs of the learned planners (the paper: 500)."""
 
 
 PROFILES: dict[str, Profile] = {
     "smoke": Profile(
-        "smoke", eval_episodes=4, train_episodes=24, test_seen_episodes=8, test_unseen_episodes=8, workers=1
+        "smoke",
+        eval_episodes=4,
+        train_episodes=24,
+        test_seen_episodes=8,
+        test_unseen_episodes=8,
+        workers=1,
+        train_epochs=2,
     ),
     "quick": Profile(
-        "quick", eval_episodes=40, train_episodes=1000, test_seen_episodes=150, test_unseen_episodes=150, workers=2
+        "quick",
+        eval_episodes=40,
+        train_episodes=1000,
+        test_seen_episodes=150,
+        test_unseen_episodes=150,
+        workers=2,
+        train_epochs=20,
     ),
     "full": Profile(
-        "full", eval_episodes=150, train_episodes=4000, test_seen_episodes=500, test_unseen_episodes=500, workers=2
+        "full",
+        eval_episodes=150,
+        train_episodes=4000,
+        test_seen_episodes=500,
+        test_unseen_episodes=500,
+        workers=2,
+        train_epochs=100,
     ),
     "paper": Profile(
-        "paper", eval_episodes=4580, train_episodes=47727, test_seen_episodes=4580, test_unseen_episodes=4438, workers=2
+        "paper",
+        eval_episodes=4580,
+        train_episodes=47727,
+        test_seen_episodes=4580,
+        test_unseen_episodes=4438,
+        workers=2,
+        train_epochs=500,
     ),
 }
 DEFAULT_PROFILE = "quick"

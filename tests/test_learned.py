@@ -1,0 +1,70 @@
+"""Train and evaluate SafeDiff through the CLI at tiny size; the planner inside the shared loop."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from safediff_core.data.generate import GenerateConfig, generate
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "safediff_core", *args], capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("data")
+    generate(GenerateConfig(split="train", out=out, profile="smoke", episodes=6, episodes_per_shard=3), progress=False)
+    return out
+
+
+@pytest.mark.parametrize("method", ["safediff", "safediff_v"])
+def test_train_then_evaluate_through_the_cli(dataset, tmp_path, method):
+    run = tmp_path / method
+    result = run_cli("train", "--method", method, "--profile", "smoke", "--data", str(dataset), "--out", str(run),
+                     "--epochs", "1")
+    assert result.returncode == 0, result.stderr
+    assert (run / "best" / "model.safetensors").exists() and (run / "train_log.csv").exists()
+    assert json.loads((run / "best" / "config.json").read_text())["model_config"]["tactile"] == (method == "safediff")
+    out = tmp_path / "eval"
+    result = run_cli("evaluate", "--method", method, "--checkpoint", str(run / "best"), "--split", "test_unseen",
+                     "--episodes", "1", "--workers", "1", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["method"] == method and metrics["episodes"] == 1
+
+
+def test_wrong_checkpoint_is_refused(dataset, tmp_path):
+    run = tmp_path / "v"
+    assert run_cli("train", "--method", "safediff_v", "--profile", "smoke", "--data", str(dataset), "--out", str(run),
+                   "--epochs", "1").returncode == 0
+    result = run_cli("evaluate", "--method", "safediff", "--checkpoint", str(run / "best"), "--split", "test_seen",
+                     "--episodes", "1", "--out", str(tmp_path / "e"))
+    assert result.returncode == 2 and "holds a 'safediff_v' model, not 'safediff'" in result.stderr
+
+
+def test_untrainable_method_is_refused(dataset, tmp_path):
+    result = run_cli("train", "--method", "shf", "--data", str(dataset), "--out", str(tmp_path / "x"))
+    assert result.returncode == 2 and "not available yet" in result.stderr
+
+
+def test_planner_returns_unit_quaternions(dataset, tmp_path):
+    from safediff_core.env import DoorOpeningEnv, EnvConfig
+    from safediff_core.policies import PlannerContext
+    from safediff_core.policies.learned import DiffusionPlanner
+    from safediff_core.training import TrainConfig, train_diffusion
+
+    train_diffusion(dataset, tmp_path / "run", "safediff", train_config=TrainConfig(epochs=1), progress=False)
+    planner = DiffusionPlanner(tmp_path / "run" / "best")
+    env = DoorOpeningEnv(EnvConfig())
+    obs, _ = env.reset(seed=0, options={"door_id": 3})
+    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+    plan = planner.plan(obs)
+    env.close()
+    assert plan.shape == (16, 7)
+    assert np.allclose(np.linalg.norm(plan[:, 3:], axis=1), 1.0)
