@@ -1,9 +1,8 @@
 """Performance figures, each measured next to its reference in the same run (issue #7).
 
 Absolute times depend on the machine; the ratios (our environment step against a bare physics
-step of the same scene, generation with 2 workers against 1) are what carries over. Learned-model
-figures (plan latency, closed-loop evaluation, training throughput) join once those models exist;
-until then their keys are present with ``null`` and a reason, never a made-up number.
+step of the same scene, generation with 2 workers against 1) are what carries over. Model figures
+time SafeDiff at its default size; the weights are untrained, which does not change the cost.
 """
 
 from __future__ import annotations
@@ -26,12 +25,9 @@ from safediff_core.provenance import git_commit, machine_description
 
 BENCH_DOOR = 4
 BENCH_SEED = 11
-PENDING_MODEL_KEYS = (
-    "plan_ms_p50",
-    "plan_ms_p90",
-    "plan_ms_batch32_per_env",
-    "eval_scenarios_per_s",
-    "train_samples_per_s",
+MODEL_NOTE = (
+    "model figures use SafeDiff at its default size with untrained weights: the cost of a plan does not "
+    "depend on the weights' values"
 )
 
 
@@ -119,6 +115,101 @@ def measure_generation(workers: tuple[int, ...] = (1, 2), episodes: int = 16) ->
     return out
 
 
+def _model_inputs(batch: int):
+    import torch
+
+    from safediff_core.models.safediff import SafeDiffConfig
+
+    c = SafeDiffConfig()
+    return (
+        torch.rand(batch, 3, c.image_size, c.image_size),
+        torch.randn(batch, c.robot_state_dim),
+        torch.randn(batch, c.force_history, 3),
+    )
+
+
+def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
+    """Plan latency (DDIM 10) at batch 1 and per environment at batch 32, and training throughput."""
+    import torch
+
+    from safediff_core.models.diffusion import ConditionalDiffusion
+    from safediff_core.models.safediff import SafeDiffConfig
+
+    torch.set_num_threads(threads)
+    torch.manual_seed(0)
+    model = ConditionalDiffusion(SafeDiffConfig()).eval()
+    single = _model_inputs(1)
+    model.sample(*single)  # warm-up
+    latencies = sorted(_timed(lambda: model.sample(*single), plans))
+    batched = _model_inputs(32)
+    per_env = statistics.median(_timed(lambda: model.sample(*batched), max(2, plans // 10))) / 32
+    model.train()
+    optimizer = torch.optim.AdamW(model.parameters(), lr=1e-4)
+    image, state, force = _model_inputs(64)
+    batch = {"image": image, "state": state, "force_history": force, "label": torch.rand(64, 16, 7) * 2 - 1}
+
+    def step():
+        loss = model.compute_loss(batch)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+
+    step_s = statistics.median(_timed(step, 3))
+    return {
+        "plan_ms_p50": 1e3 * latencies[len(latencies) // 2],
+        "plan_ms_p90": 1e3 * latencies[int(0.9 * (len(latencies) - 1))],
+        "plan_ms_batch32_per_env": 1e3 * per_env,
+        "train_samples_per_s": 64 / step_s,
+    }
+
+
+class _PlanThenFollowOracle:
+    """Runs the SafeDiff planner at every tick (its full cost) but executes the oracle's plan.
+
+    With untrained weights the sampled plans would end an episode within a tick or two, which
+    would time almost nothing but resets; following the oracle keeps episodes at their real length.
+    """
+
+    def __init__(self, learned) -> None:
+        self.learned, self.oracle = learned, OraclePlanner()
+        self.horizon = self.oracle.horizon
+
+    def reset(self, context: PlannerContext) -> None:
+        self.learned.reset(context)
+        self.oracle.reset(context)
+
+    def plan(self, obs):
+        self.learned.plan(obs)
+        return self.oracle.plan(obs)
+
+
+def measure_closed_loop(episodes: int = 2) -> dict[str, float]:
+    """``eval_scenarios_per_s``: SafeDiff replanning at 10 Hz from camera, state and force, in one
+    process with 2 torch threads (see :class:`_PlanThenFollowOracle`)."""
+    from safediff_core.data.windows import Normalizer
+    from safediff_core.models.checkpoint import save_checkpoint
+    from safediff_core.models.diffusion import ConditionalDiffusion
+    from safediff_core.models.safediff import SafeDiffConfig
+    from safediff_core.policies.learned import DiffusionPlanner
+    from safediff_core.scenarios import scenario_set
+
+    folder = Path(tempfile.mkdtemp(prefix="safediff-bench-"))
+    env = DoorOpeningEnv(EnvConfig())
+    try:
+        normalizer = Normalizer([-1.0] * 27, [1.0] * 27, [-1.0] * 7, [1.0] * 7, [50.0] * 3)
+        save_checkpoint(folder, ConditionalDiffusion(SafeDiffConfig()), "safediff", normalizer)
+        planner = _PlanThenFollowOracle(DiffusionPlanner(folder, threads=2))
+        ticks = 0
+        start = time.perf_counter()
+        for scenario in scenario_set("test_unseen", episodes):
+            ticks += len(run_episode(env, planner, seed=scenario.seed, door_id=scenario.door_id).trace)
+        seconds = time.perf_counter() - start
+    finally:
+        env.close()
+        shutil.rmtree(folder, ignore_errors=True)
+    return {"eval_scenarios_per_s": episodes / seconds, "eval_ticks_per_s": ticks / seconds}
+
+
 def run_bench(out_path: Path, quick: bool = False) -> dict:
     """Measure every available figure and write them, with the machine and commit, to ``out_path``."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -127,11 +218,12 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
     figures.update(measure_steps(ticks=5 if quick else 20))
     figures.update(measure_episode(repeats=1 if quick else 3))
     figures.update(measure_generation(workers=(1,) if quick else (1, 2), episodes=2 if quick else 16))
-    for key in PENDING_MODEL_KEYS:
-        figures[key] = None
+    figures.update(measure_model(plans=3 if quick else 20))
+    figures.update(measure_closed_loop(episodes=1 if quick else 2))
     record = {
         "figures": figures,
-        "pending": {key: "needs the SafeDiff model (issue #4)" for key in PENDING_MODEL_KEYS},
+        "notes": {"model": MODEL_NOTE},
+        "pending": {},
         "targets": {
             "episode_s": "<= 0.2",
             "env_overhead_ratio": "<= 3",

@@ -1,4 +1,4 @@
-"""A tiny version of ``bench`` runs and writes every key (real numbers or an explicit pending null)."""
+"""A tiny version of ``bench`` runs and writes every key with a measured number."""
 
 from __future__ import annotations
 
@@ -35,4 +35,4 @@ def test_bench_quick_writes_every_key(tmp_path):
     assert figures.keys() >= KEYS
     assert figures["env_overhead_ratio"] > 1.0 and figures["episode_s"] > 0
     for key, value in figures.items():
-        assert value is not None or key in record["pending"], f"{key} is null without a reason"
+        assert value is not None, f"{key} was not measured"
