@@ -83,7 +83,6 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from safediff_core.data.storage import DatasetError
     from safediff_core.training import DIFFUSION_METHODS, TrainConfig, train_diffusion
 
     if args.method not in METHODS:
@@ -94,11 +93,7 @@ def _train(args: argparse.Namespace) -> int:
         )
     profile = get_profile(args.profile)
     config = TrainConfig(epochs=args.epochs or profile.train_epochs, batch_size=args.batch_size, seed=args.seed)
-    try:
-        report = train_diffusion(args.data, args.out, args.method, train_config=config)
-    except DatasetError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    report = train_diffusion(args.data, args.out, args.method, train_config=config)
     print(
         f"{args.method}: {report['epochs']} epochs over {report['windows']} windows in {report['seconds']:.0f} s, "
         f"best validation loss {report['best_val_loss']:.4f} -> {args.out}"
@@ -108,7 +103,6 @@ def _train(args: argparse.Namespace) -> int:
 
 def _generate(args: argparse.Namespace) -> int:
     from safediff_core.data.generate import GenerateConfig, generate
-    from safediff_core.data.storage import DatasetError
 
     profile = get_profile(args.profile)
     config = GenerateConfig(
@@ -121,11 +115,7 @@ def _generate(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         episodes_per_shard=args.episodes_per_shard,
     )
-    try:
-        report = generate(config)
-    except DatasetError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    report = generate(config)
     print(
         f"{report.split}: {report.episodes} episodes in {report.shards} shards ({report.skipped_shards} already "
         f"complete); generated {report.generated_episodes} in {report.seconds:.1f} s "
@@ -149,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
 
             record = run_bench(args.out, quick=args.quick)
             for key, value in record["figures"].items():
-                print(f"{key:32s} {'pending' if value is None else f'{value:.3f}'}")
+                print(f"{key:32s} {value:.3f}")
             return 0
         if args.command == "notebooks":
             from safediff_core.notebook_runner import run_all

@@ -26,14 +26,28 @@ def dataset(tmp_path_factory):
 @pytest.mark.parametrize("method", ["safediff", "safediff_v"])
 def test_train_then_evaluate_through_the_cli(dataset, tmp_path, method):
     run = tmp_path / method
-    result = run_cli("train", "--method", method, "--profile", "smoke", "--data", str(dataset), "--out", str(run),
-                     "--epochs", "1")
+    result = run_cli(
+        "train", "--method", method, "--profile", "smoke", "--data", str(dataset), "--out", str(run), "--epochs", "1"
+    )
     assert result.returncode == 0, result.stderr
     assert (run / "best" / "model.safetensors").exists() and (run / "train_log.csv").exists()
     assert json.loads((run / "best" / "config.json").read_text())["model_config"]["tactile"] == (method == "safediff")
     out = tmp_path / "eval"
-    result = run_cli("evaluate", "--method", method, "--checkpoint", str(run / "best"), "--split", "test_unseen",
-                     "--episodes", "1", "--workers", "1", "--out", str(out))
+    result = run_cli(
+        "evaluate",
+        "--method",
+        method,
+        "--checkpoint",
+        str(run / "best"),
+        "--split",
+        "test_unseen",
+        "--episodes",
+        "1",
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+    )
     assert result.returncode == 0, result.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["method"] == method and metrics["episodes"] == 1
@@ -41,10 +55,35 @@ def test_train_then_evaluate_through_the_cli(dataset, tmp_path, method):
 
 def test_wrong_checkpoint_is_refused(dataset, tmp_path):
     run = tmp_path / "v"
-    assert run_cli("train", "--method", "safediff_v", "--profile", "smoke", "--data", str(dataset), "--out", str(run),
-                   "--epochs", "1").returncode == 0
-    result = run_cli("evaluate", "--method", "safediff", "--checkpoint", str(run / "best"), "--split", "test_seen",
-                     "--episodes", "1", "--out", str(tmp_path / "e"))
+    assert (
+        run_cli(
+            "train",
+            "--method",
+            "safediff_v",
+            "--profile",
+            "smoke",
+            "--data",
+            str(dataset),
+            "--out",
+            str(run),
+            "--epochs",
+            "1",
+        ).returncode
+        == 0
+    )
+    result = run_cli(
+        "evaluate",
+        "--method",
+        "safediff",
+        "--checkpoint",
+        str(run / "best"),
+        "--split",
+        "test_seen",
+        "--episodes",
+        "1",
+        "--out",
+        str(tmp_path / "e"),
+    )
     assert result.returncode == 2 and "holds a 'safediff_v' model, not 'safediff'" in result.stderr
 
 

@@ -34,8 +34,11 @@ STEP_ARRAYS: dict[str, str] = {
 """Per-step arrays of a shard and their dtypes (shapes in :class:`~safediff_core.expert.Demonstration`)."""
 
 
-class DatasetError(RuntimeError):
-    """A shard or dataset folder that cannot be used; the message names the file and the problem."""
+class DatasetError(ValueError):
+    """A shard or dataset folder that cannot be used; the message names the file and the problem.
+
+    A ``ValueError``: like any bad input, the CLI reports it in one line with exit status 2.
+    """
 
 
 def shard_name(index: int) -> str:
