@@ -119,7 +119,7 @@ def train_diffusion(
             loss.backward()
             optimizer.step()
             ema.update_parameters(model)
-            losses.append(float(loss))
+            losses.append(loss.item())
         schedule.step()
         ema_model = ema.module.eval()
         val = _validation_loss(ema_model, val_set, train_config.batch_size, device) if val_set else float("nan")
