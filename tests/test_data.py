@@ -36,7 +36,17 @@ def test_same_seed_gives_identical_data_with_one_or_two_workers(reference, tmp_p
 def test_index_card_and_records(reference):
     index = load_index(reference, "train")
     assert sorted(index["index"]) == list(range(8)) and index["shard"].nunique() == 4
-    assert {"door_id", "scale", "hinge_friction", "ee_stiffness", "light", "perturbation_cycles"} <= set(index.columns)
+    assert {
+        "door_id",
+        "scale",
+        "hinge_friction",
+        "ee_stiffness",
+        "light",
+        "perturbation_cycles",
+        "success",
+        "peak_harmful",
+        "peak_effective",
+    } <= set(index.columns)
     assert index["seen"].all()
     card = (reference / "DATASET.md").read_text()
     assert "| train | 8 |" in card and "python -m safediff_core generate" in card

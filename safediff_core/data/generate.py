@@ -28,6 +28,7 @@ from tqdm.auto import tqdm
 from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard, shard_name, write_shard
 from safediff_core.doors import get_door
 from safediff_core.env import CameraConfig, EnvConfig
+from safediff_core.metrics import MetricsConfig
 from safediff_core.profiles import SPLIT_DOORS, get_profile, split_size
 from safediff_core.scenarios import Scenario, scenario_set
 
@@ -101,7 +102,10 @@ class GenerateReport:
 
 
 def _episode_record(scenario: Scenario, demo, shard: int) -> dict:
+    """The index row of one demonstration. ``success`` uses the paper's definition (door past 30 deg,
+    peak harmful force under 20 N): the perturbations make most demonstrations *unsafe* on purpose."""
     params = demo.params
+    success = MetricsConfig()
     record = {
         "index": scenario.index,
         "seed": scenario.seed,
@@ -111,7 +115,12 @@ def _episode_record(scenario: Scenario, demo, shard: int) -> dict:
         "steps": demo.length,
         "final_angle_deg": float(demo.meta["final_angle_deg"]),
         "radius": float(demo.meta["radius"]),
-        "opened": bool(demo.meta["final_angle_deg"] > 30.0),
+        "opened": bool(demo.meta["final_angle_deg"] > success.success_angle_deg),
+        "success": bool(
+            demo.meta["final_angle_deg"] > success.success_angle_deg
+            and float(demo.harmful.max()) < success.max_force_n
+            and not demo.failure
+        ),
         "failure": demo.failure or "",
         "peak_harmful": float(demo.harmful.max()),
         "mean_harmful": float(demo.harmful.mean()),

@@ -17,7 +17,7 @@ import numpy as np
 
 from safediff_core.expert import Demonstration
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 """Bumped whenever what a shard holds changes; older shards are refused, never misread."""
 
 STEP_ARRAYS: dict[str, str] = {
