@@ -336,10 +336,6 @@ class DoorOpeningEnv(gym.Env):
         quat = np.asarray(state[5])
         return np.asarray(state[4]) + quat_to_matrix(quat) @ self._tool_in_link, quat
 
-    def _arm_q(self) -> np.ndarray:
-        states = p.getJointStates(self._robot, ARM_JOINTS, physicsClientId=self._client)
-        return np.array([s[0] for s in states])
-
     def _set_arm_q(self, q: np.ndarray) -> None:
         for j in ARM_JOINTS:
             p.resetJointState(self._robot, j, float(q[j]), 0.0, physicsClientId=self._client)

@@ -51,11 +51,6 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     )
 
 
-def rotate_vector(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vector ``v`` by unit quaternion ``q``."""
-    return quat_to_matrix(q) @ v
-
-
 def orientation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
     """Rotation vector (axis * angle, rad, world frame) that turns ``current`` into ``target``.
 
