@@ -14,8 +14,8 @@ One deliberate change: the door position offsets are normal as in the paper but 
 paper's standard deviations** (0.04, 0.03, 0.03 m instead of 0.08, 0.06, 0.06) and **truncated at two
 of them**. Pulling a 0.6 m door 40 degrees open moves the handle about 0.4 m towards the arm; with
 the paper's offsets on top, the iiwa14's elbow reaches its joint limit (we measured the oracle
-failing on 15 of 36 corner cases at the paper's spread, 0 to 3 at half of it). The paper's Isaac Gym
-scene placed its arm differently and did not face this limit.
+failing on 11 to 15 of 36 corner cases at 1.5 of the paper's sigmas, and on 2 to 3 of 36 at 2 of
+the halved ones). The paper's Isaac Gym scene placed its arm differently and did not face this limit.
 """
 
 from __future__ import annotations
