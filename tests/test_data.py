@@ -136,8 +136,12 @@ def test_window_dataset_and_normaliser(reference, tmp_path):
     assert item["force_history"].shape == (8, 3) and item["label"].shape == (16, 7)
     states = np.stack([train.normalizer.normalize_state(s) for s in train.states])
     assert states.min() >= -1.0 - 1e-5 and states.max() <= 1.0 + 1e-5
-    restored = train.normalizer.unnormalize_label(train.normalizer.normalize_label(train.labels[:5]))
+    n = train.normalizer
+    restored = n.unnormalize_label(n.normalize_label(train.labels[:5], train.states[:5]), train.states[:5])
     assert np.allclose(restored, train.labels[:5], atol=1e-5)
+    labels = np.stack([n.normalize_label(lab, s) for lab, s in zip(train.labels, train.states, strict=True)])
+    assert labels.min() >= -1.0 - 1e-5 and labels.max() <= 1.0 + 1e-5
+    assert n.label_frame == "tool" and max(n.label_max[:3]) < 0.2, "tool-frame offsets are centimetres"
     train.normalizer.save(tmp_path / "normalizer.json")
     assert Normalizer.load(tmp_path / "normalizer.json") == train.normalizer
 

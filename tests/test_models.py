@@ -55,7 +55,7 @@ def test_v_only_ignores_force_and_vt_does_not():
         model = ConditionalDiffusion(SafeDiffConfig(tactile=tactile, **TINY)).eval()
         if tactile:  # zero-initialised cross-attention starts as a no-op; give it weights to test the path
             for module in model.net.decoder:
-                torch.nn.init.normal_(module.cross.attn.out_proj.weight, std=0.1)
+                torch.nn.init.normal_(module.cross.out.weight, std=0.1)
         outputs = []
         for d in (data, other_force):
             outputs.append(
@@ -119,3 +119,17 @@ def test_checkpoint_round_trip_and_refusals(tmp_path):
         load_checkpoint(tmp_path / "run")
     with pytest.raises(CheckpointError, match="not a safediff checkpoint"):
         load_checkpoint(tmp_path)
+
+
+def test_temporal_conv_matches_torch_conv1d():
+    from torch import nn
+
+    from safediff_core.models.blocks import TemporalConv1d
+
+    torch.manual_seed(0)
+    for c_in, c_out, length, batch_size in ((7, 32, 16, 3), (64, 128, 4, 5), (256, 256, 1, 2)):
+        fast = TemporalConv1d(c_in, c_out, 5)
+        reference = nn.Conv1d(c_in, c_out, 5, padding=2)
+        reference.load_state_dict(fast.state_dict())
+        x = torch.randn(batch_size, c_in, length)
+        assert torch.allclose(fast(x), reference(x), atol=1e-5)

@@ -4,6 +4,13 @@ Normalisation follows LeRobot's hard-won lessons: min/max per dimension mapped t
 floor on the range so a constant dimension (the door height, a quaternion component that never
 moves) becomes 0 instead of dividing by zero; forces get one symmetric scale per axis. The
 normaliser is fitted on the training episodes only and saved as JSON next to every checkpoint.
+
+Planned positions are expressed relative to the tool position at the time of the observation
+(``label_frame = "tool"``): the planner still outputs states, but the network learns offsets of a
+few centimetres instead of re-deriving the absolute workspace position from its input (in a first
+quick-profile run with absolute positions, 6 epochs left plans 9-14 cm off even on training data).
+Quaternions stay absolute. The checkpoint's normaliser carries the frame, so the planner decodes
+what the network was trained on.
 """
 
 from __future__ import annotations
@@ -33,10 +40,26 @@ class Normalizer:
     label_min: list[float]
     label_max: list[float]
     force_scale: list[float]
+    label_frame: str = "tool"
+    """``"tool"``: label positions relative to the current tool position; ``"world"``: absolute."""
+
+    def __post_init__(self) -> None:
+        if self.label_frame not in ("tool", "world"):
+            raise ValueError(f"Normalizer.label_frame must be 'tool' or 'world', got {self.label_frame!r}")
+
+    @staticmethod
+    def to_frame(labels: np.ndarray, states: np.ndarray, frame: str, sign: float) -> np.ndarray:
+        """Shift label positions by ``sign`` times the tool position (``frame == "tool"``)."""
+        if frame == "world":
+            return labels
+        out = np.array(labels, dtype=np.float32, copy=True)
+        out[..., :3] += sign * np.asarray(states, dtype=np.float32)[..., None, :3]
+        return out
 
     @classmethod
-    def fit(cls, states: np.ndarray, labels: np.ndarray, forces: np.ndarray) -> Normalizer:
+    def fit(cls, states: np.ndarray, labels: np.ndarray, forces: np.ndarray, label_frame: str = "tool") -> Normalizer:
         """Fit on training arrays: states (N, 27), labels (N, L, 7), forces (N, K, 3)."""
+        labels = cls.to_frame(labels, states, label_frame, -1.0)
         flat_labels = labels.reshape(-1, labels.shape[-1])
         force_scale = np.maximum(np.abs(forces.reshape(-1, 3)).max(axis=0), FORCE_FLOOR_N)
         return cls(
@@ -45,6 +68,7 @@ class Normalizer:
             label_min=flat_labels.min(axis=0).tolist(),
             label_max=flat_labels.max(axis=0).tolist(),
             force_scale=force_scale.tolist(),
+            label_frame=label_frame,
         )
 
     @staticmethod
@@ -56,13 +80,16 @@ class Normalizer:
         lo, span = self._scale(self.state_min, self.state_max)
         return (2.0 * (x - lo) / span - 1.0).astype(np.float32)
 
-    def normalize_label(self, x: np.ndarray) -> np.ndarray:
+    def normalize_label(self, label: np.ndarray, state: np.ndarray) -> np.ndarray:
+        """World-frame label (..., L, 7) observed at ``state`` (..., 27) -> network units."""
         lo, span = self._scale(self.label_min, self.label_max)
+        x = self.to_frame(label, state, self.label_frame, -1.0)
         return (2.0 * (x - lo) / span - 1.0).astype(np.float32)
 
-    def unnormalize_label(self, x: np.ndarray) -> np.ndarray:
+    def unnormalize_label(self, x: np.ndarray, state: np.ndarray) -> np.ndarray:
+        """Network output (..., L, 7) planned at ``state`` (..., 27) -> world-frame states."""
         lo, span = self._scale(self.label_min, self.label_max)
-        return ((x + 1.0) * 0.5 * span + lo).astype(np.float32)
+        return self.to_frame((x + 1.0) * 0.5 * span + lo, state, self.label_frame, 1.0).astype(np.float32)
 
     def normalize_force(self, x: np.ndarray) -> np.ndarray:
         return (x / np.asarray(self.force_scale, dtype=np.float32)).astype(np.float32)
@@ -140,7 +167,7 @@ class WindowDataset:
             ),
             "state": torch.from_numpy(n.normalize_state(self.states[i])),
             "force_history": torch.from_numpy(n.normalize_force(self.force_histories[i])),
-            "label": torch.from_numpy(n.normalize_label(self.labels[i])),
+            "label": torch.from_numpy(n.normalize_label(self.labels[i], self.states[i])),
             "episode": int(self.episode[i]),
             "step": int(self.step[i]),
         }

@@ -33,13 +33,35 @@ class SinusoidalEmbedding(nn.Module):
         return torch.cat([args.sin(), args.cos()], dim=-1)
 
 
+class TemporalConv1d(nn.Conv1d):
+    """``nn.Conv1d`` with 'same' padding, computed as unfold + one matrix product.
+
+    Planning horizons are tiny (L <= 16): PyTorch's CPU convolution falls back to a slow path at
+    these sizes and was 2-3x slower than this formulation in our measurements. Same parameters and
+    state-dict keys as ``nn.Conv1d``, so checkpoints do not care which one computed them.
+    """
+
+    def __init__(self, c_in: int, c_out: int, kernel: int) -> None:
+        if kernel % 2 == 0:
+            raise ValueError(f"TemporalConv1d needs an odd kernel for 'same' padding, got {kernel}")
+        super().__init__(c_in, c_out, kernel, padding=kernel // 2)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, C_in, L) -> (B, C_out, L)
+        k = self.kernel_size[0]
+        b, c, length = x.shape
+        windows = F.pad(x, (k // 2, k // 2)).unfold(2, k, 1)  # (B, C_in, L, k)
+        windows = windows.permute(0, 2, 1, 3).reshape(b, length, c * k)  # (B, L, C_in * k)
+        out = torch.addmm(self.bias, windows.reshape(b * length, c * k), self.weight.reshape(self.out_channels, -1).T)
+        return out.reshape(b, length, self.out_channels).transpose(1, 2)
+
+
 class Conv1dBlock(nn.Module):
     """Conv1d -> GroupNorm -> Mish over time: (B, C_in, L) -> (B, C_out, L)."""
 
     def __init__(self, c_in: int, c_out: int, kernel: int = 5) -> None:
         super().__init__()
         self.block = nn.Sequential(
-            nn.Conv1d(c_in, c_out, kernel, padding=kernel // 2), nn.GroupNorm(group_count(c_out), c_out), nn.Mish()
+            TemporalConv1d(c_in, c_out, kernel), nn.GroupNorm(group_count(c_out), c_out), nn.Mish()
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -77,17 +99,25 @@ class FiLM(nn.Module):
 
 
 class SelfAttention1d(nn.Module):
-    """Multi-head self-attention over time with a residual: ``x + Attn(Norm(x))`` on (B, C, L)."""
+    """Multi-head self-attention over time with a residual: ``x + Attn(Norm(x))`` on (B, C, L).
+
+    Written on ``F.scaled_dot_product_attention`` with one fused qkv projection: at L <= 16 the
+    generic ``nn.MultiheadAttention`` spends most of its time on bookkeeping.
+    """
 
     def __init__(self, channels: int, heads: int = 4) -> None:
         super().__init__()
+        self.heads = max(1, min(heads, channels // 8))
         self.norm = nn.GroupNorm(group_count(channels), channels)
-        self.attn = nn.MultiheadAttention(channels, num_heads=min(heads, channels // 8) or 1, batch_first=True)
+        self.qkv = nn.Linear(channels, 3 * channels)
+        self.out = nn.Linear(channels, channels)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        b, c, length = x.shape
         h = self.norm(x).transpose(1, 2)  # (B, L, C)
-        out, _ = self.attn(h, h, h, need_weights=False)
-        return x + out.transpose(1, 2)
+        q, k, v = self.qkv(h).view(b, length, 3, self.heads, c // self.heads).permute(2, 0, 3, 1, 4)  # (B, h, L, c/h)
+        attended = F.scaled_dot_product_attention(q, k, v).transpose(1, 2).reshape(b, length, c)
+        return x + self.out(attended).transpose(1, 2)
 
 
 class CrossAttention1d(nn.Module):
@@ -100,19 +130,30 @@ class CrossAttention1d(nn.Module):
 
     def __init__(self, channels: int, token_dim: int, heads: int = 4) -> None:
         super().__init__()
+        self.heads = max(1, min(heads, channels // 8))
         self.norm = nn.GroupNorm(group_count(channels), channels)
-        self.attn = nn.MultiheadAttention(
-            channels, num_heads=min(heads, channels // 8) or 1, kdim=token_dim, vdim=token_dim, batch_first=True
-        )
-        nn.init.zeros_(self.attn.out_proj.weight)
-        nn.init.zeros_(self.attn.out_proj.bias)
+        self.query = nn.Linear(channels, channels)
+        self.key_value = nn.Linear(token_dim, 2 * channels)
+        self.out = nn.Linear(channels, channels)
+        nn.init.zeros_(self.out.weight)
+        nn.init.zeros_(self.out.bias)
         self.last_weights: torch.Tensor | None = None
 
     def forward(self, x: torch.Tensor, tokens: torch.Tensor, keep_weights: bool = False) -> torch.Tensor:
-        q = self.norm(x).transpose(1, 2)  # (B, L, C)
-        out, weights = self.attn(q, tokens, tokens, need_weights=keep_weights)  # tokens (B, K, token_dim)
-        self.last_weights = weights.detach() if keep_weights else None  # (B, L, K)
-        return out.transpose(1, 2)
+        b, c, length = x.shape
+        dh = c // self.heads
+        q = self.query(self.norm(x).transpose(1, 2)).view(b, length, self.heads, dh).transpose(1, 2)  # (B, h, L, dh)
+        k, v = (
+            self.key_value(tokens).view(b, tokens.shape[1], 2, self.heads, dh).permute(2, 0, 3, 1, 4)
+        )  # (B, h, K, dh)
+        if keep_weights:
+            weights = torch.softmax(q @ k.transpose(-1, -2) / dh**0.5, dim=-1)  # (B, h, L, K)
+            attended = weights @ v
+            self.last_weights = weights.mean(dim=1).detach()  # (B, L, K), averaged over heads
+        else:
+            attended = F.scaled_dot_product_attention(q, k, v)
+            self.last_weights = None
+        return self.out(attended.transpose(1, 2).reshape(b, length, c)).transpose(1, 2)
 
 
 class ImageEncoder(nn.Module):

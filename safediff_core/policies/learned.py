@@ -43,7 +43,7 @@ class DiffusionPlanner:
             raise ValueError("a learned planner needs camera images: evaluate with a camera-equipped environment")
         image, state, force = self._tensors(obs)
         normalised = self.model.sample(image, state, force, generator=self._generator, steps=self.sample_steps)
-        plan = self.normalizer.unnormalize_label(normalised[0].numpy()).astype(np.float64)  # (L, 7)
+        plan = self.normalizer.unnormalize_label(normalised[0].numpy(), obs["state"]).astype(np.float64)  # (L, 7)
         quats = plan[:, 3:]
         quats /= np.linalg.norm(quats, axis=1, keepdims=True)
         quats *= np.where(quats @ obs["state"][3:7] < 0.0, -1.0, 1.0)[:, None]
