@@ -239,4 +239,42 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
     tmp = out_path.with_name(f".{out_path.name}.tmp")
     tmp.write_text(json.dumps(record, indent=2))
     os.replace(tmp, out_path)
+    markdown = out_path.with_suffix(".md")
+    tmp = markdown.with_name(f".{markdown.name}.tmp")
+    tmp.write_text(bench_markdown(record))
+    os.replace(tmp, markdown)
     return record
+
+
+TABLE_ROWS = (
+    ("env_step_us", "µs", "physics_step_us", "bare physics step (µs)", "env_overhead_ratio", "<= 3 (ratio)"),
+    ("episode_s", "s", "episode_simulated_s", "simulated seconds", "episode_realtime_factor", "<= 0.2 s for 4.5 s"),
+    ("frame_ms", "ms", None, None, None, ""),
+    ("generate_eps_per_s_2w", "episodes/s", "generate_eps_per_s_1w", "1 worker", "generate_speedup_2w", ""),
+    ("paper_profile_projected_hours", "h", None, None, None, ""),
+    ("plan_ms_p50", "ms", "plan_ms_batch32_per_env", "batch 32, per env (ms)", None, "<= 10 ms"),
+    ("plan_ms_p90", "ms", None, None, None, ""),
+    ("eval_scenarios_per_s", "scenarios/s", "eval_ticks_per_s", "control ticks/s", None, ">= 4"),
+    ("train_samples_per_s", "samples/s", None, None, None, ""),
+)
+
+
+def bench_markdown(record: dict) -> str:
+    """The README-ready table of a bench record (generated, so no number is ever typed by hand)."""
+    f = record["figures"]
+    lines = [
+        f"Bench at commit `{record['git_commit'][:12]}` on {record['machine']['cpu_count']} cores "
+        f"({record['machine']['processor']}, Python {record['machine']['python']}); "
+        f"`python -m safediff_core bench` took {record['bench_wall_time_s']:.0f} s.",
+        "",
+        "| figure | value | reference (same run) | ratio | target |",
+        "|---|---|---|---|---|",
+    ]
+    for key, unit, ref, ref_label, ratio, target in TABLE_ROWS:
+        if key not in f:  # ``--quick`` skips the 2-worker generation
+            continue
+        reference = f"{ref_label}: {f[ref]:.3g}" if ref in f else ""
+        ratio_text = f"{f[ratio]:.2f}" if ratio in f else ""
+        lines.append(f"| `{key}` | {f[key]:.3g} {unit} | {reference} | {ratio_text} | {target} |")
+    lines += ["", f"Note: {record['notes']['model']}."]
+    return "\n".join(lines) + "\n"
