@@ -133,7 +133,8 @@ def train_diffusion(
         log_rows.append(row)
         epochs.set_postfix(train=f"{row['train_loss']:.4f}", val=f"{val:.4f}")
         save_checkpoint(out_dir / "last", ema_model, method, train_set.normalizer, {**extra, "epoch": epoch})
-        if val == val and val < best or not val_set:
+        improved = val_set is None or val < best  # without a validation split, the latest epoch is best
+        if improved:
             best = val
             save_checkpoint(out_dir / "best", ema_model, method, train_set.normalizer, {**extra, "epoch": epoch})
         _write_log(out_dir / "train_log.csv", log_rows)
