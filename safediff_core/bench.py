@@ -198,7 +198,7 @@ def measure_closed_loop(episodes: int = 2) -> dict[str, float]:
     try:
         normalizer = Normalizer([-1.0] * 27, [1.0] * 27, [-1.0] * 7, [1.0] * 7, [50.0] * 3)
         save_checkpoint(folder, ConditionalDiffusion(SafeDiffConfig()), "safediff", normalizer)
-        planner = _PlanThenFollowOracle(DiffusionPlanner(folder, threads=2))
+        planner = _PlanThenFollowOracle(DiffusionPlanner.from_checkpoint(folder, threads=2))
         ticks = 0
         start = time.perf_counter()
         for scenario in scenario_set("test_unseen", episodes):

@@ -41,11 +41,12 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--episodes-per-shard", type=int, default=16)
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help="safediff or safediff_v")
-    tr.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets the epochs)")
+    tr.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets epochs and recipe)")
     tr.add_argument("--data", required=True, type=Path, help="dataset directory (with a train/ split)")
     tr.add_argument("--out", required=True, type=Path, help="run directory for checkpoints and the log")
     tr.add_argument("--epochs", type=int, default=None)
-    tr.add_argument("--batch-size", type=int, default=256)
+    tr.add_argument("--batch-size", type=int, default=None, help="default: the profile's recipe")
+    tr.add_argument("--rollouts", type=int, default=None, help="closed-loop val episodes per epoch (0: none)")
     tr.add_argument("--seed", type=int, default=0)
     bench = sub.add_parser("bench", help="measure the performance figures (with their references) into a JSON")
     bench.add_argument("--out", required=True, type=Path)
@@ -83,7 +84,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from safediff_core.training import DIFFUSION_METHODS, TrainConfig, train_diffusion
+    from safediff_core.training import DIFFUSION_METHODS, train_config_for_profile, train_diffusion
 
     if args.method not in METHODS:
         raise ValueError(f"unknown method {args.method!r}: choose one of {', '.join(METHODS)}")
@@ -91,12 +92,15 @@ def _train(args: argparse.Namespace) -> int:
         raise ValueError(
             f"training {args.method!r} is not available yet: trainable now are {', '.join(DIFFUSION_METHODS)}"
         )
-    profile = get_profile(args.profile)
-    config = TrainConfig(epochs=args.epochs or profile.train_epochs, batch_size=args.batch_size, seed=args.seed)
+    config = train_config_for_profile(
+        args.profile, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, rollout_episodes=args.rollouts
+    )
     report = train_diffusion(args.data, args.out, args.method, train_config=config)
+    best = report["best"] or {}
+    chosen = ", ".join(f"{k} {best[k]:.4g}" for k in ("val_loss", "rollout_SuR", "rollout_AHF") if k in best)
     print(
-        f"{args.method}: {report['epochs']} epochs over {report['windows']} windows in {report['seconds']:.0f} s, "
-        f"best validation loss {report['best_val_loss']:.4f} -> {args.out}"
+        f"{args.method}: {report['epochs']} epochs over {report['windows']} windows in {report['seconds']:.0f} s; "
+        f"best epoch {best.get('epoch')} ({chosen}) -> {args.out}/best"
     )
     return 0
 

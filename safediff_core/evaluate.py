@@ -35,7 +35,9 @@ def make_planner(config: EvalConfig) -> Planner:
     if config.method in ("safediff", "safediff_v"):
         from safediff_core.policies.learned import DiffusionPlanner
 
-        return DiffusionPlanner(Path(config.checkpoint), method=config.method, threads=1 if config.workers > 1 else 2)
+        return DiffusionPlanner.from_checkpoint(
+            Path(config.checkpoint), method=config.method, threads=1 if config.workers > 1 else 2
+        )
     raise ValueError(
         f"method {config.method!r} is not trained in this version of safediff yet: "
         f"available now are {', '.join(REFERENCE_METHODS)}"
@@ -123,3 +125,20 @@ def write_results(out_dir: Path, metrics: dict, traces: pd.DataFrame) -> None:
     tmp_metrics = out_dir / ".metrics.json.tmp"
     tmp_metrics.write_text(json.dumps(_json_safe(metrics), indent=2))
     os.replace(tmp_metrics, out_dir / "metrics.json")
+
+
+def evaluate_once(config: EvalConfig, out_dir: Path, progress: bool = True) -> tuple[dict, pd.DataFrame]:
+    """:func:`evaluate` unless ``out_dir`` already holds the results of exactly this ``config``.
+
+    The notebooks share evaluations this way (03's rows are 04's Table 1 rows); a folder holding
+    another configuration is re-evaluated and overwritten atomically.
+    """
+    out_dir = Path(out_dir)
+    metrics_path, traces_path = out_dir / "metrics.json", out_dir / "traces.parquet"
+    if metrics_path.exists() and traces_path.exists():
+        stored = json.loads(metrics_path.read_text())
+        if stored.get("config") == json.loads(json.dumps(asdict(config))):
+            return stored, pd.read_parquet(traces_path)
+    metrics, traces = evaluate(config, progress=progress)
+    write_results(out_dir, metrics, traces)
+    return metrics, traces

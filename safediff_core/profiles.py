@@ -28,7 +28,8 @@ class Profile:
     workers: int
     """Default worker processes."""
     train_epochs: int
-    """Training epochs of the learned planners (the paper: 500)."""
+    """Training epochs of the learned planners (the paper: 500). At ``quick`` one epoch is ~380
+    steps of batch 64, ~2 minutes on 2 cores with its rollouts."""
 
 
 PROFILES: dict[str, Profile] = {
@@ -48,7 +49,7 @@ PROFILES: dict[str, Profile] = {
         test_seen_episodes=150,
         test_unseen_episodes=150,
         workers=2,
-        train_epochs=20,
+        train_epochs=6,
     ),
     "full": Profile(
         "full",
@@ -57,7 +58,7 @@ PROFILES: dict[str, Profile] = {
         test_seen_episodes=500,
         test_unseen_episodes=500,
         workers=2,
-        train_epochs=100,
+        train_epochs=30,
     ),
     "paper": Profile(
         "paper",
@@ -75,8 +76,10 @@ SPLIT_DOORS: dict[str, tuple[int, ...]] = {
     "train": SEEN_DOOR_IDS,
     "test_seen": SEEN_DOOR_IDS,
     "test_unseen": UNSEEN_DOOR_IDS,
+    "val": SEEN_DOOR_IDS,
 }
-"""Which catalogue doors each scenario split draws from."""
+"""Which catalogue doors each scenario split draws from. ``val`` holds the closed-loop scenarios that
+training rolls out to pick its checkpoint: seen doors, seeds of their own, never a test scenario."""
 
 
 def get_profile(name: str) -> Profile:

@@ -1,45 +1,71 @@
 """Training of the diffusion planners (SafeDiff V+T and V) on dataset windows.
 
-AdamW with the paper's learning rate (1e-4) and per-epoch decay (x 0.985), EMA of the weights
-(0.995) for evaluation and checkpoints, batch 256 where memory allows. Every epoch logs the training
-loss and the EMA model's validation loss to ``train_log.csv`` and writes ``last/``; ``best/`` keeps the
-epoch with the lowest validation loss. Device: CUDA when present, else CPU.
+Two recipes (:func:`train_config_for_profile`):
+
+* ``paper``: the paper's AdamW at lr 1e-4, x 0.985 per epoch, batch 256, 500 epochs.
+* ``cpu`` (profiles smoke / quick / full): the same AdamW and EMA, but batch 64 and lr 1e-3 with a
+  linear warm-up and a cosine decay to zero. The paper's recipe assumes ~10^5 optimiser steps; a
+  2-core CPU gives a few thousand in a ``make reproduce`` budget. Measured on the quick dataset
+  with 4 minutes of training each: lr 1e-4 / batch 256 (314 steps) left the EMA model at a
+  validation loss of 0.53 and plans 125 mm off; lr 1e-3 / batch 64 (~1000 steps) reached 0.02
+  and 5 mm. Cosine rather than exponential decay because a run of a few epochs should end at a
+  small learning rate whatever its length.
+
+The EMA (0.995) uses the usual warm-up ``min(0.995, (1 + n) / (10 + n))`` (``diffusers.EMAModel``): a
+plain 0.995 average would still hold 20% of the random initial weights after 300 steps.
+
+Every epoch logs the training loss, the EMA model's validation loss and a closed-loop **rollout
+score** on the ``val`` scenarios (seen doors, seeds of their own) to ``train_log.csv``, and writes
+``last/``; ``best/`` keeps the epoch with the best rollout (highest SuR, then lowest AHF), as
+Diffusion Policy recommends: the denoising loss barely tracks task success. The full training state
+is saved after each epoch, so an interrupted run resumes where it stopped. Device: CUDA when
+present, else CPU.
 """
 
 from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
+import json
+import math
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import torch
-from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 from tqdm.auto import tqdm
 
 from safediff_core.data.generate import load_index
 from safediff_core.data.windows import WindowDataset, split_episodes
 from safediff_core.models.checkpoint import save_checkpoint
-from safediff_core.models.diffusion import BATCH_KEYS, ConditionalDiffusion, DiffusionConfig
+from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
 from safediff_core.models.safediff import SafeDiffConfig
 
 DIFFUSION_METHODS = {"safediff": True, "safediff_v": False}
 """Trainable diffusion methods and whether they use tactile calibration."""
 
+TRAIN_STATE_FILE = "training_state.pt"
+
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """Optimisation settings; defaults are the paper's."""
+    """Optimisation settings; the defaults are the paper's (see the module docstring for ``cpu``)."""
 
     epochs: int = 50
     batch_size: int = 256
     lr: float = 1e-4
+    lr_schedule: str = "exponential"
+    """``"exponential"``: x ``lr_decay`` after every epoch (the paper); ``"cosine"``: to zero at the end."""
     lr_decay: float = 0.985
-    """Multiplied into the learning rate after every epoch (the paper's schedule)."""
+    warmup_steps: int = 0
+    """Linear learning-rate warm-up (optimiser steps)."""
     ema_decay: float = 0.995
     weight_decay: float = 1e-6
     val_fraction: float = 0.1
+    rollout_episodes: int = 4
+    """Closed-loop ``val`` episodes per epoch for checkpoint selection (0: select by validation loss)."""
     seed: int = 0
     threads: int = 2
     """Torch intra-op threads on the CPU."""
@@ -48,31 +74,98 @@ class TrainConfig:
         for name in ("epochs", "batch_size", "threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"TrainConfig.{name} must be > 0, got {getattr(self, name)}")
+        if self.lr_schedule not in ("exponential", "cosine"):
+            raise ValueError(f"TrainConfig.lr_schedule must be 'exponential' or 'cosine', got {self.lr_schedule!r}")
         if not 0 < self.lr_decay <= 1 or not 0 < self.ema_decay < 1:
             raise ValueError("TrainConfig.lr_decay must lie in (0, 1] and ema_decay in (0, 1)")
+        if self.warmup_steps < 0 or self.rollout_episodes < 0:
+            raise ValueError("TrainConfig.warmup_steps and rollout_episodes must be >= 0")
+
+
+CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}
+ROLLOUT_EPISODES = {"smoke": 1, "quick": 4, "full": 8, "paper": 16}
+
+
+def train_config_for_profile(profile_name: str, **overrides) -> TrainConfig:
+    """The recipe of a profile: the paper's at ``paper``, the CPU recipe below it; ``overrides`` win."""
+    from safediff_core.profiles import get_profile
+
+    profile = get_profile(profile_name)
+    values = {"epochs": profile.train_epochs, "rollout_episodes": ROLLOUT_EPISODES.get(profile.name, 4)}
+    if profile.name != "paper":
+        values.update(CPU_RECIPE)
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    return TrainConfig(**values)
 
 
 def _device() -> torch.device:
     return torch.device("cuda" if torch.cuda.is_available() else "cpu")
 
 
-def _batches(dataset: WindowDataset, batch_size: int, generator: torch.Generator | None):
-    loader = torch.utils.data.DataLoader(
-        dataset, batch_size=batch_size, shuffle=generator is not None, generator=generator, drop_last=False
-    )
-    for batch in loader:
-        yield {k: batch[k] for k in BATCH_KEYS}
+def _batch(tensors: dict[str, torch.Tensor], index: torch.Tensor, device: torch.device) -> dict[str, torch.Tensor]:
+    """Rows ``index`` of the in-memory split, images as float (B, 3, H, W) in [0, 1]."""
+    return {
+        "image": tensors["image"][index].to(device).permute(0, 3, 1, 2).float().div_(255.0),
+        "state": tensors["state"][index].to(device),
+        "force_history": tensors["force_history"][index].to(device),
+        "label": tensors["label"][index].to(device),
+    }
 
 
 @torch.no_grad()
-def _validation_loss(model: torch.nn.Module, dataset: WindowDataset, batch_size: int, device: torch.device) -> float:
-    torch.manual_seed(12345)  # the same noise draws every epoch, so the curve compares like with like
-    total, count = 0.0, 0
-    for batch in _batches(dataset, batch_size, None):
-        batch = {k: v.to(device) for k, v in batch.items()}
-        total += float(model.compute_loss(batch)) * len(batch["label"])
-        count += len(batch["label"])
-    return total / max(count, 1)
+def _validation_loss(model: ConditionalDiffusion, tensors: dict, batch_size: int, device: torch.device) -> float:
+    devices = [device] if device.type == "cuda" else []
+    with torch.random.fork_rng(devices=devices):
+        torch.manual_seed(12345)  # the same noise draws every epoch, so the curve compares like with like
+        total, n = 0.0, len(tensors["label"])
+        for start in range(0, n, batch_size):
+            index = torch.arange(start, min(start + batch_size, n))
+            total += float(model.compute_loss(_batch(tensors, index, device))) * len(index)
+    return total / max(n, 1)
+
+
+class _RolloutScorer:
+    """Closed-loop episodes of the current EMA model on the ``val`` scenarios (the same ones every epoch)."""
+
+    def __init__(self, episodes: int, seed: int) -> None:
+        from safediff_core.env import DoorOpeningEnv, EnvConfig
+        from safediff_core.scenarios import scenario_set
+
+        self.scenarios = scenario_set("val", episodes, seed)
+        self.env = DoorOpeningEnv(EnvConfig())
+
+    def score(self, model: ConditionalDiffusion, normalizer) -> dict[str, float]:
+        import pandas as pd
+
+        from safediff_core.metrics import compute_metrics
+        from safediff_core.policies import run_episode
+        from safediff_core.policies.learned import DiffusionPlanner
+
+        planner = DiffusionPlanner(model, normalizer)
+        traces = [
+            run_episode(self.env, planner, seed=s.seed, door_id=s.door_id, episode=s.index).trace
+            for s in self.scenarios
+        ]
+        metrics = compute_metrics(pd.concat(traces, ignore_index=True))
+        return {"rollout_SuR": metrics["SuR"], "rollout_AHF": metrics["AHF"], "rollout_MHF": metrics["MHF"]}
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def _is_better(row: dict, best: dict | None, by_rollout: bool) -> bool:
+    if best is None:
+        return True
+    if by_rollout:
+        return (row["rollout_SuR"], -row["rollout_AHF"]) > (best["rollout_SuR"], -best["rollout_AHF"])
+    return row["val_loss"] < best["val_loss"] or math.isnan(best["val_loss"])
+
+
+def _lr_factor(config: TrainConfig, step: int, total_steps: int, steps_per_epoch: int) -> float:
+    warm = min(1.0, (step + 1) / config.warmup_steps) if config.warmup_steps else 1.0
+    if config.lr_schedule == "cosine":
+        return warm * 0.5 * (1.0 + math.cos(math.pi * min(step, total_steps) / max(total_steps, 1)))
+    return warm * config.lr_decay ** (step // steps_per_epoch)
 
 
 def train_diffusion(
@@ -84,7 +177,13 @@ def train_diffusion(
     diffusion_config: DiffusionConfig | None = None,
     progress: bool = True,
 ) -> dict:
-    """Train ``method`` on the ``train`` split of ``dataset_dir``; checkpoints go to ``out_dir``."""
+    """Train ``method`` on the ``train`` split of ``dataset_dir``; checkpoints go to ``out_dir``.
+
+    If ``out_dir`` holds the training state of an interrupted run with the same settings, training
+    resumes after its last finished epoch; a run directory of other settings is refused.
+    """
+    from diffusers.training_utils import EMAModel
+
     if method not in DIFFUSION_METHODS:
         raise ValueError(f"train_diffusion trains {sorted(DIFFUSION_METHODS)}, not {method!r}")
     train_config = train_config or TrainConfig()
@@ -94,64 +193,172 @@ def train_diffusion(
     device = _device()
     train_ids, val_ids = split_episodes(load_index(dataset_dir, "train"), train_config.val_fraction, train_config.seed)
     train_set = WindowDataset(dataset_dir, "train", train_ids)
-    val_set = WindowDataset(dataset_dir, "train", val_ids, normalizer=train_set.normalizer) if val_ids else None
+    normalizer = train_set.normalizer
+    train_tensors = train_set.tensors()
+    val_tensors = WindowDataset(dataset_dir, "train", val_ids, normalizer=normalizer).tensors() if val_ids else None
     model = ConditionalDiffusion(model_config, diffusion_config).to(device)
-    ema = AveragedModel(model, multi_avg_fn=get_ema_multi_avg_fn(train_config.ema_decay))
+    ema_model = ConditionalDiffusion(model_config, diffusion_config).to(device)
+    ema = EMAModel(model.parameters(), decay=train_config.ema_decay)
     optimizer = torch.optim.AdamW(model.parameters(), lr=train_config.lr, weight_decay=train_config.weight_decay)
-    schedule = torch.optim.lr_scheduler.ExponentialLR(optimizer, gamma=train_config.lr_decay)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    extra = {
+    settings = {
+        "method": method,
+        "model_config": dataclasses.asdict(model_config),
+        "diffusion_config": dataclasses.asdict(model.diffusion_config),
         "train_config": dataclasses.asdict(train_config),
-        "dataset": str(dataset_dir),
-        "train_episodes": len(train_ids),
-        "val_episodes": len(val_ids),
+        "dataset": str(Path(dataset_dir).resolve()),
     }
-    log_rows, best, start = [], float("inf"), time.perf_counter()
+    extra = {"train_config": settings["train_config"], "dataset": str(dataset_dir), "train_episodes": len(train_ids)}
+    extra["val_episodes"] = len(val_ids)
     generator = torch.Generator().manual_seed(train_config.seed)
-    epochs = tqdm(range(train_config.epochs), desc=f"train {method}", disable=not progress)
-    for epoch in epochs:
-        model.train()
-        losses = []
-        for batch in _batches(train_set, train_config.batch_size, generator):
-            loss = model.compute_loss({k: v.to(device) for k, v in batch.items()})
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-            ema.update_parameters(model)
-            losses.append(loss.item())
-        schedule.step()
-        ema_model = ema.module.eval()
-        val = _validation_loss(ema_model, val_set, train_config.batch_size, device) if val_set else float("nan")
-        row = {
-            "epoch": epoch,
-            "train_loss": sum(losses) / len(losses),
-            "val_loss": val,
-            "lr": optimizer.param_groups[0]["lr"],
-            "seconds": time.perf_counter() - start,
-        }
-        log_rows.append(row)
-        epochs.set_postfix(train=f"{row['train_loss']:.4f}", val=f"{val:.4f}")
-        save_checkpoint(out_dir / "last", ema_model, method, train_set.normalizer, {**extra, "epoch": epoch})
-        improved = val_set is None or val < best  # without a validation split, the latest epoch is best
-        if improved:
-            best = val
-            save_checkpoint(out_dir / "best", ema_model, method, train_set.normalizer, {**extra, "epoch": epoch})
-        _write_log(out_dir / "train_log.csv", log_rows)
+    n = len(train_set)
+    steps_per_epoch = max(1, n // train_config.batch_size)
+    total_steps = steps_per_epoch * train_config.epochs
+    log_rows: list[dict] = []
+    best: dict | None = None
+    first_epoch, elapsed = 0, 0.0
+    state_path = out_dir / TRAIN_STATE_FILE
+    if state_path.exists():
+        state = torch.load(state_path, weights_only=True)  # tensors and plain data only, never code
+        stored = json.loads(state["settings"])
+        if stored != json.loads(json.dumps(settings)):
+            raise ValueError(
+                f"{out_dir} holds a training run with other settings; choose another --out or delete it "
+                f"(stored train_config: {stored['train_config']})"
+            )
+        model.load_state_dict(state["model"])
+        ema.load_state_dict(state["ema"])
+        optimizer.load_state_dict(state["optimizer"])
+        generator.set_state(state["generator"])
+        torch.set_rng_state(state["torch_rng"])
+        log_rows = json.loads(state["log"])
+        best = json.loads(state["best"])
+        first_epoch, elapsed = len(log_rows), log_rows[-1]["seconds"] if log_rows else 0.0
+    scorer = _RolloutScorer(train_config.rollout_episodes, train_config.seed) if train_config.rollout_episodes else None
+    start = time.perf_counter() - elapsed
+    epochs = tqdm(
+        range(first_epoch, train_config.epochs),
+        desc=f"train {method}",
+        disable=not progress,
+        initial=first_epoch,
+        total=train_config.epochs,
+    )
+    try:
+        for epoch in epochs:
+            model.train()
+            losses = []
+            order = torch.randperm(n, generator=generator)
+            for i in range(steps_per_epoch):
+                step = epoch * steps_per_epoch + i
+                for group in optimizer.param_groups:
+                    group["lr"] = train_config.lr * _lr_factor(train_config, step, total_steps, steps_per_epoch)
+                index = order[i * train_config.batch_size : (i + 1) * train_config.batch_size]
+                loss = model.compute_loss(_batch(train_tensors, index, device))
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                optimizer.step()
+                ema.step(model.parameters())
+                losses.append(loss.item())
+            ema.copy_to(ema_model.parameters())
+            ema_model.eval()
+            row = {
+                "epoch": epoch,
+                "steps": (epoch + 1) * steps_per_epoch,
+                "train_loss": sum(losses) / len(losses),
+                "val_loss": (
+                    _validation_loss(ema_model, val_tensors, 256, device) if val_tensors is not None else math.nan
+                ),
+                "lr": optimizer.param_groups[0]["lr"],
+            }
+            if scorer is not None:
+                row.update(scorer.score(ema_model, normalizer))
+            row["seconds"] = time.perf_counter() - start
+            log_rows.append(row)
+            epochs.set_postfix(
+                {k: f"{row[k]:.3g}" for k in ("train_loss", "val_loss", "rollout_SuR", "rollout_AHF") if k in row}
+            )
+            meta = {**extra, "epoch": epoch}
+            save_checkpoint(out_dir / "last", ema_model, method, normalizer, meta)
+            if _is_better(row, best, scorer is not None):
+                best = row
+                save_checkpoint(out_dir / "best", ema_model, method, normalizer, {**meta, "selected_by": _rule(scorer)})
+            _write_log(out_dir / "train_log.csv", log_rows)
+            _save_state(state_path, model, ema, optimizer, generator, settings, log_rows, best)
+    finally:
+        if scorer is not None:
+            scorer.close()
     return {
         "method": method,
         "epochs": train_config.epochs,
-        "windows": len(train_set),
-        "best_val_loss": best,
-        "seconds": time.perf_counter() - start,
+        "windows": n,
+        "best": best,
+        "seconds": log_rows[-1]["seconds"] if log_rows else 0.0,
         "log": log_rows,
     }
+
+
+def run_dir_for(artifacts_dir: Path, profile: str, method: str, dataset_dir: Path, seed: int = 0) -> Path:
+    """Where the notebooks keep a profile's run of ``method``: ``artifacts/<profile>/runs/<method>-<fingerprint>``.
+
+    The fingerprint covers the dataset folder, the model and the training recipe, so notebooks 02
+    and 03 (and later the benchmark) share one run, and a changed recipe never resumes an old one.
+    """
+    config = train_config_for_profile(profile, seed=seed)
+    model_config = dataclasses.replace(SafeDiffConfig(), tactile=DIFFUSION_METHODS[method])
+    key = json.dumps(
+        [method, Path(dataset_dir).name, dataclasses.asdict(model_config), dataclasses.asdict(config)], sort_keys=True
+    )
+    return Path(artifacts_dir) / profile / "runs" / f"{method}-{hashlib.sha256(key.encode()).hexdigest()[:8]}"
+
+
+def train_for_profile(
+    dataset_dir: Path, artifacts_dir: Path, profile: str, method: str, seed: int = 0, progress: bool = True
+) -> Path:
+    """Train ``method`` with the profile's recipe unless its run is complete; returns the run folder."""
+    run_dir = run_dir_for(artifacts_dir, profile, method, dataset_dir, seed)
+    config = train_config_for_profile(profile, seed=seed)
+    if (run_dir / "best").exists() and len(read_train_log(run_dir)) >= config.epochs:
+        return run_dir
+    train_diffusion(dataset_dir, run_dir, method, train_config=config, progress=progress)
+    return run_dir
+
+
+def read_train_log(run_dir: Path):
+    """``train_log.csv`` of a run as a DataFrame (empty when the run has not finished an epoch)."""
+    import pandas as pd
+
+    path = Path(run_dir) / "train_log.csv"
+    return pd.read_csv(path) if path.exists() else pd.DataFrame()
+
+
+def _rule(scorer: _RolloutScorer | None) -> str:
+    return "rollout (SuR, then AHF) on val scenarios" if scorer is not None else "validation loss"
+
+
+def _save_state(path: Path, model, ema, optimizer, generator, settings, log_rows, best) -> None:
+    """Everything a resumed run needs, written atomically (a kill mid-write keeps the previous epoch's)."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save(
+        {
+            "model": model.state_dict(),
+            "ema": ema.state_dict(),
+            "optimizer": optimizer.state_dict(),
+            "generator": generator.get_state(),
+            "torch_rng": torch.get_rng_state(),
+            "settings": json.dumps(settings),
+            "log": json.dumps(log_rows),
+            "best": json.dumps(best),
+        },
+        tmp,
+    )
+    os.replace(tmp, path)
 
 
 def _write_log(path: Path, rows: list[dict]) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
     with tmp.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(f, fieldnames=list(rows[-1]))
         writer.writeheader()
         writer.writerows(rows)
     tmp.replace(path)

@@ -141,7 +141,9 @@ def test_window_dataset_and_normaliser(reference, tmp_path):
     assert np.allclose(restored, train.labels[:5], atol=1e-5)
     labels = np.stack([n.normalize_label(lab, s) for lab, s in zip(train.labels, train.states, strict=True)])
     assert labels.min() >= -1.0 - 1e-5 and labels.max() <= 1.0 + 1e-5
-    assert n.label_frame == "tool" and max(n.label_max[:3]) < 0.2, "tool-frame offsets are centimetres"
+    span = np.asarray(n.label_max)[:, :3] - np.asarray(n.label_min)[:, :3]  # (L, 3), per planned step
+    assert n.label_frame == "tool" and span.max() < 0.4, "tool-frame offsets are centimetres"
+    assert span[0].max() < span[-1].max() / 3, "the first planned step varies far less than the last"
     train.normalizer.save(tmp_path / "normalizer.json")
     assert Normalizer.load(tmp_path / "normalizer.json") == train.normalizer
 

@@ -98,8 +98,10 @@ def test_planner_returns_unit_quaternions(dataset, tmp_path):
     from safediff_core.policies.learned import DiffusionPlanner
     from safediff_core.training import TrainConfig, train_diffusion
 
-    train_diffusion(dataset, tmp_path / "run", "safediff", train_config=TrainConfig(epochs=1), progress=False)
-    planner = DiffusionPlanner(tmp_path / "run" / "best")
+    train_diffusion(
+        dataset, tmp_path / "run", "safediff", train_config=TrainConfig(epochs=1, rollout_episodes=0), progress=False
+    )
+    planner = DiffusionPlanner.from_checkpoint(tmp_path / "run" / "best")
     env = DoorOpeningEnv(EnvConfig())
     obs, _ = env.reset(seed=0, options={"door_id": 3})
     planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))

@@ -75,6 +75,29 @@ def test_sampling_is_deterministic_for_a_seed():
     assert torch.equal(draws[0], draws[1]) and not torch.equal(draws[0], draws[2])
 
 
+def test_a_fixed_starting_noise_makes_sampling_a_function_of_the_observation():
+    model = ConditionalDiffusion(SafeDiffConfig(**TINY)).eval()
+    data = batch(1)
+    noise = torch.randn(1, 16, 7, generator=torch.Generator().manual_seed(3))
+    a = model.sample(
+        data["image"],
+        data["state"],
+        data["force_history"],
+        initial_noise=noise,
+        generator=torch.Generator().manual_seed(1),
+    )
+    b = model.sample(
+        data["image"],
+        data["state"],
+        data["force_history"],
+        initial_noise=noise,
+        generator=torch.Generator().manual_seed(2),
+    )
+    assert torch.equal(a, b)  # DDIM with eta = 0 uses no noise after its start
+    with pytest.raises(ValueError, match="initial_noise has shape"):
+        model.sample(data["image"], data["state"], data["force_history"], initial_noise=noise[:, :8])
+
+
 def test_tiny_model_overfits_a_tiny_batch():
     torch.manual_seed(0)
     model = ConditionalDiffusion(SafeDiffConfig(**{**TINY, "dims": (16, 32)}))

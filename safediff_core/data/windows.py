@@ -37,8 +37,10 @@ class Normalizer:
 
     state_min: list[float]
     state_max: list[float]
-    label_min: list[float]
-    label_max: list[float]
+    label_min: list[list[float]]
+    """Per planned step and dimension, (L, 7): the first states of a plan vary over a few centimetres,
+    the last over ~20 cm, and one range for all would spend the network's precision on the far end."""
+    label_max: list[list[float]]
     force_scale: list[float]
     label_frame: str = "tool"
     """``"tool"``: label positions relative to the current tool position; ``"world"``: absolute."""
@@ -60,13 +62,12 @@ class Normalizer:
     def fit(cls, states: np.ndarray, labels: np.ndarray, forces: np.ndarray, label_frame: str = "tool") -> Normalizer:
         """Fit on training arrays: states (N, 27), labels (N, L, 7), forces (N, K, 3)."""
         labels = cls.to_frame(labels, states, label_frame, -1.0)
-        flat_labels = labels.reshape(-1, labels.shape[-1])
         force_scale = np.maximum(np.abs(forces.reshape(-1, 3)).max(axis=0), FORCE_FLOOR_N)
         return cls(
             state_min=states.min(axis=0).tolist(),
             state_max=states.max(axis=0).tolist(),
-            label_min=flat_labels.min(axis=0).tolist(),
-            label_max=flat_labels.max(axis=0).tolist(),
+            label_min=labels.min(axis=0).tolist(),
+            label_max=labels.max(axis=0).tolist(),
             force_scale=force_scale.tolist(),
             label_frame=label_frame,
         )
@@ -156,6 +157,22 @@ class WindowDataset:
 
     def __len__(self) -> int:
         return len(self.states)
+
+    def tensors(self) -> dict:
+        """The whole split as normalised torch tensors (images stay uint8, (N, H, W, 3)).
+
+        Training draws batches by indexing these directly: going through ``__getitem__`` and a
+        ``DataLoader`` one window at a time cost ~40% of a CPU training step in our measurements.
+        """
+        import torch
+
+        n = self.normalizer
+        return {
+            "image": torch.from_numpy(np.ascontiguousarray(self.images)),
+            "state": torch.from_numpy(n.normalize_state(self.states)),
+            "force_history": torch.from_numpy(n.normalize_force(self.force_histories)),
+            "label": torch.from_numpy(n.normalize_label(self.labels, self.states)),
+        }
 
     def __getitem__(self, i: int) -> dict:
         import torch

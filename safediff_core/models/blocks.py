@@ -163,19 +163,21 @@ class ImageEncoder(nn.Module):
     applied in training mode only.
     """
 
-    def __init__(self, image_size: int = 64, out_dim: int = 128, shift: int = 4) -> None:
+    def __init__(
+        self, image_size: int = 64, out_dim: int = 128, channels: tuple[int, ...] = (32, 64, 128, 128), shift: int = 4
+    ) -> None:
         super().__init__()
-        if image_size % 16:
-            raise ValueError(f"ImageEncoder needs an image size divisible by 16, got {image_size}")
+        reduction = 2 ** len(channels)
+        if image_size % reduction:
+            raise ValueError(f"ImageEncoder with {len(channels)} levels needs an image size divisible by {reduction}")
         self.shift = shift
-        channels = (32, 64, 128, 128)
         layers: list[nn.Module] = []
         c_in = 3
         for c in channels:
             layers += [nn.Conv2d(c_in, c, 3, stride=2, padding=1), nn.GroupNorm(group_count(c), c), nn.Mish()]
             c_in = c
         self.conv = nn.Sequential(*layers)
-        flat = channels[-1] * (image_size // 16) ** 2
+        flat = channels[-1] * (image_size // reduction) ** 2
         self.head = nn.Sequential(nn.Flatten(), nn.Linear(flat, out_dim), nn.Mish())
 
     def _random_shift(self, image: torch.Tensor) -> torch.Tensor:

@@ -71,12 +71,20 @@ class ConditionalDiffusion(nn.Module):
         steps: int | None = None,
         keep_attention: bool = False,
         return_intermediates: bool = False,
+        initial_noise: torch.Tensor | None = None,
     ) -> torch.Tensor | tuple[torch.Tensor, list[torch.Tensor]]:
-        """Denoise from Gaussian noise to normalised plans, (B, L, D)."""
+        """Denoise from Gaussian noise to normalised plans, (B, L, D).
+
+        DDIM with ``eta = 0`` is deterministic given its starting noise; ``initial_noise`` (B, L, D)
+        fixes that start (the receding-horizon policy reuses one draw per episode), else it is drawn
+        from ``generator``.
+        """
         conditions = self.net.encode_conditions(image, state, force_history)
         b = image.shape[0]
         shape = (b, self.model_config.horizon, self.model_config.state_dim)
-        x = torch.randn(shape, generator=generator, device=image.device)
+        if initial_noise is not None and tuple(initial_noise.shape) != shape:
+            raise ValueError(f"initial_noise has shape {tuple(initial_noise.shape)}, expected {shape}")
+        x = initial_noise if initial_noise is not None else torch.randn(shape, generator=generator, device=image.device)
         scheduler = self.sample_scheduler
         scheduler.set_timesteps(steps or self.diffusion_config.sample_steps)
         intermediates = [x]

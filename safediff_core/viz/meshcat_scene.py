@@ -198,3 +198,44 @@ def save_episode_scene(
     tmp.write_text(vis.window.get_scene(title))
     os.replace(tmp, path)
     return path
+
+
+def save_denoising_scene(
+    arc, tool_position: np.ndarray, intermediates: list[np.ndarray], path: Path, title: str = "DDIM denoising"
+) -> Path:
+    """Animate DDIM denoising in 3-D: one frame per sampler step, the plan (blue points) settling onto
+    the true handle arc (grey) ahead of the tool (orange), as a self-contained HTML scene.
+
+    ``intermediates`` are world-frame plans, (L, 7) each, from pure noise to the final sample.
+    """
+    import meshcat
+    import meshcat.geometry as g
+    from meshcat.animation import Animation
+
+    vis = meshcat.Visualizer(window=RecordingWindow())
+    angles = np.linspace(0.0, np.radians(60.0), 61)
+    arc_pts = np.stack([arc.position(a) for a in angles]).T.astype(np.float32)
+    vis["arc"].set_object(g.Line(g.PointsGeometry(arc_pts), g.LineBasicMaterial(color=0x888888, linewidth=2)))
+    vis["tool"].set_object(g.Sphere(0.012), g.MeshLambertMaterial(color=0xFF7A1A))
+    vis["tool"].set_transform(_matrix(tool_position, [0, 0, 0, 1]))
+    horizon = len(intermediates[0])
+    for i in range(horizon):
+        shade = int(0x1F + (0xC0 - 0x1F) * i / max(horizon - 1, 1))
+        vis["plan"][f"s{i:02d}"].set_object(g.Sphere(0.006), g.MeshLambertMaterial(color=shade << 8 | 0xEB))
+    anim = Animation(default_framerate=2)
+    for frame, plan in enumerate(intermediates):
+        with anim.at_frame(vis, frame) as f:
+            for i, state in enumerate(plan):
+                f["plan"][f"s{i:02d}"].set_transform(_matrix(state[:3], [0, 0, 0, 1]))
+    for i, state in enumerate(intermediates[0]):
+        vis["plan"][f"s{i:02d}"].set_transform(_matrix(state[:3], [0, 0, 0, 1]))
+    vis.set_animation(anim, play=True, repetitions=0)
+    vis["/Axes"].set_property("visible", False)
+    vis["/Cameras/default"].set_transform(_matrix(np.asarray(tool_position) - np.array([0.1, 0.0, 0.0]), [0, 0, 0, 1]))
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 0.9, 0.4])
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(vis.window.get_scene(title))
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,81 @@
+"""Training loop behaviour: rollout-based checkpoint selection, resuming, refusing other settings."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from safediff_core import training
+from safediff_core.data.generate import GenerateConfig, generate
+from safediff_core.models.safediff import SafeDiffConfig
+from safediff_core.training import TrainConfig, train_config_for_profile, train_diffusion
+
+TINY = SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("data")
+    generate(GenerateConfig(split="train", out=out, profile="smoke", episodes=4, episodes_per_shard=2), progress=False)
+    return out
+
+
+def test_rollout_score_is_logged_and_selects_the_checkpoint(dataset, tmp_path):
+    config = TrainConfig(epochs=2, batch_size=32, lr=1e-3, rollout_episodes=1, val_fraction=0.25)
+    report = train_diffusion(dataset, tmp_path / "run", model_config=TINY, train_config=config, progress=False)
+    with (tmp_path / "run" / "train_log.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2
+    assert {"val_loss", "rollout_SuR", "rollout_AHF", "steps"} <= set(rows[0])
+    assert all(float(r["rollout_AHF"]) > 0 for r in rows)
+    best = json.loads((tmp_path / "run" / "best" / "config.json").read_text())
+    assert best["selected_by"].startswith("rollout")
+    assert best["epoch"] == report["best"]["epoch"]
+
+
+def test_an_interrupted_run_resumes_to_the_same_weights(dataset, tmp_path, monkeypatch):
+    config = TrainConfig(epochs=3, batch_size=32, lr=1e-3, rollout_episodes=0)
+    train_diffusion(dataset, tmp_path / "whole", model_config=TINY, train_config=config, progress=False)
+
+    real_save = training._save_state
+    calls = []
+
+    def save_then_die(*args, **kwargs):
+        real_save(*args, **kwargs)
+        calls.append(1)
+        if len(calls) == 1:
+            raise KeyboardInterrupt  # the user stops the run after its first epoch
+
+    monkeypatch.setattr(training, "_save_state", save_then_die)
+    with pytest.raises(KeyboardInterrupt):
+        train_diffusion(dataset, tmp_path / "cut", model_config=TINY, train_config=config, progress=False)
+    report = train_diffusion(dataset, tmp_path / "cut", model_config=TINY, train_config=config, progress=False)
+    assert [row["epoch"] for row in report["log"]] == [0, 1, 2]
+    whole = load_file(str(tmp_path / "whole" / "last" / "model.safetensors"))
+    cut = load_file(str(tmp_path / "cut" / "last" / "model.safetensors"))
+    assert all(torch.equal(whole[k], cut[k]) for k in whole)
+
+
+def test_a_run_directory_of_other_settings_is_refused(dataset, tmp_path):
+    config = TrainConfig(epochs=1, batch_size=32, rollout_episodes=0)
+    train_diffusion(dataset, tmp_path / "run", model_config=TINY, train_config=config, progress=False)
+    other = TrainConfig(epochs=1, batch_size=32, lr=5e-4, rollout_episodes=0)
+    with pytest.raises(ValueError, match="other settings"):
+        train_diffusion(dataset, tmp_path / "run", model_config=TINY, train_config=other, progress=False)
+
+
+def test_profiles_pick_their_recipe():
+    assert train_config_for_profile("paper").lr == 1e-4 and train_config_for_profile("paper").batch_size == 256
+    quick = train_config_for_profile("quick", epochs=3)
+    assert quick.lr_schedule == "cosine" and quick.epochs == 3 and quick.batch_size == 64
+
+
+def test_cosine_schedule_warms_up_and_ends_near_zero():
+    config = TrainConfig(lr_schedule="cosine", warmup_steps=10)
+    factors = [training._lr_factor(config, s, 100, 10) for s in range(100)]
+    assert factors[0] == pytest.approx(0.1 * 1.0, rel=1e-3)
+    assert max(factors) > 0.9 and factors[-1] < 1e-3
