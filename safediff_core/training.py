@@ -209,8 +209,12 @@ def train_diffusion(
         "train_config": dataclasses.asdict(train_config),
         "dataset": str(Path(dataset_dir).resolve()),
     }
-    extra = {"train_config": settings["train_config"], "dataset": str(dataset_dir), "train_episodes": len(train_ids)}
-    extra["val_episodes"] = len(val_ids)
+    extra = {
+        "train_config": settings["train_config"],
+        "dataset": str(dataset_dir),
+        "train_episodes": len(train_ids),
+        "val_episodes": len(val_ids),
+    }
     generator = torch.Generator().manual_seed(train_config.seed)
     n = len(train_set)
     steps_per_epoch = max(1, n // train_config.batch_size)

@@ -135,6 +135,29 @@ def _place_frame(target, recorder: SceneRecorder, frame: int, scale_m_per_n: flo
             target[name].set_property("scale", s)
 
 
+def _draw_arc(vis, arc) -> None:
+    """The true handle arc over 0-60 degrees as a grey line."""
+    import meshcat.geometry as g
+
+    points = np.stack([arc.position(a) for a in np.linspace(0.0, np.radians(60.0), 61)]).T.astype(np.float32)
+    vis["arc"].set_object(g.Line(g.PointsGeometry(points), g.LineBasicMaterial(color=0x888888, linewidth=2)))
+
+
+def _place_plan(target, plan: np.ndarray) -> None:
+    for i, state in enumerate(plan):
+        target["plan"][f"s{i:02d}"].set_transform(_matrix(state[:3], [0, 0, 0, 1]))
+
+
+def _write_scene(vis, path: Path, title: str) -> Path:
+    """Write the recorded scene as self-contained HTML, atomically (temp name, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(vis.window.get_scene(title))
+    os.replace(tmp, path)
+    return path
+
+
 def save_episode_scene(
     env,
     recorder: SceneRecorder,
@@ -172,9 +195,7 @@ def save_episode_scene(
     )
     vis["floor"].set_object(g.Box([2.5, 2.5, 0.01]), g.MeshLambertMaterial(color=0x9A9EA6))
     vis["floor"].set_transform(_matrix([0.4, 0.0, -0.005], [0, 0, 0, 1]))
-    angles = np.linspace(0.0, np.radians(60.0), 61)
-    arc_pts = np.stack([env.arc.position(a) for a in angles]).T.astype(np.float32)
-    vis["arc"].set_object(g.Line(g.PointsGeometry(arc_pts), g.LineBasicMaterial(color=0x888888, linewidth=2)))
+    _draw_arc(vis, env.arc)
     if planned_arc is not None:
         pts = np.asarray(planned_arc, dtype=np.float32)[:, :3].T
         vis["plan"].set_object(g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=0x1F6FEB, linewidth=2)))
@@ -192,12 +213,7 @@ def save_episode_scene(
     vis["/Axes"].set_property("visible", False)
     vis["/Grid"].set_property("visible", False)
     vis["/Cameras/default/rotated/<object>"].set_property("position", [-1.1, 0.9, 1.3])
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(vis.window.get_scene(title))
-    os.replace(tmp, path)
-    return path
+    return _write_scene(vis, path, title)
 
 
 def save_denoising_scene(
@@ -213,9 +229,7 @@ def save_denoising_scene(
     from meshcat.animation import Animation
 
     vis = meshcat.Visualizer(window=RecordingWindow())
-    angles = np.linspace(0.0, np.radians(60.0), 61)
-    arc_pts = np.stack([arc.position(a) for a in angles]).T.astype(np.float32)
-    vis["arc"].set_object(g.Line(g.PointsGeometry(arc_pts), g.LineBasicMaterial(color=0x888888, linewidth=2)))
+    _draw_arc(vis, arc)
     vis["tool"].set_object(g.Sphere(0.012), g.MeshLambertMaterial(color=0xFF7A1A))
     vis["tool"].set_transform(_matrix(tool_position, [0, 0, 0, 1]))
     horizon = len(intermediates[0])
@@ -225,17 +239,10 @@ def save_denoising_scene(
     anim = Animation(default_framerate=2)
     for frame, plan in enumerate(intermediates):
         with anim.at_frame(vis, frame) as f:
-            for i, state in enumerate(plan):
-                f["plan"][f"s{i:02d}"].set_transform(_matrix(state[:3], [0, 0, 0, 1]))
-    for i, state in enumerate(intermediates[0]):
-        vis["plan"][f"s{i:02d}"].set_transform(_matrix(state[:3], [0, 0, 0, 1]))
+            _place_plan(f, plan)
+    _place_plan(vis, intermediates[0])  # the still scene before the animation plays
     vis.set_animation(anim, play=True, repetitions=0)
     vis["/Axes"].set_property("visible", False)
     vis["/Cameras/default"].set_transform(_matrix(np.asarray(tool_position) - np.array([0.1, 0.0, 0.0]), [0, 0, 0, 1]))
     vis["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 0.9, 0.4])
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(vis.window.get_scene(title))
-    os.replace(tmp, path)
-    return path
+    return _write_scene(vis, path, title)
