@@ -83,7 +83,9 @@ class TrainConfig:
 
 
 CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}
-ROLLOUT_EPISODES = {"smoke": 1, "quick": 4, "full": 8, "paper": 16}
+ROLLOUT_EPISODES = {"smoke": 1, "quick": 8, "full": 16, "paper": 32}
+"""Closed-loop validation episodes per epoch. Four at ``quick`` picked the wrong checkpoint: their
+ranking of V+T's first and last epochs was the reverse of the 40-scenario test set's."""
 
 
 def train_config_for_profile(profile_name: str, **overrides) -> TrainConfig:

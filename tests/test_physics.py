@@ -85,3 +85,20 @@ def test_invalid_action_is_refused(env):
         env.step(np.zeros(6))
     with pytest.raises(ValueError, match="finite"):
         env.step(np.full(7, np.nan))
+
+
+def test_oracle_plan_is_a_function_of_the_observation(env):
+    """The demonstrator carries no hidden phase or clock: the same observation gives the same plan,
+    whatever was planned before (a hidden state is what a force-conditioned policy learns to read
+    back from its own pull, issue #4)."""
+    obs, _ = env.reset(seed=0, options={"params": nominal_params()})
+    planner = OraclePlanner()
+    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+    first = planner.plan(obs)
+    for _ in range(12):
+        obs, *_ = env.step(planner.plan(obs)[0])
+    later = planner.plan(obs)
+    fresh = OraclePlanner()
+    fresh.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(1)))
+    np.testing.assert_array_equal(fresh.plan(obs), later)
+    assert not np.allclose(first, later), "the plan should move on as the door opens"

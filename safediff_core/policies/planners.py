@@ -51,22 +51,42 @@ class Planner(Protocol):
 class ArcFollowerConfig:
     """How a circular-arc planner advances along its arc.
 
-    The planner keeps a commanded phase (an angle on its arc) that advances at ``speed_m_s`` of arc
-    length, but never more than ``max_lead_m`` ahead of where it estimates the door to be. The lead
-    over the door is what the impedance controller turns into pulling force (``K * lead``), so a
-    stiff door automatically gets a larger lead, and a door that stops (an unreachable pose, a
-    jam) is not run away from.
+    The plan starts ``lead`` metres of arc ahead of where the planner estimates the door to be, and
+    its states are spaced at the desired speed. The lead is what the impedance controller turns into
+    pulling force (about ``K * lead``), so it is set by a proportional speed regulator,
+
+        lead = clip(ramp * lead_bias_m + speed_gain_s * (ramp * speed_m_s - v_tool), 0, max_lead_m),
+
+    with ``v_tool`` the tool's speed along the arc (from the EE velocity in the robot state) and
+    ``ramp`` growing with the door angle (a step start would jolt the arm). A stiff door slows the
+    tool, which raises the lead and the pull; a door that stops is never run away from (the lead is
+    capped).
+
+    The plan is a function of the current observation alone (door angle, tool velocity): there is
+    no hidden commanded phase or clock. That matters for learning from it: a demonstrator with
+    internal state (an integrated phase, a time ramp) produces labels the observation does not
+    determine, and a policy with force input then learns to read that hidden state back from the
+    pulling force, a feedback loop once it acts on its own forces (issue #4's evidence).
     """
 
     horizon: int = 16
     """L: planned states per call (one per 0.1 s tick)."""
     speed_m_s: float = 0.12
-    """Nominal speed of the grasp point along the arc. The arm's own inertia makes harmful force grow
-    with speed even on the exact arc (about 1.4 N mean at 0.12 m/s, 2 N at 0.15 m/s)."""
-    ramp_s: float = 1.0
-    """The speed ramps up linearly over this time: a step start would jolt the arm."""
+    """Desired speed of the grasp point along the arc once ramped up. The arm's own inertia makes
+    harmful force grow with speed even on the exact arc."""
+    ramp_deg: float = 8.0
+    """Lead and desired speed ramp up linearly over this much door opening."""
+    ramp_floor: float = 0.4
+    """Fraction of the full lead and speed at the closed door, so that the door starts moving."""
+    lead_bias_m: float = 0.02
+    """Lead at zero speed error, once ramped up. Chosen on 16 unseen scenarios (oracle, 4.5 s limit):
+    2 cm with a gain of 0.05 s and a ramp from 40% over 8 degrees opened every door to the goal with AHF
+    1.2 / MHF 2.4 N; a gain of 0.25 s gave 3.4 / 7.2 N (the 10 Hz velocity reading makes a high-gain
+    lead jitter), and a 1.5 cm lead stalled half the stiff doors below 30 degrees."""
+    speed_gain_s: float = 0.05
+    """Extra lead per unit of speed shortfall (m per m/s)."""
     max_lead_m: float = 0.03
-    """Largest arc distance between the commanded phase and the estimated door position."""
+    """Largest arc distance between the first planned state and the estimated door position."""
     overshoot_deg: float = 5.0
     """Planned angles stop this far past the goal (the episode ends at the goal)."""
     control_hz: int = 10
@@ -77,6 +97,8 @@ class ArcFollowerConfig:
             raise ValueError(f"horizon must be >= 1, got {self.horizon}")
         if self.speed_m_s <= 0 or self.max_lead_m <= 0:
             raise ValueError(f"speed_m_s and max_lead_m must be > 0, got {self.speed_m_s}, {self.max_lead_m}")
+        if self.ramp_deg <= 0 or not 0 < self.ramp_floor <= 1:
+            raise ValueError(f"need ramp_deg > 0 and 0 < ramp_floor <= 1, got {self.ramp_deg}, {self.ramp_floor}")
 
 
 class _ArcFollower(abc.ABC):
@@ -87,8 +109,6 @@ class _ArcFollower(abc.ABC):
         self.horizon = self.config.horizon
         self._arc: DoorArc | None = None
         self._limit = 0.0
-        self._calls = 0
-        self._phase: float | None = None
 
     @abc.abstractmethod
     def _believed_arc(self, context: PlannerContext) -> DoorArc:
@@ -101,23 +121,33 @@ class _ArcFollower(abc.ABC):
     def reset(self, context: PlannerContext) -> None:
         self._arc = self._believed_arc(context)
         self._limit = context.goal_angle + math.radians(self.config.overshoot_deg)
-        self._calls = 0
-        self._phase: float | None = None
+
+    def ramp(self, angle: float) -> float:
+        """Fraction of the full pull with the door at ``angle`` (rad): ``ramp_floor`` at the closed
+        door, 1 from ``ramp_deg`` on."""
+        cfg = self.config
+        return min(1.0, cfg.ramp_floor + (1.0 - cfg.ramp_floor) * max(angle, 0.0) / math.radians(cfg.ramp_deg))
+
+    def desired_speed(self, angle: float) -> float:
+        """Speed along the arc the planner aims for with the door at ``angle`` (rad)."""
+        return self.config.speed_m_s * self.ramp(angle)
+
+    def lead(self, angle: float, tool_velocity: np.ndarray) -> float:
+        """Arc distance (m) of the first planned state ahead of ``angle``: the speed regulator."""
+        cfg = self.config
+        v_tool = float(np.dot(tool_velocity, self._arc.tangent(angle)))
+        lead = self.ramp(angle) * cfg.lead_bias_m + cfg.speed_gain_s * (self.desired_speed(angle) - v_tool)
+        return min(max(lead, 0.0), cfg.max_lead_m)
 
     def plan(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         if self._arc is None:
             raise RuntimeError("plan() before reset()")
         cfg = self.config
-        dt = 1.0 / cfg.control_hz
-        self._calls += 1
-        ramp = min(1.0, self._calls * dt / cfg.ramp_s) if cfg.ramp_s > 0 else 1.0
-        step = self._arc.arc_step(cfg.speed_m_s * dt)
         estimate = self._angle_estimate(obs)
-        if self._phase is None:
-            self._phase = estimate
-        lead_limit = estimate + self._arc.arc_step(cfg.max_lead_m)
-        self._phase = min(self._phase + ramp * step, lead_limit, self._limit)
-        angles = self._phase + step * np.arange(self.horizon)
+        tool_velocity = np.asarray(obs["state"][7:10], dtype=float)
+        start = min(estimate + self._arc.arc_step(self.lead(estimate, tool_velocity)), self._limit)
+        step = self._arc.arc_step(self.desired_speed(estimate) / cfg.control_hz)
+        angles = start + step * np.arange(self.horizon)
         return self._plan_poses(np.minimum(angles, self._limit))
 
     def _plan_poses(self, angles: np.ndarray) -> np.ndarray:
