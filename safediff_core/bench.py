@@ -128,22 +128,35 @@ def _model_inputs(batch: int):
     )
 
 
-def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
-    """Plan latency (DDIM 10) at batch 1 and per environment at batch 32, and training throughput."""
-    import torch
-
-    from safediff_core.models.diffusion import ConditionalDiffusion
-    from safediff_core.models.safediff import SafeDiffConfig
-
-    torch.set_num_threads(threads)
-    torch.manual_seed(0)
-    model = ConditionalDiffusion(SafeDiffConfig()).eval()
+def _plan_latency(model, plans: int) -> dict[str, float]:
     single = _model_inputs(1)
     model.sample(*single)  # warm-up
     latencies = sorted(_timed(lambda: model.sample(*single), plans))
     batched = _model_inputs(32)
     per_env = statistics.median(_timed(lambda: model.sample(*batched), max(2, plans // 10))) / 32
-    model.train()
+    return {
+        "plan_ms_p50": 1e3 * latencies[len(latencies) // 2],
+        "plan_ms_p90": 1e3 * latencies[int(0.9 * (len(latencies) - 1))],
+        "plan_ms_batch32_per_env": 1e3 * per_env,
+    }
+
+
+def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
+    """Plan latency (DDIM 10 for the diffusion methods) at batch 1 and per environment at batch 32
+    for SafeDiff and, suffixed with the method's name, every baseline; SafeDiff's training throughput."""
+    import torch
+
+    from safediff_core.methods import LEARNED_METHODS
+    from safediff_core.models.registry import build_model
+
+    torch.set_num_threads(threads)
+    out: dict[str, float] = {}
+    for method in LEARNED_METHODS:
+        torch.manual_seed(0)
+        figures = _plan_latency(build_model(method).eval(), plans if method == "safediff" else max(5, plans // 2))
+        out.update(figures if method == "safediff" else {f"{k}_{method}": v for k, v in figures.items()})
+    torch.manual_seed(0)
+    model = build_model("safediff").train()
     optimizer = torch.optim.AdamW(model.parameters(), lr=1e-4)
     image, state, force = _model_inputs(64)
     batch = {"image": image, "state": state, "force_history": force, "label": torch.rand(64, 16, 7) * 2 - 1}
@@ -154,13 +167,8 @@ def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
         loss.backward()
         optimizer.step()
 
-    step_s = statistics.median(_timed(step, 3))
-    return {
-        "plan_ms_p50": 1e3 * latencies[len(latencies) // 2],
-        "plan_ms_p90": 1e3 * latencies[int(0.9 * (len(latencies) - 1))],
-        "plan_ms_batch32_per_env": 1e3 * per_env,
-        "train_samples_per_s": 64 / step_s,
-    }
+    out["train_samples_per_s"] = 64 / statistics.median(_timed(step, 3))
+    return out
 
 
 class _PlanThenFollowOracle:
@@ -190,7 +198,7 @@ def measure_closed_loop(episodes: int = 2) -> dict[str, float]:
     from safediff_core.models.checkpoint import save_checkpoint
     from safediff_core.models.diffusion import ConditionalDiffusion
     from safediff_core.models.safediff import SafeDiffConfig
-    from safediff_core.policies.learned import DiffusionPlanner
+    from safediff_core.policies.learned import LearnedPlanner
     from safediff_core.scenarios import scenario_set
 
     folder = Path(tempfile.mkdtemp(prefix="safediff-bench-"))
@@ -198,7 +206,7 @@ def measure_closed_loop(episodes: int = 2) -> dict[str, float]:
     try:
         normalizer = Normalizer([-1.0] * 27, [1.0] * 27, [-1.0] * 7, [1.0] * 7, [50.0] * 3)
         save_checkpoint(folder, ConditionalDiffusion(SafeDiffConfig()), "safediff", normalizer)
-        planner = _PlanThenFollowOracle(DiffusionPlanner.from_checkpoint(folder, threads=2))
+        planner = _PlanThenFollowOracle(LearnedPlanner.from_checkpoint(folder, threads=2))
         ticks = 0
         start = time.perf_counter()
         for scenario in scenario_set("test_unseen", episodes):
@@ -254,6 +262,10 @@ TABLE_ROWS = (
     ("paper_profile_projected_hours", "h", None, None, None, ""),
     ("plan_ms_p50", "ms", "plan_ms_batch32_per_env", "batch 32, per env (ms)", None, "<= 10 ms"),
     ("plan_ms_p90", "ms", None, None, None, ""),
+    *(
+        (f"plan_ms_p50_{m}", "ms", f"plan_ms_batch32_per_env_{m}", "batch 32, per env (ms)", None, "")
+        for m in ("safediff_v", "unidoormanip", "shf", "haptic_act")
+    ),
     ("eval_scenarios_per_s", "scenarios/s", "eval_ticks_per_s", "control ticks/s", None, ">= 4"),
     ("train_samples_per_s", "samples/s", None, None, None, ""),
 )

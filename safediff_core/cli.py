@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from safediff_core.methods import METHODS, EvalConfig
+from safediff_core.methods import LEARNED_METHODS, METHODS, EvalConfig
 from safediff_core.profiles import PROFILES, SPLIT_DOORS, get_profile
 
 
@@ -40,7 +40,7 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (the cluster extra)")
     gen.add_argument("--episodes-per-shard", type=int, default=16)
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
-    tr.add_argument("--method", required=True, help="safediff or safediff_v")
+    tr.add_argument("--method", required=True, help=f"one of {', '.join(LEARNED_METHODS)}")
     tr.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets epochs and recipe)")
     tr.add_argument("--data", required=True, type=Path, help="dataset directory (with a train/ split)")
     tr.add_argument("--out", required=True, type=Path, help="run directory for checkpoints and the log")
@@ -84,18 +84,19 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from safediff_core.training import DIFFUSION_METHODS, train_config_for_profile, train_diffusion
-
     if args.method not in METHODS:
         raise ValueError(f"unknown method {args.method!r}: choose one of {', '.join(METHODS)}")
-    if args.method not in DIFFUSION_METHODS:
+    if args.method not in LEARNED_METHODS:
         raise ValueError(
-            f"training {args.method!r} is not available yet: trainable now are {', '.join(DIFFUSION_METHODS)}"
+            f"{args.method!r} is a non-learned planner and needs no training: "
+            f"trainable are {', '.join(LEARNED_METHODS)}"
         )
+    from safediff_core.training import train_config_for_profile, train_planner
+
     config = train_config_for_profile(
         args.profile, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, rollout_episodes=args.rollouts
     )
-    report = train_diffusion(args.data, args.out, args.method, train_config=config)
+    report = train_planner(args.data, args.out, args.method, train_config=config)
     best = report["best"] or {}
     chosen = ", ".join(f"{k} {best[k]:.4g}" for k in ("val_loss", "rollout_SuR", "rollout_AHF") if k in best)
     print(

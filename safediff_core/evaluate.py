@@ -1,16 +1,15 @@
 """Run a method on a scenario set and write ``metrics.json`` + ``traces.parquet`` (DESIGN.md).
 
 Episodes run in worker processes (``spawn`` start method, one BLAS/OpenMP thread each) when
-``workers > 1``. An episode that raises is reported in ``metrics.json`` under ``errors`` and the rest
-of the set still finishes; the metrics are then computed over the episodes that ran, and the count
-says so.
+``workers > 1``. An episode that raises, or whose worker process dies, is reported in
+``metrics.json`` under ``errors`` and the rest of the set still finishes; the metrics are then
+computed over the episodes that ran, and the count says so.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import multiprocessing as mp
 import os
 import traceback
 from dataclasses import asdict
@@ -22,7 +21,8 @@ from tqdm.auto import tqdm
 from safediff_core.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
 from safediff_core.methods import REFERENCE_METHODS, EvalConfig
 from safediff_core.metrics import compute_metrics
-from safediff_core.policies import GeometricPlanner, OraclePlanner, Planner, run_episode
+from safediff_core.parallel import map_resilient
+from safediff_core.policies import AdmittancePlanner, GeometricPlanner, OraclePlanner, Planner, run_episode
 from safediff_core.scenarios import Scenario, scenario_set
 
 
@@ -32,15 +32,12 @@ def make_planner(config: EvalConfig) -> Planner:
         return OraclePlanner()
     if config.method == "geometric":
         return GeometricPlanner(hinge_error_m=config.hinge_noise_m, lateral_offset_m=config.lateral_offset_m)
-    if config.method in ("safediff", "safediff_v"):
-        from safediff_core.policies.learned import DiffusionPlanner
+    if config.method == "admittance":
+        return AdmittancePlanner(hinge_error_m=config.hinge_noise_m, lateral_offset_m=config.lateral_offset_m)
+    from safediff_core.policies.learned import LearnedPlanner
 
-        return DiffusionPlanner.from_checkpoint(
-            Path(config.checkpoint), method=config.method, threads=1 if config.workers > 1 else 2
-        )
-    raise ValueError(
-        f"method {config.method!r} is not trained in this version of safediff yet: "
-        f"available now are {', '.join(REFERENCE_METHODS)}"
+    return LearnedPlanner.from_checkpoint(
+        Path(config.checkpoint), method=config.method, threads=1 if config.workers > 1 else 2
     )
 
 
@@ -86,12 +83,12 @@ def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFr
         finally:
             _worker_env.close()
     else:
-        ctx = mp.get_context("spawn")
         os.environ.setdefault("OMP_NUM_THREADS", "1")
-        with ctx.Pool(config.workers, initializer=_init_worker, initargs=(config,)) as pool:
-            for item in pool.imap_unordered(_run_scenario, scenarios):
-                results.append(item)
-                bar.update()
+        outcomes = map_resilient(
+            _run_scenario, scenarios, config.workers, _init_worker, (config,), on_done=lambda _: bar.update()
+        )
+        for scenario, outcome in zip(scenarios, outcomes, strict=True):
+            results.append(outcome.result if outcome.crashed is None else (scenario.index, None, outcome.crashed))
     bar.close()
     results.sort(key=lambda item: item[0])
     errors = {index: err for index, _, err in results if err is not None}

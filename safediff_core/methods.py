@@ -7,8 +7,9 @@ from dataclasses import dataclass
 
 from safediff_core.profiles import SPLIT_DOORS
 
-REFERENCE_METHODS = ("oracle", "geometric")
-"""Non-learned planners available now."""
+REFERENCE_METHODS = ("oracle", "geometric", "admittance")
+"""Non-learned planners: the privileged oracle, the noisy-hinge geometric planner, and the adaptive
+admittance planner built on the same noisy hinge."""
 LEARNED_METHODS = ("safediff", "safediff_v", "shf", "unidoormanip", "haptic_act")
 """Learned methods: they plan from a trained checkpoint (``--checkpoint``)."""
 METHODS = REFERENCE_METHODS + LEARNED_METHODS
@@ -26,9 +27,9 @@ class EvalConfig:
     disturbance: bool = False
     """Periodic impulsive disturbance (1.5 Hz, 0.03 m) of the commanded target."""
     hinge_noise_m: float = 0.03
-    """Hinge-estimate error of the ``geometric`` planner."""
+    """Hinge-estimate error of the ``geometric`` and ``admittance`` planners."""
     lateral_offset_m: float = 0.0
-    """Constant lateral target offset of the ``geometric`` planner."""
+    """Constant lateral target offset of the ``geometric`` and ``admittance`` planners."""
     workers: int = 1
     checkpoint: str | None = None
 

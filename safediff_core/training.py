@@ -1,4 +1,8 @@
-"""Training of the diffusion planners (SafeDiff V+T and V) on dataset windows.
+"""Training of every learned planner (SafeDiff V+T and V, and the baselines) on dataset windows.
+
+All methods share this loop, the recipe of their profile, the EMA, the rollout-based checkpoint
+selection and the resumable state; only ``model.compute_loss`` differs (denoising MSE for the
+diffusion methods, MSE for See-Hear-Feel, L1 + KL for Haptic-ACT).
 
 Two recipes (:func:`train_config_for_profile`):
 
@@ -40,11 +44,9 @@ from tqdm.auto import tqdm
 from safediff_core.data.generate import load_index
 from safediff_core.data.windows import WindowDataset, split_episodes
 from safediff_core.models.checkpoint import save_checkpoint
-from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
-from safediff_core.models.safediff import SafeDiffConfig
-
-DIFFUSION_METHODS = {"safediff": True, "safediff_v": False}
-"""Trainable diffusion methods and whether they use tactile calibration."""
+from safediff_core.models.common import PlanIOConfig
+from safediff_core.models.diffusion import DiffusionConfig
+from safediff_core.models.registry import build_model, default_config
 
 TRAIN_STATE_FILE = "training_state.pt"
 
@@ -115,7 +117,7 @@ def _batch(tensors: dict[str, torch.Tensor], index: torch.Tensor, device: torch.
 
 
 @torch.no_grad()
-def _validation_loss(model: ConditionalDiffusion, tensors: dict, batch_size: int, device: torch.device) -> float:
+def _validation_loss(model: torch.nn.Module, tensors: dict, batch_size: int, device: torch.device) -> float:
     devices = [device] if device.type == "cuda" else []
     with torch.random.fork_rng(devices=devices):
         torch.manual_seed(12345)  # the same noise draws every epoch, so the curve compares like with like
@@ -136,14 +138,14 @@ class _RolloutScorer:
         self.scenarios = scenario_set("val", episodes, seed)
         self.env = DoorOpeningEnv(EnvConfig())
 
-    def score(self, model: ConditionalDiffusion, normalizer) -> dict[str, float]:
+    def score(self, model: torch.nn.Module, normalizer) -> dict[str, float]:
         import pandas as pd
 
         from safediff_core.metrics import compute_metrics
         from safediff_core.policies import run_episode
-        from safediff_core.policies.learned import DiffusionPlanner
+        from safediff_core.policies.learned import LearnedPlanner
 
-        planner = DiffusionPlanner(model, normalizer)
+        planner = LearnedPlanner(model, normalizer)
         traces = [
             run_episode(self.env, planner, seed=s.seed, door_id=s.door_id, episode=s.index).trace
             for s in self.scenarios
@@ -170,11 +172,11 @@ def _lr_factor(config: TrainConfig, step: int, total_steps: int, steps_per_epoch
     return warm * config.lr_decay ** (step // steps_per_epoch)
 
 
-def train_diffusion(
+def train_planner(
     dataset_dir: Path,
     out_dir: Path,
     method: str = "safediff",
-    model_config: SafeDiffConfig | None = None,
+    model_config: PlanIOConfig | None = None,
     train_config: TrainConfig | None = None,
     diffusion_config: DiffusionConfig | None = None,
     progress: bool = True,
@@ -186,10 +188,8 @@ def train_diffusion(
     """
     from diffusers.training_utils import EMAModel
 
-    if method not in DIFFUSION_METHODS:
-        raise ValueError(f"train_diffusion trains {sorted(DIFFUSION_METHODS)}, not {method!r}")
     train_config = train_config or TrainConfig()
-    model_config = dataclasses.replace(model_config or SafeDiffConfig(), tactile=DIFFUSION_METHODS[method])
+    model_config = default_config(method, model_config)
     torch.manual_seed(train_config.seed)
     torch.set_num_threads(train_config.threads)
     device = _device()
@@ -198,8 +198,8 @@ def train_diffusion(
     normalizer = train_set.normalizer
     train_tensors = train_set.tensors()
     val_tensors = WindowDataset(dataset_dir, "train", val_ids, normalizer=normalizer).tensors() if val_ids else None
-    model = ConditionalDiffusion(model_config, diffusion_config).to(device)
-    ema_model = ConditionalDiffusion(model_config, diffusion_config).to(device)
+    model = build_model(method, model_config, diffusion_config).to(device)
+    ema_model = build_model(method, model_config, diffusion_config).to(device)
     ema = EMAModel(model.parameters(), decay=train_config.ema_decay)
     optimizer = torch.optim.AdamW(model.parameters(), lr=train_config.lr, weight_decay=train_config.weight_decay)
     out_dir = Path(out_dir)
@@ -207,7 +207,7 @@ def train_diffusion(
     settings = {
         "method": method,
         "model_config": dataclasses.asdict(model_config),
-        "diffusion_config": dataclasses.asdict(model.diffusion_config),
+        "diffusion_config": dataclasses.asdict(model.diffusion_config) if model.stochastic else None,
         "train_config": dataclasses.asdict(train_config),
         "dataset": str(Path(dataset_dir).resolve()),
     }
@@ -311,7 +311,7 @@ def run_dir_for(artifacts_dir: Path, profile: str, method: str, dataset_dir: Pat
     and 03 (and later the benchmark) share one run, and a changed recipe never resumes an old one.
     """
     config = train_config_for_profile(profile, seed=seed)
-    model_config = dataclasses.replace(SafeDiffConfig(), tactile=DIFFUSION_METHODS[method])
+    model_config = default_config(method)
     key = json.dumps(
         [method, Path(dataset_dir).name, dataclasses.asdict(model_config), dataclasses.asdict(config)], sort_keys=True
     )
@@ -326,7 +326,7 @@ def train_for_profile(
     config = train_config_for_profile(profile, seed=seed)
     if (run_dir / "best").exists() and len(read_train_log(run_dir)) >= config.epochs:
         return run_dir
-    train_diffusion(dataset_dir, run_dir, method, train_config=config, progress=progress)
+    train_planner(dataset_dir, run_dir, method, train_config=config, progress=progress)
     return run_dir
 
 

@@ -5,9 +5,12 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+import torch
 
 from safediff_core.env import DoorOpeningEnv, EnvConfig
 from safediff_core.randomization import EpisodeParams
+
+torch.set_num_threads(1)  # tiny models gain nothing from a second thread, and oversubscribed OpenMP stalls
 
 MID_DOOR = 4
 """A seen door of middle size (handle radius about 0.43 m at scale 0.9)."""

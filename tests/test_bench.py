@@ -16,6 +16,9 @@ KEYS = {
     "paper_profile_projected_hours",
     "plan_ms_p50",
     "plan_ms_p90",
+    "plan_ms_p50_shf",
+    "plan_ms_p50_haptic_act",
+    "plan_ms_p50_unidoormanip",
     "eval_scenarios_per_s",
     "train_samples_per_s",
 }

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from safediff_core.data.generate import GenerateConfig, generate
+from safediff_core.methods import LEARNED_METHODS
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
@@ -23,7 +24,7 @@ def dataset(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("method", ["safediff", "safediff_v"])
+@pytest.mark.parametrize("method", LEARNED_METHODS)
 def test_train_then_evaluate_through_the_cli(dataset, tmp_path, method):
     run = tmp_path / method
     result = run_cli(
@@ -31,7 +32,10 @@ def test_train_then_evaluate_through_the_cli(dataset, tmp_path, method):
     )
     assert result.returncode == 0, result.stderr
     assert (run / "best" / "model.safetensors").exists() and (run / "train_log.csv").exists()
-    assert json.loads((run / "best" / "config.json").read_text())["model_config"]["tactile"] == (method == "safediff")
+    stored = json.loads((run / "best" / "config.json").read_text())
+    assert stored["method"] == method
+    if method.startswith("safediff"):
+        assert stored["model_config"]["tactile"] == (method == "safediff")
     out = tmp_path / "eval"
     result = run_cli(
         "evaluate",
@@ -88,20 +92,20 @@ def test_wrong_checkpoint_is_refused(dataset, tmp_path):
 
 
 def test_untrainable_method_is_refused(dataset, tmp_path):
-    result = run_cli("train", "--method", "shf", "--data", str(dataset), "--out", str(tmp_path / "x"))
-    assert result.returncode == 2 and "not available yet" in result.stderr
+    result = run_cli("train", "--method", "oracle", "--data", str(dataset), "--out", str(tmp_path / "x"))
+    assert result.returncode == 2 and "needs no training" in result.stderr
 
 
 def test_planner_returns_unit_quaternions(dataset, tmp_path):
     from safediff_core.env import DoorOpeningEnv, EnvConfig
     from safediff_core.policies import PlannerContext
-    from safediff_core.policies.learned import DiffusionPlanner
-    from safediff_core.training import TrainConfig, train_diffusion
+    from safediff_core.policies.learned import LearnedPlanner
+    from safediff_core.training import TrainConfig, train_planner
 
-    train_diffusion(
+    train_planner(
         dataset, tmp_path / "run", "safediff", train_config=TrainConfig(epochs=1, rollout_episodes=0), progress=False
     )
-    planner = DiffusionPlanner.from_checkpoint(tmp_path / "run" / "best")
+    planner = LearnedPlanner.from_checkpoint(tmp_path / "run" / "best")
     env = DoorOpeningEnv(EnvConfig())
     obs, _ = env.reset(seed=0, options={"door_id": 3})
     planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))

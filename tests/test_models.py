@@ -136,7 +136,11 @@ def test_checkpoint_round_trip_and_refusals(tmp_path):
     with pytest.raises(CheckpointError, match="trained with"):
         load_checkpoint(tmp_path / "run", expected_config=SafeDiffConfig(tactile=False, **TINY))
     config = json.loads((tmp_path / "run" / "config.json").read_text())
-    config["model_config"]["tactile"] = False  # weights of V+T under a V config
+    config["model_config"]["tactile"] = False  # a V config under the V+T method name
+    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    with pytest.raises(CheckpointError, match="contradicts method 'safediff'"):
+        load_checkpoint(tmp_path / "run")
+    config["model_config"]["tactile"], config["model_config"]["force_token_dim"] = True, 32  # other widths
     (tmp_path / "run" / "config.json").write_text(json.dumps(config))
     with pytest.raises(CheckpointError, match="weights do not match"):
         load_checkpoint(tmp_path / "run")

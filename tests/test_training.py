@@ -12,7 +12,7 @@ from safetensors.torch import load_file
 from safediff_core import training
 from safediff_core.data.generate import GenerateConfig, generate
 from safediff_core.models.safediff import SafeDiffConfig
-from safediff_core.training import TrainConfig, train_config_for_profile, train_diffusion
+from safediff_core.training import TrainConfig, train_config_for_profile, train_planner
 
 TINY = SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16)
 
@@ -26,7 +26,7 @@ def dataset(tmp_path_factory):
 
 def test_rollout_score_is_logged_and_selects_the_checkpoint(dataset, tmp_path):
     config = TrainConfig(epochs=2, batch_size=32, lr=1e-3, rollout_episodes=1, val_fraction=0.25)
-    report = train_diffusion(dataset, tmp_path / "run", model_config=TINY, train_config=config, progress=False)
+    report = train_planner(dataset, tmp_path / "run", model_config=TINY, train_config=config, progress=False)
     with (tmp_path / "run" / "train_log.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 2
@@ -39,7 +39,7 @@ def test_rollout_score_is_logged_and_selects_the_checkpoint(dataset, tmp_path):
 
 def test_an_interrupted_run_resumes_to_the_same_weights(dataset, tmp_path, monkeypatch):
     config = TrainConfig(epochs=3, batch_size=32, lr=1e-3, rollout_episodes=0)
-    train_diffusion(dataset, tmp_path / "whole", model_config=TINY, train_config=config, progress=False)
+    train_planner(dataset, tmp_path / "whole", model_config=TINY, train_config=config, progress=False)
 
     real_save = training._save_state
     calls = []
@@ -52,8 +52,8 @@ def test_an_interrupted_run_resumes_to_the_same_weights(dataset, tmp_path, monke
 
     monkeypatch.setattr(training, "_save_state", save_then_die)
     with pytest.raises(KeyboardInterrupt):
-        train_diffusion(dataset, tmp_path / "cut", model_config=TINY, train_config=config, progress=False)
-    report = train_diffusion(dataset, tmp_path / "cut", model_config=TINY, train_config=config, progress=False)
+        train_planner(dataset, tmp_path / "cut", model_config=TINY, train_config=config, progress=False)
+    report = train_planner(dataset, tmp_path / "cut", model_config=TINY, train_config=config, progress=False)
     assert [row["epoch"] for row in report["log"]] == [0, 1, 2]
     whole = load_file(str(tmp_path / "whole" / "last" / "model.safetensors"))
     cut = load_file(str(tmp_path / "cut" / "last" / "model.safetensors"))
@@ -62,10 +62,10 @@ def test_an_interrupted_run_resumes_to_the_same_weights(dataset, tmp_path, monke
 
 def test_a_run_directory_of_other_settings_is_refused(dataset, tmp_path):
     config = TrainConfig(epochs=1, batch_size=32, rollout_episodes=0)
-    train_diffusion(dataset, tmp_path / "run", model_config=TINY, train_config=config, progress=False)
+    train_planner(dataset, tmp_path / "run", model_config=TINY, train_config=config, progress=False)
     other = TrainConfig(epochs=1, batch_size=32, lr=5e-4, rollout_episodes=0)
     with pytest.raises(ValueError, match="other settings"):
-        train_diffusion(dataset, tmp_path / "run", model_config=TINY, train_config=other, progress=False)
+        train_planner(dataset, tmp_path / "run", model_config=TINY, train_config=other, progress=False)
 
 
 def test_profiles_pick_their_recipe():

@@ -29,6 +29,7 @@ from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard,
 from safediff_core.doors import get_door
 from safediff_core.env import CameraConfig, EnvConfig
 from safediff_core.metrics import MetricsConfig
+from safediff_core.policies.planners import ArcFollowerConfig
 from safediff_core.profiles import SPLIT_DOORS, get_profile, split_size
 from safediff_core.scenarios import Scenario, scenario_set
 
@@ -75,8 +76,11 @@ class GenerateConfig:
         return EnvConfig(camera=camera, door_ids=SPLIT_DOORS[self.split])
 
     def fingerprint(self) -> str:
-        """What makes two shards interchangeable: format, environment, label horizon, seeds, sharding."""
-        text = repr((FORMAT_VERSION, self.env_config(), self.horizon, self.split, self.seed, self.episodes_per_shard))
+        """What makes two shards interchangeable: format, environment, the demonstrator's settings,
+        label horizon, seeds, sharding. (The demonstrator's settings were added when its planner lost its
+        hidden phase: datasets of the old demonstrator get another fingerprint and are never reused.)"""
+        expert = ArcFollowerConfig(horizon=self.horizon)
+        text = repr((FORMAT_VERSION, self.env_config(), expert, self.split, self.seed, self.episodes_per_shard))
         return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 

@@ -190,10 +190,19 @@ class ImageEncoder(nn.Module):
         batch = torch.arange(b, device=image.device)[:, None, None]
         return padded.permute(0, 2, 3, 1)[batch, rows[:, :, None], cols[:, None, :]].permute(0, 3, 1, 2)
 
-    def forward(self, image: torch.Tensor) -> torch.Tensor:
+    def feature_map(self, image: torch.Tensor) -> torch.Tensor:
+        """Convolutional features before the head, (B, C_last, H / 2**n, W / 2**n) (augmented in training)."""
         if self.training and self.shift > 0:
             image = self._random_shift(image)
-        return self.head(self.conv(image * 2.0 - 1.0))
+        return self.conv(image * 2.0 - 1.0)
+
+    def forward(self, image: torch.Tensor) -> torch.Tensor:
+        return self.head(self.feature_map(image))
+
+    def tokens(self, image: torch.Tensor) -> torch.Tensor:
+        """One token per feature-map cell, (B, H' W', C_last): what transformer policies attend over
+        (ACT reads a ResNet feature map the same way)."""
+        return self.feature_map(image).flatten(2).transpose(1, 2)
 
 
 class ForceTokenizer(nn.Module):
@@ -209,3 +218,31 @@ class ForceTokenizer(nn.Module):
         k = forces.shape[1]
         ages = self.age(torch.arange(k - 1, -1, -1, device=forces.device))  # newest reading has age 0
         return self.mlp(self.value(forces) + ages[None])
+
+
+class LearnedPositions(nn.Module):
+    """A learned embedding per token slot, added to a (B, N, E) sequence (ACT's and ViT's choice)."""
+
+    def __init__(self, slots: int, dim: int) -> None:
+        super().__init__()
+        self.table = nn.Parameter(torch.randn(slots, dim) * 0.02)
+
+    def forward(self, tokens: torch.Tensor) -> torch.Tensor:
+        return tokens + self.table[: tokens.shape[1]][None]
+
+
+def transformer_encoder(dim: int, heads: int, layers: int, dropout: float = 0.0) -> nn.TransformerEncoder:
+    """Pre-norm transformer encoder over (B, N, dim) tokens, shared by the transformer baselines."""
+    layer = nn.TransformerEncoderLayer(
+        dim, heads, 4 * dim, dropout=dropout, activation="gelu", batch_first=True, norm_first=True
+    )
+    return nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+
+
+def transformer_decoder(dim: int, heads: int, layers: int, dropout: float = 0.0) -> nn.TransformerDecoder:
+    """Pre-norm transformer decoder: every one of its ``layers`` is applied and the last one's output
+    is returned (the original ACT code kept only the first layer's output: a known bug we avoid)."""
+    layer = nn.TransformerDecoderLayer(
+        dim, heads, 4 * dim, dropout=dropout, activation="gelu", batch_first=True, norm_first=True
+    )
+    return nn.TransformerDecoder(layer, layers, norm=nn.LayerNorm(dim))

@@ -1,9 +1,10 @@
 """Checkpoints: weights as safetensors, config and normaliser as JSON. Loading never unpickles code.
 
-A checkpoint is a folder: ``model.safetensors``, ``config.json`` (format version, method, model and
-diffusion configs) and ``normalizer.json``. Loading checks the format and the method, rebuilds the
-model from the stored config and loads the weights strictly, so a checkpoint of another method or
-architecture is refused with a message instead of half-loading.
+A checkpoint is a folder: ``model.safetensors``, ``config.json`` (format version, method, model
+config and, for the diffusion methods, the diffusion config) and ``normalizer.json``. Loading
+checks the format and the method, rebuilds the model from the stored config and loads the weights
+strictly, so a checkpoint of another method or architecture is refused with a message instead of
+half-loading.
 """
 
 from __future__ import annotations
@@ -13,9 +14,11 @@ import json
 import os
 from pathlib import Path
 
+from torch import nn
+
 from safediff_core.data.windows import Normalizer
-from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
-from safediff_core.models.safediff import SafeDiffConfig
+from safediff_core.models.common import PlanIOConfig
+from safediff_core.models.diffusion import DiffusionConfig
 
 CHECKPOINT_FORMAT = 1
 
@@ -31,7 +34,7 @@ def _atomic_write_text(path: Path, text: str) -> None:
 
 
 def save_checkpoint(
-    run_dir: Path, model: ConditionalDiffusion, method: str, normalizer: Normalizer, extra: dict | None = None
+    run_dir: Path, model: nn.Module, method: str, normalizer: Normalizer, extra: dict | None = None
 ) -> Path:
     """Write ``model`` (its current weights) into ``run_dir``; each file is replaced atomically."""
     from safetensors.torch import save_file
@@ -45,7 +48,7 @@ def save_checkpoint(
         "format": CHECKPOINT_FORMAT,
         "method": method,
         "model_config": dataclasses.asdict(model.model_config),
-        "diffusion_config": dataclasses.asdict(model.diffusion_config),
+        **({"diffusion_config": dataclasses.asdict(model.diffusion_config)} if model.stochastic else {}),
         **(extra or {}),
     }
     _atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
@@ -63,10 +66,12 @@ def _build_config(cls, data: dict, where: Path):
 
 
 def load_checkpoint(
-    run_dir: Path, expected_method: str | None = None, expected_config: SafeDiffConfig | None = None
-) -> tuple[ConditionalDiffusion, Normalizer, dict]:
+    run_dir: Path, expected_method: str | None = None, expected_config: PlanIOConfig | None = None
+) -> tuple[nn.Module, Normalizer, dict]:
     """Load a checkpoint folder; returns (model in eval mode, normaliser, the stored config dict)."""
     from safetensors.torch import load_file
+
+    from safediff_core.models.registry import METHOD_SPECS, build_model, default_config
 
     run_dir = Path(run_dir)
     config_path = run_dir / "config.json"
@@ -79,10 +84,18 @@ def load_checkpoint(
         )
     if expected_method is not None and meta.get("method") != expected_method:
         raise CheckpointError(f"{run_dir} holds a {meta.get('method')!r} model, not {expected_method!r}")
-    model_config = _build_config(SafeDiffConfig, meta["model_config"], run_dir)
+    method = meta.get("method")
+    if method not in METHOD_SPECS:
+        raise CheckpointError(f"{run_dir} holds a model of unknown method {method!r}")
+    model_config = _build_config(METHOD_SPECS[method].config_class, meta["model_config"], run_dir)
+    if default_config(method, model_config) != model_config:
+        raise CheckpointError(
+            f"{run_dir}: its model config contradicts method {method!r}, which requires {METHOD_SPECS[method].fixed}"
+        )
     if expected_config is not None and model_config != expected_config:
         raise CheckpointError(f"{run_dir} was trained with {model_config}, expected {expected_config}")
-    model = ConditionalDiffusion(model_config, _build_config(DiffusionConfig, meta["diffusion_config"], run_dir))
+    diffusion = meta.get("diffusion_config")
+    model = build_model(method, model_config, _build_config(DiffusionConfig, diffusion, run_dir) if diffusion else None)
     try:
         model.load_state_dict(load_file(str(run_dir / "model.safetensors")), strict=True)
     except (RuntimeError, OSError) as err:

@@ -13,7 +13,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
-from safediff_core.models.safediff import SafeDiffConfig, SafeDiffNet
+from safediff_core.models.common import PlanIOConfig
 
 BATCH_KEYS = ("image", "state", "force_history", "label")
 """Keys of a training batch (see :class:`safediff_core.data.windows.WindowDataset`)."""
@@ -34,9 +34,17 @@ class DiffusionConfig:
 
 
 class ConditionalDiffusion(nn.Module):
-    """``compute_loss`` for training and ``sample`` for planning; owns the network and schedulers."""
+    """``compute_loss`` for training and ``sample`` for planning; owns the network and schedulers.
 
-    def __init__(self, model_config: SafeDiffConfig, diffusion_config: DiffusionConfig | None = None) -> None:
+    The network comes from ``model_config.build_net()``: SafeDiff's VMM/TCM U-Net or the
+    UniDoorManip-style FiLM U-Net. Both take ``encode_conditions(image, state, force)`` once per plan
+    and ``net(noisy, step, conditions)`` per denoising step.
+    """
+
+    stochastic = True
+    """Plans depend on a starting noise (the policy draws one per episode)."""
+
+    def __init__(self, model_config: PlanIOConfig, diffusion_config: DiffusionConfig | None = None) -> None:
         super().__init__()
         from diffusers import DDIMScheduler, DDPMScheduler
 
@@ -50,7 +58,7 @@ class ConditionalDiffusion(nn.Module):
         }
         self.train_scheduler = DDPMScheduler(**schedule)
         self.sample_scheduler = DDIMScheduler(**schedule, set_alpha_to_one=True)
-        self.net = SafeDiffNet(model_config)
+        self.net = model_config.build_net()
 
     def compute_loss(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         """MSE between the true and the predicted noise, on a batch of normalised windows."""

@@ -24,34 +24,22 @@ from safediff_core.models.blocks import (
     SelfAttention1d,
     SinusoidalEmbedding,
 )
+from safediff_core.models.common import Conditions, PlanIOConfig
 
 
 @dataclass(frozen=True)
-class SafeDiffConfig:
+class SafeDiffConfig(PlanIOConfig):
     """Architecture of SafeDiff; defaults follow the paper (dims 32-64-128-256, L a multiple of 16)."""
 
-    horizon: int = 16
-    """L: planned states per sample."""
-    state_dim: int = 7
-    """D: tool position 3 + quaternion 4."""
-    robot_state_dim: int = 27
-    """EE pose 7 + EE twist 6 + joint positions 7 + joint velocities 7."""
-    force_history: int = 8
-    """K: force readings (one token each) the decoder attends to."""
-    image_size: int = 64
-    image_channels: tuple[int, ...] = (16, 32, 64, 64)
-    """Channels of the image encoder's stride-2 convolutions (each halves the resolution). Four times
-    cheaper than (32, 64, 128, 128) and no worse on the quick dataset (plans 15 vs 17 mm off after
-    the same 4 minutes of training)."""
     dims: tuple[int, ...] = (32, 64, 128, 256)
     """Channels of the encoder levels; each level halves the horizon."""
-    image_embed_dim: int = 128
     step_embed_dim: int = 64
     force_token_dim: int = 64
     tactile: bool = True
     """False: the V-only ablation (no cross-attention to force)."""
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         levels = 2 ** len(self.dims)
         if self.horizon % levels:
             raise ValueError(f"SafeDiffConfig.horizon must be a multiple of {levels} (2**levels), got {self.horizon}")
@@ -63,13 +51,8 @@ class SafeDiffConfig:
         """Width of the FiLM condition: image features and robot state."""
         return self.image_embed_dim + self.robot_state_dim
 
-
-@dataclass
-class Conditions:
-    """Encoded conditions, computed once per plan and reused at every denoising step."""
-
-    global_cond: torch.Tensor  # (B, cond_dim)
-    force_tokens: torch.Tensor | None  # (B, K, force_token_dim), None without tactile calibration
+    def build_net(self) -> SafeDiffNet:
+        return SafeDiffNet(self)
 
 
 class VisionMappingModule(nn.Module):

@@ -5,6 +5,7 @@ A *planner* maps the latest observation to the next ``L`` planned tool states, `
 controller and replans at the 10 Hz policy rate. Learned methods plug in as planners too.
 """
 
+from safediff_core.policies.admittance import AdmittanceConfig, AdmittancePlanner
 from safediff_core.policies.planners import (
     GeometricPlanner,
     OraclePlanner,
@@ -14,6 +15,8 @@ from safediff_core.policies.planners import (
 from safediff_core.policies.rollout import EpisodeResult, run_episode
 
 __all__ = [
+    "AdmittanceConfig",
+    "AdmittancePlanner",
     "EpisodeResult",
     "GeometricPlanner",
     "OraclePlanner",

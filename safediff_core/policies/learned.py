@@ -2,48 +2,70 @@
 
 from __future__ import annotations
 
+from collections import deque
 from pathlib import Path
 
 import numpy as np
 import torch
+from torch import nn
 
 from safediff_core.data.windows import Normalizer
 from safediff_core.models.checkpoint import load_checkpoint
-from safediff_core.models.diffusion import ConditionalDiffusion
 from safediff_core.policies.planners import PlannerContext
 
 
-class DiffusionPlanner:
-    """Samples L states from a SafeDiff model (V+T or V) at every call.
+class LearnedPlanner:
+    """Plans L states with any learned method (see :mod:`safediff_core.models.registry`) at every call.
 
     Observations are normalised with the model's own normaliser; the plan is mapped back to metres
-    and unit quaternions (renormalised after sampling, on the hemisphere of the current pose).
-    One starting noise is drawn per episode (from the episode's seed) and reused at every replan:
-    DDIM (eta = 0) is then a deterministic, smooth function of the observation, so consecutive plans
-    agree. With a fresh draw per plan the first planned state jumped by 5-15 mm from tick to tick and
-    the impedance controller turned the jumps into force spikes (quick profile, 12 unseen scenarios:
-    AHF 29.7 N with fresh noise, 17.9 N with one draw per episode; averaging the overlapping plans
-    ACT-style was worse, 39 N, because older plans are off the arc by the time they are executed).
-    Built from a checkpoint folder (:meth:`from_checkpoint`) or, during training, from the live model.
+    and unit quaternions (renormalised, on the hemisphere of the current pose).
+
+    Diffusion methods: one starting noise is drawn per episode (from the episode's seed) and reused
+    at every replan. DDIM (eta = 0) is then a deterministic, smooth function of the observation, so
+    consecutive plans agree. With a fresh draw per plan the first planned state jumped by 5-15 mm
+    from tick to tick and the impedance controller turned the jumps into force spikes (SafeDiff,
+    quick profile, 12 unseen scenarios: AHF 29.7 N with fresh noise, 17.9 N with one draw per
+    episode).
+
+    ``ensemble_decay`` (Haptic-ACT's temporal ensembling; None = off): the executed first state is
+    the weighted mean of what every still-overlapping plan (the newest included) said about this
+    tick; ordered oldest first, the ``j``-th weighs ``exp(-ensemble_decay * j)``, as in ACT.
+    Averaging overlapping SafeDiff plans this way was worse (AHF 39 N vs 17.9 N, same scenarios),
+    so only ACT, whose method it is, uses it.
     """
 
-    def __init__(self, model: ConditionalDiffusion, normalizer: Normalizer, sample_steps: int | None = None) -> None:
+    def __init__(
+        self,
+        model: nn.Module,
+        normalizer: Normalizer,
+        sample_steps: int | None = None,
+        ensemble_decay: float | None = None,
+    ) -> None:
         self.model = model.eval()
         self.normalizer = normalizer
         self.horizon = model.model_config.horizon
         self.sample_steps = sample_steps
+        self.ensemble_decay = ensemble_decay
         self._generator = torch.Generator().manual_seed(0)
+        self._noise: torch.Tensor | None = None
+        self._history: deque[np.ndarray] = deque(maxlen=self.horizon)
 
     @classmethod
     def from_checkpoint(
         cls, run_dir: Path, method: str | None = None, sample_steps: int | None = None, threads: int = 2
-    ) -> DiffusionPlanner:
-        """Load ``run_dir`` (refused if it holds another method) and plan with ``threads`` CPU threads."""
+    ) -> LearnedPlanner:
+        """Load ``run_dir`` (refused if it holds another method) and plan with ``threads`` CPU threads.
+
+        Haptic-ACT checkpoints plan with their configured temporal ensembling.
+        """
         torch.set_num_threads(threads)
         model, normalizer, _ = load_checkpoint(run_dir, expected_method=method)
-        return cls(model, normalizer, sample_steps)
+        return cls(model, normalizer, sample_steps, ensemble_decay=getattr(model.model_config, "ensemble_decay", None))
 
     def reset(self, context: PlannerContext) -> None:
+        self._history.clear()
+        if not self.model.stochastic:
+            return
         self._generator = torch.Generator().manual_seed(int(context.rng.integers(2**31 - 1)))
         shape = (1, self.horizon, self.model.model_config.state_dim)
         self._noise = torch.randn(shape, generator=self._generator).to(next(self.model.parameters()).device)
@@ -60,11 +82,35 @@ class DiffusionPlanner:
         if "image" not in obs:
             raise ValueError("a learned planner needs camera images: evaluate with a camera-equipped environment")
         image, state, force = self._tensors(obs)
-        normalised = self.model.sample(
-            image, state, force, generator=self._generator, steps=self.sample_steps, initial_noise=self._noise
-        )
+        if self.model.stochastic:
+            normalised = self.model.sample(
+                image, state, force, generator=self._generator, steps=self.sample_steps, initial_noise=self._noise
+            )
+        else:
+            normalised = self.model.sample(image, state, force)
         plan = self.normalizer.unnormalize_label(normalised[0].cpu().numpy(), obs["state"]).astype(np.float64)
-        quats = plan[:, 3:]
-        quats /= np.linalg.norm(quats, axis=1, keepdims=True)
-        quats *= np.where(quats @ obs["state"][3:7] < 0.0, -1.0, 1.0)[:, None]
+        plan[:, 3:] = _unit_quaternions(plan[:, 3:], obs["state"][3:7])
+        if self.ensemble_decay is not None:
+            plan = self._ensembled(plan, obs["state"][3:7])
         return plan  # (L, 7)
+
+    def _ensembled(self, plan: np.ndarray, current_quat: np.ndarray) -> np.ndarray:
+        """Replace the plan's first state by the temporal ensemble over the overlapping plans."""
+        self._history.append(plan)
+        n = len(self._history)
+        # the plan made k calls ago predicted this tick at its index k; oldest first, as in ACT
+        candidates = np.stack([self._history[i][n - 1 - i] for i in range(n)])
+        weights = np.exp(-self.ensemble_decay * np.arange(n))
+        weights /= weights.sum()
+        fused = plan.copy()
+        fused[0, :3] = weights @ candidates[:, :3]
+        fused[0, 3:] = _unit_quaternions((weights @ candidates[:, 3:])[None], current_quat)[0]
+        return fused
+
+
+def _unit_quaternions(quats: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Unit quaternions (N, 4) on the hemisphere of ``reference``."""
+    quats = quats / np.linalg.norm(quats, axis=1, keepdims=True)
+    return quats * np.where(quats @ reference < 0.0, -1.0, 1.0)[:, None]
+
+

@@ -1,0 +1,111 @@
+"""Table 1 of our benchmark: every method on the same scenarios, with bootstrap intervals and claims.
+
+Notebook 04 calls these; they only aggregate saved traces (``evaluate`` produced them), so a table
+is always recomputable from ``artifacts/<profile>/eval``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from safediff_core.metrics import MetricsConfig, metrics_from_episodes, summarize_episodes
+
+TABLE_COLUMNS = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@5", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15")
+"""The paper's Table 1 columns, plus SaR at 15 N (the text names that threshold once)."""
+
+METHOD_LABELS = {
+    "oracle": "oracle (true arc)",
+    "geometric": "geometric (3 cm hinge error)",
+    "admittance": "admittance (adaptive, 3 cm start)",
+    "shf": "See-Hear-Feel (Li et al. 2022)",
+    "haptic_act": "Haptic-ACT",
+    "unidoormanip": "UniDoorManip",
+    "safediff_v": "SafeDiff (V)",
+    "safediff": "SafeDiff (V+T)",
+}
+
+SHORT_LABELS = {
+    "oracle": "oracle",
+    "geometric": "geometric",
+    "admittance": "admittance",
+    "shf": "SHF",
+    "haptic_act": "Haptic-ACT",
+    "unidoormanip": "UniDoorManip",
+    "safediff_v": "SafeDiff V",
+    "safediff": "SafeDiff V+T",
+}
+"""For axis ticks."""
+
+
+def bootstrap_intervals(
+    traces: pd.DataFrame, resamples: int = 1000, seed: int = 0, config: MetricsConfig | None = None
+) -> pd.DataFrame:
+    """95% percentile intervals of every metric, resampling scenarios (episodes) with replacement.
+
+    Returns one row per metric with ``value`` (on all episodes), ``low`` and ``high``. A SaR that is
+    undefined in a resample (no success in it) is left out of that metric's interval.
+    """
+    config = config or MetricsConfig()
+    episodes = summarize_episodes(traces, config).reset_index(drop=True)
+    point = metrics_from_episodes(episodes, config)
+    rng = np.random.default_rng(seed)
+    draws = [
+        metrics_from_episodes(episodes.iloc[rng.integers(0, len(episodes), len(episodes))], config)
+        for _ in range(resamples)
+    ]
+    rows = []
+    for key in TABLE_COLUMNS:
+        values = np.array([d[key] for d in draws], dtype=float)
+        values = values[~np.isnan(values)]
+        low, high = np.percentile(values, [2.5, 97.5]) if len(values) else (np.nan, np.nan)
+        rows.append({"metric": key, "value": float(point[key]), "low": float(low), "high": float(high)})
+    return pd.DataFrame(rows)
+
+
+def benchmark_table(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, seed: int = 0) -> pd.DataFrame:
+    """Long table: one row per (method, split, metric) with value and 95% interval."""
+    parts = []
+    for (method, split), trace in traces.items():
+        part = bootstrap_intervals(trace, resamples, seed)
+        part.insert(0, "split", split)
+        part.insert(0, "method", method)
+        parts.append(part)
+    return pd.concat(parts, ignore_index=True)
+
+
+def wide_with_intervals(long: pd.DataFrame, digits: int = 2) -> pd.DataFrame:
+    """``value [low, high]`` strings, one row per (method, split), for a readable markdown table."""
+    text = long.assign(
+        cell=[
+            f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]" if np.isfinite(v) else "n/a"
+            for v, lo, hi in zip(long["value"], long["low"], long["high"], strict=True)
+        ]
+    )
+    wide = text.pivot_table(index=["split", "method"], columns="metric", values="cell", aggfunc="first")
+    return wide[[c for c in TABLE_COLUMNS if c in wide.columns]].reset_index()
+
+
+def claims_table(long: pd.DataFrame, learned_baselines: tuple[str, ...]) -> pd.DataFrame:
+    """The paper's Table 1 claims, checked on our numbers; "clearly" = the 95% intervals do not overlap."""
+    value = long.set_index(["method", "split", "metric"])
+
+    def compare(a: str, b: str, split: str, metric: str, lower_is_better: bool) -> dict:
+        ra, rb = value.loc[(a, split, metric)], value.loc[(b, split, metric)]
+        better = ra["value"] < rb["value"] if lower_is_better else ra["value"] > rb["value"]
+        separated = ra["high"] < rb["low"] if lower_is_better else ra["low"] > rb["high"]
+        return {
+            "split": split,
+            "claim": f"{METHOD_LABELS.get(a, a)} {'lower' if lower_is_better else 'higher'} {metric} than "
+            f"{METHOD_LABELS.get(b, b)}",
+            "holds": bool(better),
+            "clearly (95% CIs apart)": bool(better and separated),
+            "ours": f"{ra['value']:.2f} vs {rb['value']:.2f}",
+        }
+
+    rows = []
+    for split in sorted(long["split"].unique()):
+        for other in ("safediff_v", *learned_baselines):
+            rows.append(compare("safediff", other, split, "AHF", lower_is_better=True))
+            rows.append(compare("safediff", other, split, "SuR", lower_is_better=False))
+    return pd.DataFrame(rows)

@@ -1,0 +1,42 @@
+"""What every planning network shares: the shapes of its inputs and outputs, and encoded conditions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+
+@dataclass(frozen=True)
+class PlanIOConfig:
+    """Inputs and outputs common to every learned method, so that all of them read the same windows.
+
+    Method configs extend it with their own architecture fields.
+    """
+
+    horizon: int = 16
+    """L: planned states per sample."""
+    state_dim: int = 7
+    """D: tool position 3 + quaternion 4."""
+    robot_state_dim: int = 27
+    """EE pose 7 + EE twist 6 + joint positions 7 + joint velocities 7."""
+    force_history: int = 8
+    """K: force readings per window (one token each for the methods that read force)."""
+    image_size: int = 64
+    image_channels: tuple[int, ...] = (16, 32, 64, 64)
+    """Channels of the image encoder's stride-2 convolutions (each halves the resolution). Four times
+    cheaper than (32, 64, 128, 128) and no worse on the quick dataset (plans 15 vs 17 mm off after
+    the same 4 minutes of training)."""
+    image_embed_dim: int = 128
+
+    def __post_init__(self) -> None:
+        if self.horizon < 1 or self.force_history < 1:
+            raise ValueError(f"horizon and force_history must be >= 1, got {self.horizon}, {self.force_history}")
+
+
+@dataclass
+class Conditions:
+    """Encoded conditions of a diffusion network, computed once per plan and reused at every denoising step."""
+
+    global_cond: torch.Tensor  # (B, cond_dim)
+    force_tokens: torch.Tensor | None  # (B, K, force_token_dim), None for methods without force

@@ -1,0 +1,75 @@
+"""Every learned method by name: its config class, how its model is built, and its fixed settings.
+
+The one place that knows which network a method name means, so that training, checkpoints, the
+policy and the CLI treat all learned methods alike.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from torch import nn
+
+from safediff_core.models.common import PlanIOConfig
+from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
+from safediff_core.models.haptic_act import HapticACT, HapticACTConfig
+from safediff_core.models.safediff import SafeDiffConfig
+from safediff_core.models.shf import SeeHearFeelRegressor, SHFConfig
+from safediff_core.models.unidoormanip import UniDoorManipConfig
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """How to build one learned method."""
+
+    config_class: type[PlanIOConfig]
+    diffusion: bool
+    """Trained as a noise predictor and sampled with DDIM (else a direct regressor)."""
+    fixed: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """Config fields the method name pins (``safediff_v`` = SafeDiff with ``tactile=False``)."""
+    regressor: type[nn.Module] | None = None
+
+
+METHOD_SPECS: dict[str, MethodSpec] = {
+    "safediff": MethodSpec(SafeDiffConfig, diffusion=True, fixed={"tactile": True}),
+    "safediff_v": MethodSpec(SafeDiffConfig, diffusion=True, fixed={"tactile": False}),
+    "unidoormanip": MethodSpec(UniDoorManipConfig, diffusion=True),
+    "shf": MethodSpec(SHFConfig, diffusion=False, regressor=SeeHearFeelRegressor),
+    "haptic_act": MethodSpec(HapticACTConfig, diffusion=False, regressor=HapticACT),
+}
+"""The trainable methods (all of ``methods.LEARNED_METHODS``)."""
+
+
+def method_spec(method: str) -> MethodSpec:
+    if method not in METHOD_SPECS:
+        raise ValueError(f"unknown learned method {method!r}: choose one of {', '.join(METHOD_SPECS)}")
+    return METHOD_SPECS[method]
+
+
+def default_config(method: str, base: PlanIOConfig | None = None) -> PlanIOConfig:
+    """The method's config: ``base`` (or the class defaults) with the method's pinned fields applied.
+
+    A ``base`` of another config class is refused: a SafeDiff config cannot describe an ACT model.
+    """
+    spec = method_spec(method)
+    if base is None:
+        base = spec.config_class()
+    elif type(base) is not spec.config_class:
+        raise ValueError(f"method {method!r} takes a {spec.config_class.__name__}, got a {type(base).__name__}")
+    return dataclasses.replace(base, **spec.fixed)
+
+
+def build_model(
+    method: str, config: PlanIOConfig | None = None, diffusion_config: DiffusionConfig | None = None
+) -> nn.Module:
+    """A fresh model of ``method``; every model has ``compute_loss(batch)``, ``sample(image, state,
+    force)``, ``model_config`` and ``stochastic`` (whether ``sample`` starts from noise)."""
+    spec = method_spec(method)
+    config = default_config(method, config)
+    if spec.diffusion:
+        return ConditionalDiffusion(config, diffusion_config)
+    if diffusion_config is not None:
+        raise ValueError(f"method {method!r} is a regressor and takes no diffusion config")
+    return spec.regressor(config)
