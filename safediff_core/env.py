@@ -91,6 +91,12 @@ class DisturbanceConfig:
         if self.duration_s >= 1.0 / self.frequency_hz:
             raise ValueError("DisturbanceConfig.duration_s must be shorter than the impulse period")
 
+    def onsets(self, until_s: float) -> np.ndarray:
+        """Start times (s) of the impulses up to ``until_s``: one per period, the first after one period
+        (the environment's rule, :meth:`DoorOpeningEnv._disturbance_offset`)."""
+        period = 1.0 / self.frequency_hz
+        return period * np.arange(1, int(until_s // period) + 1)
+
 
 @dataclass(frozen=True)
 class EnvConfig:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 from test_metrics import make_trace
 
 from safediff_core.benchmark import benchmark_table, bootstrap_intervals, claims_table, wide_with_intervals
@@ -48,3 +49,24 @@ def test_wide_table_shows_value_and_interval():
     assert np.all(
         table.columns[2:] == ["SuR", "AHF", "MHF", "SaR95@5", "SaR80@5", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15"]
     )
+
+
+def test_recovery_time_counts_from_the_onset_until_back_under_the_threshold():
+    from safediff_core.benchmark import recovery_times
+
+    t = np.round(np.arange(1, 31) * 0.1, 1)  # 0.1 .. 3.0 s
+    harmful = np.full(t.shape, 2.0)
+    harmful[(t > 1.0) & (t <= 1.3)] = 12.0  # impulse at 1.0 s: above 5 N for 0.3 s, back at 1.4 s
+    harmful[t > 2.0] = 9.0  # impulse at 2.0 s: never back under 5 N before the episode ends
+    trace = pd.DataFrame({"episode": 0, "t": t, "harmful_force": harmful})
+    rec = recovery_times(trace, np.array([0.5, 1.0, 2.0, 5.0]), threshold_n=5.0).set_index("onset_s")
+    assert rec.loc[0.5, "recovery_s"] == 0.0
+    assert rec.loc[1.0, "recovery_s"] == pytest.approx(0.4)
+    assert np.isnan(rec.loc[2.0, "recovery_s"])
+    assert 5.0 not in rec.index  # after the episode ended
+
+
+def test_disturbance_onsets_follow_the_period():
+    from safediff_core.env import DisturbanceConfig
+
+    assert np.allclose(DisturbanceConfig(frequency_hz=1.5).onsets(2.1), [2 / 3, 4 / 3, 2.0])

@@ -44,3 +44,43 @@ def plot_benchmark_bars(
         )
     fig.tight_layout()
     return fig
+
+
+def plot_disturbance_traces(
+    traces: dict[str, pd.DataFrame], onsets: np.ndarray, threshold_n: float = 5.0, limit_n: float = 20.0
+) -> plt.Figure:
+    """Harmful force over time under the impulsive disturbance, one panel per method (shared axes),
+    the impulse onsets as grey lines and the door angle on a twin axis (the paper's appendix figure)."""
+    fig, axes = plt.subplots(len(traces), 1, figsize=(8, 1.5 * len(traces) + 0.6), sharex=True, squeeze=False)
+    for ax, (label, trace) in zip(axes[:, 0], traces.items(), strict=True):
+        for onset in onsets:
+            ax.axvline(onset, color="0.75", lw=0.8)
+        ax.plot(trace["t"], trace["harmful_force"], color="tab:red", lw=1.4)
+        ax.axhline(threshold_n, color="tab:red", ls=":", lw=0.8)
+        ax.axhline(limit_n, color="black", ls="--", lw=0.8)
+        ax.set_ylabel("N", fontsize=8)
+        ax.set_title(label, fontsize=9, loc="left")
+        angle = ax.twinx()
+        angle.plot(trace["t"], trace["door_angle_deg"], color="tab:blue", ls=":", lw=1.0)
+        angle.set_ylim(0, 45)
+        angle.tick_params(labelsize=7)
+    axes[-1, 0].set_xlabel(
+        "time (s); grey: impulse onsets, red dotted: 5 N, black dashed: 20 N, blue: door angle (deg)"
+    )
+    fig.tight_layout()
+    return fig
+
+
+def plot_recovery(recovery: dict[str, pd.Series], threshold_n: float = 5.0) -> plt.Figure:
+    """Box plot of the recovery time after each impulse per method; the share never recovered in text."""
+    fig, ax = plt.subplots(figsize=(8, 3))
+    labels = list(recovery)
+    data = [series.dropna().to_numpy() for series in recovery.values()]
+    ax.boxplot([d if len(d) else [np.nan] for d in data], showfliers=True)
+    ax.set_xticks(np.arange(1, len(labels) + 1), labels, rotation=30, ha="right", fontsize=8)
+    for i, series in enumerate(recovery.values(), start=1):
+        never = float(series.isna().mean()) if len(series) else float("nan")
+        ax.text(i, ax.get_ylim()[1], f"{100 * never:.0f}% never", ha="center", va="top", fontsize=7)
+    ax.set_ylabel(f"s until harmful < {threshold_n:g} N")
+    fig.tight_layout()
+    return fig
