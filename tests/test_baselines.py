@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 from conftest import nominal_params
-from test_models import batch, normalizer
+from test_models import batch, fit, normalizer
 
 from safediff_core.models.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from safediff_core.models.haptic_act import HapticACTConfig
@@ -107,14 +107,7 @@ def test_tiny_model_overfits_a_tiny_batch(method):
         return error
 
     before = plan_error()
-    optimizer = torch.optim.AdamW(model.parameters(), lr=3e-3)
-    losses = []
-    for _ in range(300):
-        loss = model.compute_loss(data)
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-        losses.append(loss.item())
+    losses = fit(model, data, steps=300, lr=3e-3)
     assert sum(losses[-20:]) < 0.5 * sum(losses[:20])
     assert plan_error() < 0.5 * before
 

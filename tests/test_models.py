@@ -25,6 +25,19 @@ def batch(b: int = 3, k: int = 8, seed: int = 0) -> dict[str, torch.Tensor]:
     }
 
 
+def fit(model, data: dict[str, torch.Tensor], steps: int, lr: float) -> list[float]:
+    """``steps`` AdamW steps on one batch; the loss of each step."""
+    optimizer = torch.optim.AdamW(model.parameters(), lr=lr)
+    losses = []
+    for _ in range(steps):
+        loss = model.compute_loss(data)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        losses.append(loss.item())
+    return losses
+
+
 def normalizer() -> Normalizer:
     return Normalizer([0.0] * 27, [1.0] * 27, [0.0] * 7, [1.0] * 7, [10.0] * 3)
 
@@ -112,14 +125,7 @@ def test_tiny_model_overfits_a_tiny_batch():
         return float(((plan - data["label"]) ** 2).mean())
 
     before = sample_error()
-    optimizer = torch.optim.AdamW(model.parameters(), lr=1e-2)
-    losses = []
-    for _ in range(300):
-        loss = model.compute_loss(data)
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-        losses.append(loss.item())
+    losses = fit(model, data, steps=300, lr=1e-2)
     assert sum(losses[-30:]) / 30 < 0.5 * sum(losses[:30]) / 30
     assert sample_error() < 0.5 * before
 

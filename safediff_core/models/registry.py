@@ -25,19 +25,23 @@ class MethodSpec:
     """How to build one learned method."""
 
     config_class: type[PlanIOConfig]
-    diffusion: bool
-    """Trained as a noise predictor and sampled with DDIM (else a direct regressor)."""
     fixed: dict[str, Any] = dataclasses.field(default_factory=dict)
     """Config fields the method name pins (``safediff_v`` = SafeDiff with ``tactile=False``)."""
     regressor: type[nn.Module] | None = None
+    """The direct regressor's class; ``None`` = a diffusion method (noise predictor sampled with DDIM,
+    its network built by ``config.build_net()``)."""
+
+    @property
+    def diffusion(self) -> bool:
+        return self.regressor is None
 
 
 METHOD_SPECS: dict[str, MethodSpec] = {
-    "safediff": MethodSpec(SafeDiffConfig, diffusion=True, fixed={"tactile": True}),
-    "safediff_v": MethodSpec(SafeDiffConfig, diffusion=True, fixed={"tactile": False}),
-    "unidoormanip": MethodSpec(UniDoorManipConfig, diffusion=True),
-    "shf": MethodSpec(SHFConfig, diffusion=False, regressor=SeeHearFeelRegressor),
-    "haptic_act": MethodSpec(HapticACTConfig, diffusion=False, regressor=HapticACT),
+    "safediff": MethodSpec(SafeDiffConfig, fixed={"tactile": True}),
+    "safediff_v": MethodSpec(SafeDiffConfig, fixed={"tactile": False}),
+    "unidoormanip": MethodSpec(UniDoorManipConfig),
+    "shf": MethodSpec(SHFConfig, regressor=SeeHearFeelRegressor),
+    "haptic_act": MethodSpec(HapticACTConfig, regressor=HapticACT),
 }
 """The trainable methods (all of ``methods.LEARNED_METHODS``)."""
 
