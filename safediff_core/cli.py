@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from safediff_core.methods import LEARNED_METHODS, METHODS, EvalConfig
-from safediff_core.profiles import PROFILES, SPLIT_DOORS, get_profile
+from safediff_core.profiles import PROFILES, SPLIT_DOORS, TRAINING_SPLITS, get_profile
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -42,12 +42,21 @@ def _build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help=f"one of {', '.join(LEARNED_METHODS)}")
     tr.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets epochs and recipe)")
-    tr.add_argument("--data", required=True, type=Path, help="dataset directory (with a train/ split)")
+    tr.add_argument("--data", required=True, type=Path, help="dataset directory (with the --split inside)")
+    tr.add_argument("--split", default="train", help="split to train on: train, or proxy_train (real-proxy)")
+    tr.add_argument("--fraction", type=float, default=1.0, help="train on the first FRACTION of its episodes")
+    tr.add_argument(
+        "--init-from", type=Path, default=None, help="fine-tune: start from this run's best/ (or a checkpoint folder)"
+    )
     tr.add_argument("--out", required=True, type=Path, help="run directory for checkpoints and the log")
     tr.add_argument("--epochs", type=int, default=None)
     tr.add_argument("--batch-size", type=int, default=None, help="default: the profile's recipe")
     tr.add_argument("--rollouts", type=int, default=None, help="closed-loop val episodes per epoch (0: none)")
     tr.add_argument("--seed", type=int, default=0)
+    imp = sub.add_parser("import", help="import robot recordings (the schema of safediff_core.data.recordings)")
+    imp.add_argument("--recordings", required=True, type=Path, help="folder with recording.json and episode_*.npz")
+    imp.add_argument("--out", required=True, type=Path, help="dataset directory to import into")
+    imp.add_argument("--split", default="proxy_train", help="split folder to create (default: proxy_train)")
     bench = sub.add_parser("bench", help="measure the performance figures (with their references) into a JSON")
     bench.add_argument("--out", required=True, type=Path)
     bench.add_argument("--quick", action="store_true", help="tiny version (seconds), for tests")
@@ -91,12 +100,28 @@ def _train(args: argparse.Namespace) -> int:
             f"{args.method!r} is a non-learned planner and needs no training: "
             f"trainable are {', '.join(LEARNED_METHODS)}"
         )
-    from safediff_core.training import train_config_for_profile, train_planner
+    if args.split not in TRAINING_SPLITS:
+        raise ValueError(f"--split {args.split!r} holds no demonstrations: choose one of {', '.join(TRAINING_SPLITS)}")
+    from safediff_core.training import TrainingData, train_config_for_profile, train_planner
 
+    data = TrainingData(args.data, args.split, args.fraction, args.init_from)
     config = train_config_for_profile(
-        args.profile, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, rollout_episodes=args.rollouts
+        args.profile,
+        proxy=data.proxy,
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        seed=args.seed,
+        rollout_episodes=args.rollouts,
     )
-    report = train_planner(args.data, args.out, args.method, train_config=config)
+    report = train_planner(
+        args.data,
+        args.out,
+        args.method,
+        train_config=config,
+        split=args.split,
+        fraction=args.fraction,
+        init_from=args.init_from,
+    )
     best = report["best"] or {}
     chosen = ", ".join(f"{k} {best[k]:.4g}" for k in ("val_loss", "rollout_SuR", "rollout_AHF") if k in best)
     print(
@@ -139,6 +164,12 @@ def main(argv: list[str] | None = None) -> int:
             return _train(args)
         if args.command == "generate":
             return _generate(args)
+        if args.command == "import":
+            from safediff_core.data.recordings import import_recordings
+
+            report = import_recordings(args.recordings, args.out, args.split)
+            print(f"imported {report.episodes} episodes ({report.steps} ticks) -> {report.split_dir}")
+            return 0
         if args.command == "bench":
             from safediff_core.bench import run_bench
 

@@ -80,6 +80,8 @@ class DoorSpec:
     """Seed of the texture pattern."""
     panel_mass: float
     """Panel mass in kg (PyBullet's ``globalScaling`` leaves masses unchanged)."""
+    proxy: bool = False
+    """True for the three real-proxy doors (ids 57-59), which belong to no simulation split."""
 
     def __post_init__(self) -> None:
         if self.hinge_side not in ("left", "right"):
@@ -115,7 +117,7 @@ class DoorSpec:
 
     @property
     def name(self) -> str:
-        split = "seen" if self.seen else "unseen"
+        split = ("proxy_" if self.proxy else "") + ("seen" if self.seen else "unseen")
         return f"door_{self.door_id:02d}_{split}_{self.handle_type}_{self.hinge_side}"
 
 
@@ -183,11 +185,60 @@ SEEN_DOOR_IDS: tuple[int, ...] = tuple(s.door_id for s in CATALOGUE if s.seen)
 UNSEEN_DOOR_IDS: tuple[int, ...] = tuple(s.door_id for s in CATALOGUE if not s.seen)
 
 
+def _build_proxy_doors() -> tuple[DoorSpec, ...]:
+    """The real-proxy domain's three doors, the stand-ins for the paper's three real doors.
+
+    Colours from neither catalogue family (a pale green, a dark teal, a brick red) and radii of their
+    own: the "seen" one (used for fine-tuning) has a width inside the seen range, the two unseen ones
+    one narrower and one wider than most of the catalogue. Hinge side and handle are fixed by hand so
+    the set covers both sides, as three real doors in one lab would.
+    """
+    rng = np.random.default_rng(20250003)
+    layout = [  # (door id, seen, width, hinge side, handle, inset, panel colour, texture)
+        (57, True, 0.55, "right", "lever", 0.07, (0.62, 0.78, 0.55), "panels"),
+        (58, False, 0.45, "left", "bar", 0.06, (0.12, 0.38, 0.42), "plain"),
+        (59, False, 0.64, "right", "pull", 0.09, (0.62, 0.22, 0.16), "wood"),
+    ]
+    doors = []
+    for door_id, seen, width, side, handle, inset, rgb, texture in layout:
+        height = round(float(rng.uniform(0.95, 1.15)), 4)
+        doors.append(
+            DoorSpec(
+                door_id=door_id,
+                seen=seen,
+                width=width,
+                height=height,
+                thickness=round(float(rng.uniform(0.03, 0.045)), 4),
+                hinge_side=side,
+                handle_type=handle,
+                handle_inset=inset,
+                handle_height=round(0.5 * height, 4),
+                handle_depth=round(float(rng.uniform(0.05, 0.08)), 4),
+                panel_rgb=rgb,
+                handle_rgb=(0.85, 0.85, 0.88),
+                texture=texture,
+                texture_seed=int(rng.integers(2**31 - 1)),
+                panel_mass=round(float(rng.uniform(6.0, 12.0)), 3),
+                proxy=True,
+            )
+        )
+    return tuple(doors)
+
+
+PROXY_DOORS: tuple[DoorSpec, ...] = _build_proxy_doors()
+PROXY_SEEN_DOOR_IDS: tuple[int, ...] = tuple(s.door_id for s in PROXY_DOORS if s.seen)
+PROXY_UNSEEN_DOOR_IDS: tuple[int, ...] = tuple(s.door_id for s in PROXY_DOORS if not s.seen)
+_ALL_DOORS: tuple[DoorSpec, ...] = CATALOGUE + PROXY_DOORS
+
+
 def get_door(door_id: int) -> DoorSpec:
-    """Catalogue lookup with an error that names the valid range."""
-    if not isinstance(door_id, (int, np.integer)) or not 0 <= door_id < len(CATALOGUE):
-        raise ValueError(f"unknown door id {door_id!r}: valid ids are 0..{len(CATALOGUE) - 1}")
-    return CATALOGUE[int(door_id)]
+    """Door lookup (the 57 catalogue doors, then the 3 real-proxy doors) with an error naming the range."""
+    if not isinstance(door_id, (int, np.integer)) or not 0 <= door_id < len(_ALL_DOORS):
+        raise ValueError(
+            f"unknown door id {door_id!r}: valid ids are 0..{len(CATALOGUE) - 1} (catalogue) "
+            f"and {PROXY_DOORS[0].door_id}..{PROXY_DOORS[-1].door_id} (real-proxy)"
+        )
+    return _ALL_DOORS[int(door_id)]
 
 
 def default_cache_dir() -> Path:

@@ -33,6 +33,7 @@ from safediff_core.arc import DoorArc, decompose_force
 from safediff_core.controller import IIWA14_TORQUE_LIMITS, ImpedanceGains, impedance_torques
 from safediff_core.doors import SEEN_DOOR_IDS, get_door, write_texture, write_urdf
 from safediff_core.randomization import EpisodeParams, RandomizationConfig, draw_episode_params
+from safediff_core.sensors import ForceSensor, ForceSensorConfig
 from safediff_core.transforms import (
     canonical_hemisphere,
     orientation_error,
@@ -70,8 +71,12 @@ class CameraConfig:
     target: tuple[float, float, float] = (0.65, 0.0, 0.55)
     fov_deg: float = 65.0
     light_direction: tuple[float, float, float] = (-1.0, -0.6, 2.0)
+    light_colour: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    """RGB colour of the light: a warm or cold cast shifts every pixel of the scene (a domain shift)."""
 
     def __post_init__(self) -> None:
+        if not all(0.0 <= c <= 1.0 for c in self.light_colour):
+            raise ValueError(f"CameraConfig.light_colour must lie in [0, 1], got {self.light_colour}")
         if self.width < 8 or self.height < 8:
             raise ValueError(f"CameraConfig width/height must be >= 8, got {self.width}x{self.height}")
 
@@ -136,6 +141,9 @@ class EnvConfig:
     """A constraint violation above this ends the episode as a physics failure."""
     handle_ft_sensor: bool = False
     """Enable the force/torque sensor on the handle's fixed joint (a cross-check; costs time)."""
+    force_sensor: ForceSensorConfig | None = None
+    """Errors of the force the planner observes (noise, bias, drift, latency); ``None``: the exact force.
+    ``info`` and every metric always use the true force."""
 
     def __post_init__(self) -> None:
         if self.physics_hz % self.control_hz:
@@ -184,13 +192,15 @@ class DoorOpeningEnv(gym.Env):
     |--------------|-----------------------------------------------------------------|
     | observation  |                                                                 |
     | ``state``    | (27,) float32: tool pose 7, tool twist 6 (m/s, rad/s), q 7, qd 7 |
-    | ``force``    | (3,) float32: force on the handle, world frame, N                |
-    | ``force_history`` | (K, 3) float32: the last K tick forces, oldest first          |
+    | ``force``    | (3,) float32: measured force on the handle, world frame, N       |
+    | ``force_history`` | (K, 3) float32: the last K measured tick forces, oldest first |
     | ``door_angle`` | () float32: hinge angle, rad (privileged: only oracles use it)  |
     | ``image``    | (H, W, 3) uint8, only when a camera is configured               |
 
+    The measured force is the true one unless ``config.force_sensor`` adds sensor errors.
     ``reward`` is the door angle gained during the tick (rad); the paper's metrics are computed
-    from the ``info`` dict (``harmful_force``, ``effective_force``, ``door_angle_deg``).
+    from the ``info`` dict (``harmful_force``, ``effective_force``, ``door_angle_deg``), which always
+    holds the true force.
     ``terminated`` once the door reaches the goal angle or physics fails (``info["failure"]``),
     ``truncated`` at the time limit.
     """
@@ -206,6 +216,7 @@ class DoorOpeningEnv(gym.Env):
         self._tool_in_link_list = self._tool_in_link.tolist()
         self._zeros7 = [0.0] * 7
         self._textures: dict[int, int] = {}
+        self._sensor = ForceSensor(self.config.force_sensor) if self.config.force_sensor is not None else None
         self._door: int | None = None
         self._grasp: int | None = None
         self.params: EpisodeParams | None = None
@@ -280,6 +291,9 @@ class DoorOpeningEnv(gym.Env):
         self._time = 0.0
         self._failure: str | None = None
         self._force = self._read_force()
+        self._measured = self._force
+        if self._sensor is not None:  # drawn last, so the episode's other draws never depend on it
+            self._measured = self._sensor.reset(int(self.np_random.integers(2**31 - 1)), self._force)
         self._force_history = np.zeros((self.config.force_history, 3), dtype=np.float32)
         self._door_angle = 0.0
         self._target = self.arc.pose(0.0)
@@ -506,10 +520,11 @@ class DoorOpeningEnv(gym.Env):
         self._force = self._read_force()
         self._target = np.concatenate([action[:3], target_quat])
         self._tick += 1
+        self._measured = self._force if self._sensor is None else self._sensor.measure(self._force, self._time)
         if self._failure is None and self._grasp_error() > self.config.max_grasp_error_m:
             self._failure = "physics: grasp constraint violated"
         self._force_history = np.roll(self._force_history, -1, axis=0)
-        self._force_history[-1] = self._force
+        self._force_history[-1] = self._measured
         obs = self._get_obs()
         info = self._get_info(harmful_peak=harmful_peak)
         reward = float(self._door_angle - angle_before)
@@ -566,6 +581,7 @@ class DoorOpeningEnv(gym.Env):
             self._proj,
             renderer=p.ER_TINY_RENDERER,
             lightDirection=cam.light_direction,
+            lightColor=list(cam.light_colour),
             lightAmbientCoeff=light,
             lightDiffuseCoeff=0.6,
             lightSpecularCoeff=0.1,
@@ -577,7 +593,7 @@ class DoorOpeningEnv(gym.Env):
     def _get_obs(self) -> dict[str, np.ndarray]:
         obs = {
             "state": self._robot_state(),
-            "force": self._force.astype(np.float32),
+            "force": self._measured.astype(np.float32),
             "force_history": self._force_history.copy(),
             "door_angle": np.array(self._door_angle, dtype=np.float32),
         }

@@ -18,6 +18,7 @@ from pathlib import Path
 import pandas as pd
 from tqdm.auto import tqdm
 
+from safediff_core.domains import split_env_config
 from safediff_core.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
 from safediff_core.methods import REFERENCE_METHODS, EvalConfig
 from safediff_core.metrics import compute_metrics
@@ -42,10 +43,10 @@ def make_planner(config: EvalConfig) -> Planner:
 
 
 def make_env_config(config: EvalConfig) -> EnvConfig:
-    """Environment of an evaluation: no camera for the non-learned planners (they need no image)."""
+    """Environment of an evaluation: the split's domain and doors; no camera for the non-learned
+    planners (they need no image)."""
     disturbance = DisturbanceConfig() if config.disturbance else None
-    camera = None if config.method in REFERENCE_METHODS else EnvConfig().camera
-    return EnvConfig(camera=camera, disturbance=disturbance)
+    return split_env_config(config.split, render=config.method not in REFERENCE_METHODS, disturbance=disturbance)
 
 
 _worker_env: DoorOpeningEnv | None = None

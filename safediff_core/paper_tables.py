@@ -29,3 +29,28 @@ def paper_table1() -> pd.DataFrame:
     frame = pd.DataFrame(_TABLE1, columns=list(TABLE1_COLUMNS))
     frame.insert(0, "source", "paper")
     return frame
+
+
+TABLE2_COLUMNS = (
+    "method", "cell", "training", "SuR", "AHF", "MHF", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15",
+)
+_TABLE2 = (
+    ("shf", "seen", "Real 100%", 100, 9.038, 21.781, 0, 0, 100, 100),
+    ("safediff", "seen", "Real 100%", 100, 4.737, 16.774, 60, 100, 100, 100),
+    ("safediff", "seen", "Sim 100% + Real 20%", 100, 3.763, 18.581, 100, 100, 100, 100),
+    ("shf", "unseen", "Real 100%", 100, 10.786, 23.880, 0, 0, 60, 90),
+    ("safediff", "unseen", "Real 100%", 100, 6.564, 17.339, 10, 50, 50, 100),
+    ("safediff", "unseen", "Sim 100% + Real 20%", 100, 4.709, 17.338, 10, 60, 60, 100),
+    ("shf", "seen + disturbance", "Real 100%", 100, 18.803, 31.855, 0, 0, 0, 0),
+    ("safediff", "seen + disturbance", "Real 100%", 100, 6.250, 28.143, 0, 100, 100, 100),
+)
+
+
+def paper_table2() -> pd.DataFrame:
+    """Table 2 of the paper (a real KUKA iiwa14, 10 trials per cell; %, N), labelled ``source = paper``.
+
+    ``cell`` is which doors and whether the disturbance was on; ``training`` the paper's training set.
+    """
+    frame = pd.DataFrame(_TABLE2, columns=list(TABLE2_COLUMNS))
+    frame.insert(0, "source", "paper")
+    return frame

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from safediff_core.doors import SEEN_DOOR_IDS, UNSEEN_DOOR_IDS
+from safediff_core.doors import PROXY_SEEN_DOOR_IDS, PROXY_UNSEEN_DOOR_IDS, SEEN_DOOR_IDS, UNSEEN_DOOR_IDS
 
 
 @dataclass(frozen=True)
@@ -30,6 +30,13 @@ class Profile:
     train_epochs: int
     """Training epochs of the learned planners (the paper: 500). At ``quick`` one epoch is ~380
     steps of batch 64, ~2 minutes on 2 cores with its rollouts."""
+    proxy_demos: int = 110
+    """Real-proxy demonstrations on the proxy's seen door (the paper: 110 real ones)."""
+    proxy_trials: int = 10
+    """Trials per cell of the Table 2 analogue (the paper: 10)."""
+    proxy_epochs: int = 30
+    """Epochs of the real-proxy trainings: 110 demonstrations are a tenth of ``quick``'s data, so an
+    epoch is a tenth as long."""
 
 
 PROFILES: dict[str, Profile] = {
@@ -41,6 +48,9 @@ PROFILES: dict[str, Profile] = {
         test_unseen_episodes=8,
         workers=1,
         train_epochs=2,
+        proxy_demos=8,
+        proxy_trials=2,
+        proxy_epochs=2,
     ),
     "quick": Profile(
         "quick",
@@ -50,6 +60,9 @@ PROFILES: dict[str, Profile] = {
         test_unseen_episodes=150,
         workers=2,
         train_epochs=6,
+        proxy_demos=110,
+        proxy_trials=10,
+        proxy_epochs=30,
     ),
     "full": Profile(
         "full",
@@ -59,6 +72,9 @@ PROFILES: dict[str, Profile] = {
         test_unseen_episodes=500,
         workers=2,
         train_epochs=30,
+        proxy_demos=110,
+        proxy_trials=50,
+        proxy_epochs=60,
     ),
     "paper": Profile(
         "paper",
@@ -68,6 +84,9 @@ PROFILES: dict[str, Profile] = {
         test_unseen_episodes=4438,
         workers=2,
         train_epochs=500,
+        proxy_demos=110,
+        proxy_trials=10,
+        proxy_epochs=500,
     ),
 }
 DEFAULT_PROFILE = "quick"
@@ -77,9 +96,21 @@ SPLIT_DOORS: dict[str, tuple[int, ...]] = {
     "test_seen": SEEN_DOOR_IDS,
     "test_unseen": UNSEEN_DOOR_IDS,
     "val": SEEN_DOOR_IDS,
+    "proxy_train": PROXY_SEEN_DOOR_IDS,
+    "proxy_val": PROXY_SEEN_DOOR_IDS,
+    "proxy_seen": PROXY_SEEN_DOOR_IDS,
+    "proxy_unseen": PROXY_UNSEEN_DOOR_IDS,
 }
-"""Which catalogue doors each scenario split draws from. ``val`` holds the closed-loop scenarios that
-training rolls out to pick its checkpoint: seen doors, seeds of their own, never a test scenario."""
+"""Which doors each scenario split draws from. ``val`` holds the closed-loop scenarios that training
+rolls out to pick its checkpoint: seen doors, seeds of their own, never a test scenario. The
+``proxy_*`` splits are the real-proxy domain's: demonstrations, validation and test trials on its
+seen door, and test trials on its two unseen doors."""
+
+SPLIT_DOMAIN: dict[str, str] = {split: "real_proxy" if split.startswith("proxy_") else "sim" for split in SPLIT_DOORS}
+"""The domain (``safediff_core.domains``) each split runs in."""
+
+TRAINING_SPLITS = ("train", "proxy_train")
+"""Splits that hold demonstrations to train on (their doors are drawn per scenario, not cycled)."""
 
 
 def get_profile(name: str) -> Profile:
@@ -95,6 +126,9 @@ def split_size(profile: Profile, split: str) -> int:
         "train": profile.train_episodes,
         "test_seen": profile.test_seen_episodes,
         "test_unseen": profile.test_unseen_episodes,
+        "proxy_train": profile.proxy_demos,
+        "proxy_seen": profile.proxy_trials,
+        "proxy_unseen": profile.proxy_trials,
     }
     if split not in sizes:
         raise ValueError(f"unknown split {split!r}: choose one of {', '.join(sizes)}")

@@ -68,12 +68,15 @@ class TrainConfig:
     val_fraction: float = 0.1
     rollout_episodes: int = 4
     """Closed-loop ``val`` episodes per epoch for checkpoint selection (0: select by validation loss)."""
+    rollout_every: int = 1
+    """Roll out every this many epochs (and always after the last one); ``best/`` is chosen among
+    the epochs that were rolled out (Diffusion Policy's ``rollout_every``)."""
     seed: int = 0
     threads: int = 2
     """Torch intra-op threads on the CPU."""
 
     def __post_init__(self) -> None:
-        for name in ("epochs", "batch_size", "threads"):
+        for name in ("epochs", "batch_size", "threads", "rollout_every"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"TrainConfig.{name} must be > 0, got {getattr(self, name)}")
         if self.lr_schedule not in ("exponential", "cosine"):
@@ -90,12 +93,19 @@ ROLLOUT_EPISODES = {"smoke": 1, "quick": 8, "full": 16, "paper": 32}
 ranking of V+T's first and last epochs was the reverse of the 40-scenario test set's."""
 
 
-def train_config_for_profile(profile_name: str, **overrides) -> TrainConfig:
-    """The recipe of a profile: the paper's at ``paper``, the CPU recipe below it; ``overrides`` win."""
+def train_config_for_profile(profile_name: str, proxy: bool = False, **overrides) -> TrainConfig:
+    """The recipe of a profile: the paper's at ``paper``, the CPU recipe below it; ``overrides`` win.
+
+    ``proxy``: the recipe of the real-proxy trainings (Table 2 analogue): ``profile.proxy_epochs``
+    epochs over the ~10x smaller data, rolled out every fifth epoch so the rollouts (whose cost does
+    not shrink with the data) stay a fraction of the run.
+    """
     from safediff_core.profiles import get_profile
 
     profile = get_profile(profile_name)
     values = {"epochs": profile.train_epochs, "rollout_episodes": ROLLOUT_EPISODES.get(profile.name, 4)}
+    if proxy:
+        values.update(epochs=profile.proxy_epochs, rollout_every=min(5, profile.proxy_epochs))
     if profile.name != "paper":
         values.update(CPU_RECIPE)
     values.update({k: v for k, v in overrides.items() if v is not None})
@@ -129,14 +139,15 @@ def _validation_loss(model: torch.nn.Module, tensors: dict, batch_size: int, dev
 
 
 class _RolloutScorer:
-    """Closed-loop episodes of the current EMA model on the ``val`` scenarios (the same ones every epoch)."""
+    """Closed-loop episodes of the current EMA model on validation scenarios (the same ones every epoch)."""
 
-    def __init__(self, episodes: int, seed: int) -> None:
-        from safediff_core.env import DoorOpeningEnv, EnvConfig
+    def __init__(self, episodes: int, seed: int, split: str = "val") -> None:
+        from safediff_core.domains import split_env_config
+        from safediff_core.env import DoorOpeningEnv
         from safediff_core.scenarios import scenario_set
 
-        self.scenarios = scenario_set("val", episodes, seed)
-        self.env = DoorOpeningEnv(EnvConfig())
+        self.scenarios = scenario_set(split, episodes, seed)
+        self.env = DoorOpeningEnv(split_env_config(split))
 
     def score(self, model: torch.nn.Module, normalizer) -> dict[str, float]:
         import pandas as pd
@@ -155,6 +166,27 @@ class _RolloutScorer:
 
     def close(self) -> None:
         self.env.close()
+
+
+def _episode_subset(index, fraction: float):
+    """The first ``fraction`` of a split's episodes by scenario index (at least two: one to validate)."""
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError(f"fraction must lie in (0, 1], got {fraction}")
+    index = index.sort_values("index")
+    return index.head(max(2, int(round(fraction * len(index)))))
+
+
+def _checkpoint_dir(path: Path) -> Path:
+    """A checkpoint folder, given either itself or a run directory (whose ``best/`` is used)."""
+    return path / "best" if (path / "best" / "config.json").exists() else path
+
+
+def _load_init(init_from: Path, method: str, model_config: PlanIOConfig):
+    """The model and normaliser fine-tuning starts from; another method or architecture is refused."""
+    from safediff_core.models.checkpoint import load_checkpoint
+
+    model, normalizer, _ = load_checkpoint(_checkpoint_dir(Path(init_from)), method, model_config)
+    return model, normalizer
 
 
 def _is_better(row: dict, best: dict | None, by_rollout: bool) -> bool:
@@ -180,25 +212,41 @@ def train_planner(
     train_config: TrainConfig | None = None,
     diffusion_config: DiffusionConfig | None = None,
     progress: bool = True,
+    split: str = "train",
+    fraction: float = 1.0,
+    init_from: Path | None = None,
 ) -> dict:
-    """Train ``method`` on the ``train`` split of ``dataset_dir``; checkpoints go to ``out_dir``.
+    """Train ``method`` on ``split`` of ``dataset_dir``; checkpoints go to ``out_dir``.
+
+    ``fraction`` < 1 trains on the first ``fraction`` of the split's episodes (by scenario index, so
+    20% of 110 is always the same 22). ``init_from`` (a run directory or checkpoint folder) is
+    **fine-tuning**: the weights and the normaliser of that checkpoint are the starting point (the
+    normaliser is kept, since the weights were learned in its units), its method and architecture
+    must be this run's. The closed-loop rollouts that pick ``best/`` run in the split's own domain
+    (``proxy_val`` for ``proxy_train``).
 
     If ``out_dir`` holds the training state of an interrupted run with the same settings, training
     resumes after its last finished epoch; a run directory of other settings is refused.
     """
     from diffusers.training_utils import EMAModel
 
+    from safediff_core.domains import domain_of_split
+
     train_config = train_config or TrainConfig()
     model_config = default_config(method, model_config)
     torch.manual_seed(train_config.seed)
     torch.set_num_threads(train_config.threads)
     device = _device()
-    train_ids, val_ids = split_episodes(load_index(dataset_dir, "train"), train_config.val_fraction, train_config.seed)
-    train_set = WindowDataset(dataset_dir, "train", train_ids)
+    episodes = _episode_subset(load_index(dataset_dir, split), fraction)
+    train_ids, val_ids = split_episodes(episodes, train_config.val_fraction, train_config.seed)
+    init = _load_init(init_from, method, model_config) if init_from is not None else None
+    train_set = WindowDataset(dataset_dir, split, train_ids, normalizer=init[1] if init else None)
     normalizer = train_set.normalizer
     train_tensors = train_set.tensors()
-    val_tensors = WindowDataset(dataset_dir, "train", val_ids, normalizer=normalizer).tensors() if val_ids else None
+    val_tensors = WindowDataset(dataset_dir, split, val_ids, normalizer=normalizer).tensors() if val_ids else None
     model = build_model(method, model_config, diffusion_config).to(device)
+    if init is not None:
+        model.load_state_dict(init[0].state_dict())
     ema_model = build_model(method, model_config, diffusion_config).to(device)
     ema = EMAModel(model.parameters(), decay=train_config.ema_decay)
     optimizer = torch.optim.AdamW(model.parameters(), lr=train_config.lr, weight_decay=train_config.weight_decay)
@@ -210,10 +258,16 @@ def train_planner(
         "diffusion_config": dataclasses.asdict(model.diffusion_config) if model.stochastic else None,
         "train_config": dataclasses.asdict(train_config),
         "dataset": str(Path(dataset_dir).resolve()),
+        "split": split,
+        "fraction": fraction,
+        "init_from": str(_checkpoint_dir(Path(init_from)).resolve()) if init_from is not None else None,
     }
     extra = {
         "train_config": settings["train_config"],
         "dataset": str(dataset_dir),
+        "split": split,
+        "fraction": fraction,
+        "init_from": settings["init_from"],
         "train_episodes": len(train_ids),
         "val_episodes": len(val_ids),
     }
@@ -241,7 +295,9 @@ def train_planner(
         log_rows = json.loads(state["log"])
         best = json.loads(state["best"])
         first_epoch, elapsed = len(log_rows), log_rows[-1]["seconds"] if log_rows else 0.0
-    scorer = _RolloutScorer(train_config.rollout_episodes, train_config.seed) if train_config.rollout_episodes else None
+    scorer = None
+    if train_config.rollout_episodes:
+        scorer = _RolloutScorer(train_config.rollout_episodes, train_config.seed, domain_of_split(split).val_split)
     start = time.perf_counter() - elapsed
     epochs = tqdm(
         range(first_epoch, train_config.epochs),
@@ -277,7 +333,10 @@ def train_planner(
                 ),
                 "lr": optimizer.param_groups[0]["lr"],
             }
-            if scorer is not None:
+            rolled_out = scorer is not None and (
+                (epoch + 1) % train_config.rollout_every == 0 or epoch == train_config.epochs - 1
+            )
+            if rolled_out:
                 row.update(scorer.score(ema_model, normalizer))
             row["seconds"] = time.perf_counter() - start
             log_rows.append(row)
@@ -286,7 +345,7 @@ def train_planner(
             )
             meta = {**extra, "epoch": epoch}
             save_checkpoint(out_dir / "last", ema_model, method, normalizer, meta)
-            if _is_better(row, best, scorer is not None):
+            if (rolled_out or scorer is None) and _is_better(row, best, scorer is not None):
                 best = row
                 save_checkpoint(out_dir / "best", ema_model, method, normalizer, {**meta, "selected_by": _rule(scorer)})
             _write_log(out_dir / "train_log.csv", log_rows)
@@ -304,29 +363,63 @@ def train_planner(
     }
 
 
-def run_dir_for(artifacts_dir: Path, profile: str, method: str, dataset_dir: Path, seed: int = 0) -> Path:
+@dataclass(frozen=True)
+class TrainingData:
+    """What a run trains on: a split of a dataset folder, a leading fraction of it, and the checkpoint
+    it is fine-tuned from (``None``: from scratch)."""
+
+    dataset_dir: Path
+    split: str = "train"
+    fraction: float = 1.0
+    init_from: Path | None = None
+
+    @property
+    def proxy(self) -> bool:
+        """Real-proxy data get the real-proxy recipe (:func:`train_config_for_profile`)."""
+        from safediff_core.profiles import SPLIT_DOMAIN
+
+        return SPLIT_DOMAIN[self.split] == "real_proxy"
+
+
+def run_dir_for(
+    artifacts_dir: Path, profile: str, method: str, data: TrainingData | Path, seed: int = 0
+) -> Path:
     """Where the notebooks keep a profile's run of ``method``: ``artifacts/<profile>/runs/<method>-<fingerprint>``.
 
-    The fingerprint covers the dataset folder, the model and the training recipe, so notebooks 02
-    and 03 (and later the benchmark) share one run, and a changed recipe never resumes an old one.
+    The fingerprint covers the dataset folder, split, fraction and initial checkpoint, the model and
+    the training recipe, so notebooks 02 and 03 (and the benchmark) share one run, and a changed
+    recipe never resumes an old one.
     """
-    config = train_config_for_profile(profile, seed=seed)
+    data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
+    config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
     model_config = default_config(method)
-    key = json.dumps(
-        [method, Path(dataset_dir).name, dataclasses.asdict(model_config), dataclasses.asdict(config)], sort_keys=True
-    )
-    return Path(artifacts_dir) / profile / "runs" / f"{method}-{hashlib.sha256(key.encode()).hexdigest()[:8]}"
+    init = _checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
+    key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), dataclasses.asdict(config)]
+    if data != TrainingData(data.dataset_dir):
+        key += [data.split, data.fraction, init]
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
+    return Path(artifacts_dir) / profile / "runs" / f"{method}-{digest}"
 
 
 def train_for_profile(
-    dataset_dir: Path, artifacts_dir: Path, profile: str, method: str, seed: int = 0, progress: bool = True
+    data: TrainingData | Path, artifacts_dir: Path, profile: str, method: str, seed: int = 0, progress: bool = True
 ) -> Path:
     """Train ``method`` with the profile's recipe unless its run is complete; returns the run folder."""
-    run_dir = run_dir_for(artifacts_dir, profile, method, dataset_dir, seed)
-    config = train_config_for_profile(profile, seed=seed)
+    data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
+    run_dir = run_dir_for(artifacts_dir, profile, method, data, seed)
+    config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
     if (run_dir / "best").exists() and len(read_train_log(run_dir)) >= config.epochs:
         return run_dir
-    train_planner(dataset_dir, run_dir, method, train_config=config, progress=progress)
+    train_planner(
+        data.dataset_dir,
+        run_dir,
+        method,
+        train_config=config,
+        progress=progress,
+        split=data.split,
+        fraction=data.fraction,
+        init_from=data.init_from,
+    )
     return run_dir
 
 
@@ -364,7 +457,8 @@ def _save_state(path: Path, model, ema, optimizer, generator, settings, log_rows
 def _write_log(path: Path, rows: list[dict]) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
     with tmp.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[-1]))
+        # Rows without a rollout lack its columns (``rollout_every`` > 1): the header is the union.
+        writer = csv.DictWriter(f, fieldnames=list(dict.fromkeys(key for row in rows for key in row)))
         writer.writeheader()
         writer.writerows(rows)
     tmp.replace(path)

@@ -40,7 +40,7 @@ def test_radius_is_not_a_function_of_width_alone():
 
 def test_unknown_door_id():
     with pytest.raises(ValueError, match="valid ids are 0..56"):
-        get_door(57)
+        get_door(60)
 
 
 def test_urdf_loads_with_expected_joints(tmp_path):

@@ -96,6 +96,17 @@ def test_untrainable_method_is_refused(dataset, tmp_path):
     assert result.returncode == 2 and "needs no training" in result.stderr
 
 
+def test_training_on_a_split_without_demonstrations_is_refused(dataset, tmp_path):
+    result = run_cli(
+        "train", "--method", "safediff", "--split", "test_seen", "--data", str(dataset), "--out", str(tmp_path / "x")
+    )
+    assert result.returncode == 2 and "holds no demonstrations" in result.stderr
+    missing = run_cli(
+        "train", "--method", "safediff", "--split", "proxy_train", "--data", str(dataset), "--out", str(tmp_path / "y")
+    )
+    assert missing.returncode == 2 and "generate the split first" in missing.stderr
+
+
 def test_planner_returns_unit_quaternions(dataset, tmp_path):
     from safediff_core.env import DoorOpeningEnv, EnvConfig
     from safediff_core.policies import PlannerContext

@@ -79,3 +79,40 @@ def test_cosine_schedule_warms_up_and_ends_near_zero():
     factors = [training._lr_factor(config, s, 100, 10) for s in range(100)]
     assert factors[0] == pytest.approx(0.1 * 1.0, rel=1e-3)
     assert max(factors) > 0.9 and factors[-1] < 1e-3
+
+
+def test_fine_tuning_starts_from_the_checkpoint_and_keeps_its_normaliser(dataset, tmp_path):
+    """``init_from`` is fine-tuning: at a vanishing learning rate the run ends where its init started."""
+    from safediff_core.data.windows import Normalizer
+    from safediff_core.models.checkpoint import CheckpointError
+
+    config = TrainConfig(epochs=1, batch_size=32, lr=1e-3, rollout_episodes=0)
+    train_planner(dataset, tmp_path / "pre", model_config=TINY, train_config=config, progress=False)
+    frozen = TrainConfig(epochs=1, batch_size=32, lr=1e-12, rollout_episodes=0, ema_decay=0.9)
+    report = train_planner(dataset, tmp_path / "ft", model_config=TINY, train_config=frozen, progress=False,
+                           fraction=0.5, init_from=tmp_path / "pre")
+    assert report["log"][0]["steps"] >= 1
+    pre = load_file(str(tmp_path / "pre" / "best" / "model.safetensors"))
+    tuned = load_file(str(tmp_path / "ft" / "last" / "model.safetensors"))
+    assert all(torch.allclose(pre[k], tuned[k], atol=1e-5) for k in pre)
+    assert Normalizer.load(tmp_path / "ft" / "last" / "normalizer.json") == Normalizer.load(
+        tmp_path / "pre" / "best" / "normalizer.json"
+    )
+    meta = json.loads((tmp_path / "ft" / "last" / "config.json").read_text())
+    assert meta["fraction"] == 0.5 and meta["train_episodes"] + meta["val_episodes"] == 2
+    assert meta["init_from"].endswith("pre/best")
+    with pytest.raises(CheckpointError, match="holds a 'safediff' model, not 'shf'"):
+        train_planner(dataset, tmp_path / "wrong", method="shf", train_config=frozen, progress=False,
+                      init_from=tmp_path / "pre")
+
+
+def test_rollouts_every_k_epochs_select_among_rolled_out_epochs(dataset, tmp_path):
+    config = TrainConfig(epochs=3, batch_size=32, lr=1e-3, rollout_episodes=1, rollout_every=2, val_fraction=0.25)
+    report = train_planner(dataset, tmp_path / "run", model_config=TINY, train_config=config, progress=False)
+    rolled = [row["epoch"] for row in report["log"] if "rollout_SuR" in row]
+    assert rolled == [1, 2], "every second epoch, and always the last"
+    assert report["best"]["epoch"] in rolled
+    with (tmp_path / "run" / "train_log.csv").open() as f:
+        assert len(list(csv.DictReader(f))) == 3
+    proxy = train_config_for_profile("quick", proxy=True)
+    assert proxy.epochs == 30 and proxy.rollout_every == 5

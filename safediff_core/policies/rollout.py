@@ -33,7 +33,8 @@ class EpisodeResult:
 
     params: EpisodeParams
     trace: pd.DataFrame
-    """One row per executed planned state (see :data:`TRACE_COLUMNS`, plus extras)."""
+    """One row per executed planned state (see :data:`TRACE_COLUMNS`, plus extras: ``measured_*`` is the
+    force the planner was shown after the step, which differs from ``force_*`` under a sensor model)."""
     failure: str | None
     plans: list[np.ndarray] = field(default_factory=list)
     """Every (L, 7) plan, when ``record_plans`` was set."""
@@ -85,7 +86,7 @@ def run_episode(
             obs, _, terminated, truncated, info = env.step(state)
             if record_frames and "image" in obs:
                 frames.append(obs["image"])
-            force = info["force"]
+            force, measured = info["force"], obs["force"]
             rows.append(
                 {
                     "episode": episode,
@@ -97,6 +98,9 @@ def run_episode(
                     "force_x": force[0],
                     "force_y": force[1],
                     "force_z": force[2],
+                    "measured_x": float(measured[0]),
+                    "measured_y": float(measured[1]),
+                    "measured_z": float(measured[2]),
                     "harmful_force_peak": info["harmful_force_peak"],
                     "door_id": env.params.door_id,
                 }

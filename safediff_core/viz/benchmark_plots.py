@@ -84,3 +84,33 @@ def plot_recovery(recovery: dict[str, pd.Series], threshold_n: float = 5.0) -> p
     ax.set_ylabel(f"s until harmful < {threshold_n:g} N")
     fig.tight_layout()
     return fig
+
+
+def plot_ours_vs_paper(
+    long: pd.DataFrame, paper: pd.DataFrame, metrics: tuple[str, ...] = ("SuR", "AHF")
+) -> plt.Figure:
+    """Our value (with its 95% interval) against the paper's, one point per (method, split) the paper
+    reports; the diagonal is agreement. ``long``: Table 1 in long form; ``paper``: :func:`paper_table1`."""
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8), squeeze=False)
+    reference = paper.set_index(["method", "split"])
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        rows = long[(long["metric"] == metric)].set_index(["method", "split"])
+        shared = [key for key in rows.index if key in reference.index]
+        for method, split in shared:
+            ours = rows.loc[(method, split)]
+            ax.errorbar(
+                reference.loc[(method, split), metric],
+                ours["value"],
+                yerr=[[ours["value"] - ours["low"]], [ours["high"] - ours["value"]]],
+                fmt="o" if split == "test_seen" else "s",
+                capsize=2,
+                label=f"{SHORT_LABELS.get(method, method)} · {split.replace('test_', '')}",
+            )
+        limits = [0, max(ax.get_xlim()[1], ax.get_ylim()[1])]
+        ax.plot(limits, limits, color="0.6", ls="--", lw=0.8)
+        ax.set_xlabel(f"paper's {metric}")
+        ax.set_ylabel(f"our {metric} [95% interval]")
+        ax.set_title(metric, fontsize=10)
+    axes[0, -1].legend(fontsize=6, loc="best")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,185 @@
+"""The Table 2 protocol on the real-proxy domain: which models, trained on what, tested where.
+
+The paper (Sec. 5, real world) trains See-Hear-Feel and SafeDiff V+T on 110 real demonstrations,
+and SafeDiff V+T pre-trained on simulation and fine-tuned on 20% of the real ones; it tests each on
+the seen door, on two unseen doors and on the seen door under the impulsive disturbance, 10 trials
+per cell. We run the same rows on the real-proxy domain (``safediff_core.domains.REAL_PROXY``) and
+add one row the paper does not have: the simulation model with **no** real-proxy data, which
+measures how large the shift is (the zero-shot drop) and how much of it fine-tuning recovers.
+
+Our "Sim 100%" is the main simulator's ``train`` split at the profile's size (the model notebooks
+02-04 train), not the paper's 700 simulated demonstrations of its lab scene: the pre-trained model
+is the one our Table 1 evaluates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from safediff_core.benchmark import bootstrap_intervals
+from safediff_core.training import TrainingData
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One test condition of Table 2."""
+
+    name: str
+    split: str
+    disturbance: bool
+
+
+CELLS: tuple[Cell, ...] = (
+    Cell("seen", "proxy_seen", False),
+    Cell("unseen", "proxy_unseen", False),
+    Cell("seen + disturbance", "proxy_seen", True),
+)
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """One row family of Table 2: a method and its training set."""
+
+    key: str
+    method: str
+    training: str
+    """The training set as the paper names it (with "Real-proxy" for our domain)."""
+    fraction: float
+    """Share of the real-proxy demonstrations used (0: none, the zero-shot row)."""
+    pretrained: bool
+    """Starts from the main simulator's model of the same method."""
+    in_paper: bool = True
+
+
+RECIPES: tuple[Recipe, ...] = (
+    Recipe("shf_real", "shf", "Real-proxy 100%", 1.0, False),
+    Recipe("safediff_real", "safediff", "Real-proxy 100%", 1.0, False),
+    Recipe("safediff_sim_real20", "safediff", "Sim 100% + Real-proxy 20%", 0.2, True),
+    Recipe("safediff_sim", "safediff", "Sim 100% (zero-shot, ours)", 0.0, True, in_paper=False),
+)
+PAPER_TRAINING = {"Real-proxy 100%": "Real 100%", "Sim 100% + Real-proxy 20%": "Sim 100% + Real 20%"}
+"""Our training-set names -> the paper's, to put its rows beside ours."""
+TABLE2_METRICS = ("SuR", "AHF", "MHF", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15")
+
+
+def training_data(recipe: Recipe, proxy_dataset: Path, sim_run: Path) -> TrainingData | None:
+    """What ``recipe`` trains on; ``None`` for the zero-shot row (it uses ``sim_run`` as it is)."""
+    if recipe.fraction == 0.0:
+        return None
+    init = Path(sim_run) / "best" if recipe.pretrained else None
+    return TrainingData(Path(proxy_dataset), "proxy_train", recipe.fraction, init)
+
+
+def table2(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, seed: int = 0) -> pd.DataFrame:
+    """Long table: one row per (recipe, cell, metric) with value and 95% bootstrap interval over trials."""
+    labels = {r.key: r for r in RECIPES}
+    parts = []
+    for (key, cell), trace in traces.items():
+        part = bootstrap_intervals(trace, resamples, seed)
+        part = part[part["metric"].isin(TABLE2_METRICS)]
+        part.insert(0, "cell", cell)
+        part.insert(0, "training", labels[key].training if key in labels else "")
+        part.insert(0, "method", labels[key].method if key in labels else key)
+        part.insert(0, "recipe", key)
+        parts.append(part)
+    return pd.concat(parts, ignore_index=True)
+
+
+def shift_and_recovery(long: pd.DataFrame, in_domain: dict[str, float]) -> pd.DataFrame:
+    """The acceptance numbers: how much the zero-shot simulation model loses on the real-proxy seen door
+    against its own main-simulator ``test_seen`` result (``in_domain``: its SuR and AHF), and how much
+    of that fine-tuning on 20% recovers. Recovery = (zero-shot - fine-tuned) / (zero-shot - in-domain)
+    for AHF (lower is better) and the mirror for SuR; NaN where there is no drop to recover."""
+    value = long.set_index(["recipe", "cell", "metric"])["value"]
+    rows = []
+    for metric, lower_is_better in (("AHF", True), ("SuR", False)):
+        zero = float(value[("safediff_sim", "seen", metric)])
+        tuned = float(value[("safediff_sim_real20", "seen", metric)])
+        home = float(in_domain[metric])
+        drop = zero - home if lower_is_better else home - zero
+        gain = zero - tuned if lower_is_better else tuned - zero
+        rows.append(
+            {
+                "metric": metric,
+                "main simulator (test_seen)": home,
+                "real-proxy zero-shot": zero,
+                "real-proxy fine-tuned (20%)": tuned,
+                "drop": drop,
+                "recovered": gain,
+                "recovered share": gain / drop if drop > 0 else float("nan"),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+REFERENCES = ("oracle", "admittance")
+"""Non-learned planners run on the same cells as references (no camera, no training)."""
+
+
+def model_label(key: str) -> str:
+    """Readable name of a recipe key or a reference method."""
+    recipes = {r.key: r for r in RECIPES}
+    if key in recipes:
+        return f"{recipes[key].method} · {recipes[key].training}"
+    return f"{key} (reference)"
+
+
+def as_benchmark_long(long: pd.DataFrame) -> pd.DataFrame:
+    """The Table 2 long table in Table 1's layout (``method`` = recipe, ``split`` = cell), for its plots."""
+    return long.drop(columns=["method", "training"]).rename(columns={"recipe": "method", "cell": "split"})
+
+
+def table2_wide(long: pd.DataFrame) -> pd.DataFrame:
+    """``value [low, high]`` per (cell, model), the Table 2 columns."""
+    from safediff_core.benchmark import wide_with_intervals
+
+    wide = wide_with_intervals(as_benchmark_long(long)).rename(columns={"split": "cell"})
+    wide.insert(1, "model", wide.pop("method").map(model_label))
+    return wide[["cell", "model", *[m for m in TABLE2_METRICS if m in wide.columns]]]
+
+
+def table2_reading(long: pd.DataFrame, recovery: pd.DataFrame, proxy_demos: int) -> list[str]:
+    """The written reading of Table 2: each claim with our numbers and the paper's, generated."""
+    value = long.set_index(["recipe", "cell", "metric"])
+
+    def ci(key: str, cell: str, metric: str = "AHF") -> str:
+        row = value.loc[(key, cell, metric)]
+        return f"{row['value']:.2f} [{row['low']:.2f}, {row['high']:.2f}]"
+
+    def point(key: str, cell: str, metric: str = "AHF") -> float:
+        return float(value.loc[(key, cell, metric), "value"])
+
+    ahf = recovery.set_index("metric").loc["AHF"]
+    drop, gain, share = float(ahf["drop"]), float(ahf["recovered"]), float(ahf["recovered share"])
+    tuned = int(round(0.2 * proxy_demos))
+    lines = [
+        f"**Zero-shot drop.** The simulation V+T has AHF {ahf['main simulator (test_seen)']:.2f} N on the main "
+        f"simulator's seen doors and {ci('safediff_sim', 'seen')} N on the real-proxy seen door: "
+        + (f"a loss of {drop:.2f} N." if drop > 0 else f"no loss ({drop:.2f} N)."),
+        f"**Fine-tuning on 20%** ({tuned} demonstrations) gives {ci('safediff_sim_real20', 'seen')} N: "
+        + (
+            f"{gain:.2f} N of the drop recovered ({100 * share:.0f}%)."
+            if drop > 0
+            else f"a change of {gain:.2f} N against zero-shot."
+        ),
+    ]
+    for claim, (a, b, cell, paper) in {
+        "Pre-training helps (fine-tuned V+T vs V+T on real-proxy 100%)": (
+            "safediff_sim_real20", "safediff_real", "seen", "3.76 vs 4.74"),
+        "V+T beats See-Hear-Feel, both on real-proxy 100%, seen door": (
+            "safediff_real", "shf_real", "seen", "4.74 vs 9.04"),
+        "... and on the unseen doors": ("safediff_real", "shf_real", "unseen", "6.56 vs 10.79"),
+        "... and under the disturbance": ("safediff_real", "shf_real", "seen + disturbance", "6.25 vs 18.80"),
+    }.items():
+        verdict = "holds" if point(a, cell) < point(b, cell) else "does not hold"
+        lines.append(
+            f"**{claim}:** AHF {ci(a, cell)} vs {ci(b, cell)} N, the claim **{verdict}** here (the paper: {paper} N)."
+        )
+    lines.append(
+        f"References on the same trials (seen door): the oracle {ci('oracle', 'seen')} N, the admittance planner "
+        f"{ci('admittance', 'seen')} N."
+    )
+    return lines

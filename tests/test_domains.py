@@ -1,0 +1,101 @@
+"""The real-proxy domain: its doors, its force sensor, and that every split runs in its own domain."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from safediff_core.domains import REAL_PROXY, SIM, domain_of_split, domain_shift_table, split_env_config
+from safediff_core.doors import CATALOGUE, PROXY_DOORS, PROXY_SEEN_DOOR_IDS, PROXY_UNSEEN_DOOR_IDS, get_door
+from safediff_core.env import DoorOpeningEnv, EnvConfig
+from safediff_core.policies import OraclePlanner, run_episode
+from safediff_core.profiles import SPLIT_DOORS
+from safediff_core.sensors import ForceSensor, ForceSensorConfig
+
+
+def test_proxy_doors_are_their_own():
+    assert [d.door_id for d in PROXY_DOORS] == [57, 58, 59]
+    assert len(PROXY_SEEN_DOOR_IDS) == 1 and len(PROXY_UNSEEN_DOOR_IDS) == 2
+    catalogue_colours = {d.panel_rgb for d in CATALOGUE}
+    assert not {d.panel_rgb for d in PROXY_DOORS} & catalogue_colours
+    radii = [d.radius(0.9) for d in PROXY_DOORS]
+    assert len({round(r, 3) for r in radii}) == 3, "three different radii"
+    assert all(get_door(d.door_id) is d and "proxy" in d.name for d in PROXY_DOORS)
+
+
+def test_every_split_runs_in_its_domain():
+    for split in SPLIT_DOORS:
+        expected = REAL_PROXY if split.startswith("proxy_") else SIM
+        assert domain_of_split(split) is expected
+        config = split_env_config(split)
+        assert config.door_ids == SPLIT_DOORS[split]
+        assert config.force_sensor == expected.force_sensor
+    assert split_env_config("test_seen") == EnvConfig(), "the main simulator's splits are unchanged"
+    with pytest.raises(ValueError, match="unknown split"):
+        domain_of_split("nope")
+
+
+def test_shift_table_names_every_documented_shift():
+    shifted = {row["parameter"] for row in domain_shift_table()}
+    for parameter in (
+        "force_sensor",
+        "camera.eye",
+        "camera.light_colour",
+        "randomization.ee_stiffness",
+        "randomization.hinge_friction_range",
+        "rot_stiffness",
+    ):
+        assert parameter in shifted
+    assert domain_shift_table(SIM, SIM) == []
+
+
+def test_sensor_latency_bias_and_noise():
+    sensor = ForceSensor(ForceSensorConfig(latency_ticks=2))
+    assert np.allclose(sensor.reset(1, np.zeros(3)), 0)
+    seen = [sensor.measure(np.full(3, float(i)), 0.1 * i)[0] for i in range(1, 6)]
+    assert seen == [0.0, 0.0, 1.0, 2.0, 3.0], "each reading arrives two ticks late"
+    biased = ForceSensor(ForceSensorConfig(bias_std_n=1.0, drift_std_n_per_s=0.5))
+    start = biased.reset(7, np.zeros(3))
+    later = biased.measure(np.zeros(3), 2.0)
+    assert not np.allclose(start, 0) and not np.allclose(later, start), "bias, then drift on top"
+    noisy = ForceSensor(ForceSensorConfig(noise_std_n=0.4))
+    noisy.reset(3, np.zeros(3))
+    samples = np.array([noisy.measure(np.zeros(3), 0.0) for _ in range(2000)])
+    assert abs(samples.std() - 0.4) < 0.03 and abs(samples.mean()) < 0.03
+    with pytest.raises(ValueError):
+        ForceSensorConfig(latency_ticks=-1)
+
+
+def test_sensor_changes_what_the_planner_sees_not_the_episode():
+    """Same seed with and without the sensor: the same episode draws and the same true forces while the
+    observation differs (the oracle ignores force, so its actions are the same)."""
+    base = EnvConfig(camera=None, door_ids=PROXY_SEEN_DOOR_IDS)
+    results = {}
+    for name, sensor in (("exact", None), ("sensor", REAL_PROXY.force_sensor)):
+        env = DoorOpeningEnv(EnvConfig(camera=None, door_ids=base.door_ids, force_sensor=sensor))
+        try:
+            obs, _ = env.reset(seed=5)
+            params = env.params
+            forces, observed = [], []
+            for tick in range(8):
+                obs, _, _, _, info = env.step(env.arc.pose(0.02 * (tick + 1)))
+                forces.append(info["force"])
+                observed.append(obs["force"])
+            results[name] = (params, np.array(forces), np.array(observed))
+        finally:
+            env.close()
+    assert results["exact"][0] == results["sensor"][0]
+    assert np.allclose(results["exact"][1], results["sensor"][1])
+    assert np.allclose(results["exact"][2], results["exact"][1], atol=1e-5)
+    assert not np.allclose(results["sensor"][2], results["sensor"][1], atol=0.1)
+
+
+def test_oracle_opens_the_proxy_doors():
+    """The shift is in what planners see and how the arm responds, not in openability."""
+    for door_id in PROXY_SEEN_DOOR_IDS + PROXY_UNSEEN_DOOR_IDS:
+        env = DoorOpeningEnv(split_env_config("proxy_unseen", render=False))
+        try:
+            result = run_episode(env, OraclePlanner(), seed=11, door_id=door_id)
+        finally:
+            env.close()
+        assert result.trace["door_angle_deg"].max() > 30 and result.trace["harmful_force"].max() < 5
