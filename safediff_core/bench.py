@@ -20,6 +20,7 @@ import pybullet as p
 
 from safediff_core.env import DoorOpeningEnv, EnvConfig
 from safediff_core.policies import OraclePlanner, PlannerContext, run_episode
+from safediff_core.policies.rollout import run_episodes_lockstep
 from safediff_core.profiles import PROFILES
 from safediff_core.provenance import git_commit, machine_description
 
@@ -191,9 +192,18 @@ class _PlanThenFollowOracle:
         return self.oracle.plan(obs)
 
 
-def measure_closed_loop(episodes: int = 2) -> dict[str, float]:
+def _plan_all_then_follow(planners, observations):
+    """Lockstep version of :class:`_PlanThenFollowOracle`: one batched SafeDiff call for every env."""
+    from safediff_core.policies.learned import plan_batch
+
+    plan_batch([p.learned for p in planners], observations)
+    return [p.oracle.plan(obs) for p, obs in zip(planners, observations, strict=True)]
+
+
+def measure_closed_loop(episodes: int = 2, batch: int = 8) -> dict[str, float]:
     """``eval_scenarios_per_s``: SafeDiff replanning at 10 Hz from camera, state and force, in one
-    process with 2 torch threads (see :class:`_PlanThenFollowOracle`)."""
+    process with 2 torch threads (see :class:`_PlanThenFollowOracle`); ``eval_scenarios_per_s_batch``:
+    the same with ``batch`` environments in lockstep, planned in one model call (``evaluate --batch``)."""
     from safediff_core.data.windows import Normalizer
     from safediff_core.models.checkpoint import save_checkpoint
     from safediff_core.models.diffusion import ConditionalDiffusion
@@ -203,6 +213,7 @@ def measure_closed_loop(episodes: int = 2) -> dict[str, float]:
 
     folder = Path(tempfile.mkdtemp(prefix="safediff-bench-"))
     env = DoorOpeningEnv(EnvConfig())
+    envs = [env]
     try:
         normalizer = Normalizer([-1.0] * 27, [1.0] * 27, [-1.0] * 7, [1.0] * 7, [50.0] * 3)
         save_checkpoint(folder, ConditionalDiffusion(SafeDiffConfig()), "safediff", normalizer)
@@ -212,10 +223,21 @@ def measure_closed_loop(episodes: int = 2) -> dict[str, float]:
         for scenario in scenario_set("test_unseen", episodes):
             ticks += len(run_episode(env, planner, seed=scenario.seed, door_id=scenario.door_id).trace)
         seconds = time.perf_counter() - start
+        envs += [DoorOpeningEnv(EnvConfig()) for _ in range(batch - 1)]
+        planners = [planner] + [_PlanThenFollowOracle(planner.learned.replica()) for _ in range(batch - 1)]
+        start = time.perf_counter()
+        run_episodes_lockstep(envs, planners, scenario_set("test_unseen", batch), plan_many=_plan_all_then_follow)
+        batched_seconds = time.perf_counter() - start
     finally:
-        env.close()
+        for environment in envs:
+            environment.close()
         shutil.rmtree(folder, ignore_errors=True)
-    return {"eval_scenarios_per_s": episodes / seconds, "eval_ticks_per_s": ticks / seconds}
+    return {
+        "eval_scenarios_per_s": episodes / seconds,
+        "eval_ticks_per_s": ticks / seconds,
+        "eval_scenarios_per_s_batch": batch / batched_seconds,
+        "eval_batch": batch,
+    }
 
 
 def run_bench(out_path: Path, quick: bool = False) -> dict:
@@ -227,7 +249,7 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
     figures.update(measure_episode(repeats=1 if quick else 3))
     figures.update(measure_generation(workers=(1,) if quick else (1, 2), episodes=2 if quick else 16))
     figures.update(measure_model(plans=3 if quick else 20))
-    figures.update(measure_closed_loop(episodes=1 if quick else 2))
+    figures.update(measure_closed_loop(episodes=1 if quick else 2, batch=2 if quick else 8))
     record = {
         "figures": figures,
         "notes": {"model": MODEL_NOTE},
@@ -267,6 +289,7 @@ TABLE_ROWS = (
         for m in ("safediff_v", "unidoormanip", "shf", "haptic_act")
     ),
     ("eval_scenarios_per_s", "scenarios/s", "eval_ticks_per_s", "control ticks/s", None, ">= 4"),
+    ("eval_scenarios_per_s_batch", "scenarios/s", "eval_scenarios_per_s", "one env at a time", None, ">= 4"),
     ("train_samples_per_s", "samples/s", None, None, None, ""),
 )
 

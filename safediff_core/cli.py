@@ -29,6 +29,7 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--lateral-offset", type=float, default=0.0, help="geometric planner's target offset (m)")
     ev.add_argument("--checkpoint", default=None, help="run directory of a trained model")
     ev.add_argument("--workers", type=int, default=None, help="worker processes (default: the profile's)")
+    ev.add_argument("--batch", type=int, default=1, help="environments per worker planned in one batch (learned)")
     ev.add_argument("--out", required=True, type=Path, help="output directory")
     gen = sub.add_parser("generate", help="generate a scenario set of demonstrations (resumable)")
     gen.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
@@ -78,6 +79,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         lateral_offset_m=args.lateral_offset,
         workers=args.workers if args.workers is not None else profile.workers,
         checkpoint=args.checkpoint,
+        batch=args.batch,
     )
     from safediff_core.evaluate import evaluate, write_results  # loads the simulator
 

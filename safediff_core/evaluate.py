@@ -1,9 +1,11 @@
 """Run a method on a scenario set and write ``metrics.json`` + ``traces.parquet`` (DESIGN.md).
 
 Episodes run in worker processes (``spawn`` start method, one BLAS/OpenMP thread each) when
-``workers > 1``. An episode that raises, or whose worker process dies, is reported in
-``metrics.json`` under ``errors`` and the rest of the set still finishes; the metrics are then
-computed over the episodes that ran, and the count says so.
+``workers > 1``. With ``batch > 1`` a learned method's worker runs that many environments in
+lockstep and plans them in one model batch (``policies.rollout.run_episodes_lockstep``). An episode
+that raises, or whose worker process dies, is reported in ``metrics.json`` under ``errors`` and the
+rest of the set still finishes; the metrics are then computed over the episodes that ran, and the
+count says so.
 """
 
 from __future__ import annotations
@@ -20,10 +22,11 @@ from tqdm.auto import tqdm
 
 from safediff_core.domains import split_env_config
 from safediff_core.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
-from safediff_core.methods import REFERENCE_METHODS, EvalConfig
+from safediff_core.methods import LEARNED_METHODS, REFERENCE_METHODS, EvalConfig
 from safediff_core.metrics import compute_metrics
 from safediff_core.parallel import map_resilient
 from safediff_core.policies import AdmittancePlanner, GeometricPlanner, OraclePlanner, Planner, run_episode
+from safediff_core.policies.rollout import run_episodes_lockstep
 from safediff_core.scenarios import Scenario, scenario_set
 
 
@@ -49,47 +52,78 @@ def make_env_config(config: EvalConfig) -> EnvConfig:
     return split_env_config(config.split, render=config.method not in REFERENCE_METHODS, disturbance=disturbance)
 
 
-_worker_env: DoorOpeningEnv | None = None
-_worker_planner: Planner | None = None
+_worker_envs: list[DoorOpeningEnv] = []
+_worker_planners: list[Planner] = []
+
+
+def _batch_size(config: EvalConfig) -> int:
+    return config.batch if config.method in LEARNED_METHODS else 1
 
 
 def _init_worker(config: EvalConfig) -> None:
-    global _worker_env, _worker_planner
-    _worker_env = DoorOpeningEnv(make_env_config(config))
-    _worker_planner = make_planner(config)
+    global _worker_envs, _worker_planners
+    planner = make_planner(config)
+    size = _batch_size(config)
+    _worker_envs = [DoorOpeningEnv(make_env_config(config)) for _ in range(size)]
+    _worker_planners = [planner] + [planner.replica() for _ in range(size - 1)]
+
+
+def _close_worker() -> None:
+    for env in _worker_envs:
+        env.close()
 
 
 def _run_scenario(scenario: Scenario) -> tuple[int, pd.DataFrame | None, str | None]:
     try:
         result = run_episode(
-            _worker_env, _worker_planner, seed=scenario.seed, door_id=scenario.door_id, episode=scenario.index
+            _worker_envs[0], _worker_planners[0], seed=scenario.seed, door_id=scenario.door_id, episode=scenario.index
         )
         return scenario.index, result.trace, None
     except Exception:  # noqa: BLE001 - one broken episode must not lose the set; it is reported
         return scenario.index, None, traceback.format_exc(limit=3)
 
 
+def _run_chunk(chunk: tuple[Scenario, ...]) -> list[tuple[int, pd.DataFrame | None, str | None]]:
+    """A chunk of scenarios in lockstep; if anything in it raises, each is rerun alone to name the culprit."""
+    if len(chunk) == 1:
+        return [_run_scenario(chunk[0])]
+    from safediff_core.policies.learned import plan_batch
+
+    size = min(len(chunk), len(_worker_envs))
+    try:
+        results = run_episodes_lockstep(_worker_envs[:size], _worker_planners[:size], chunk, plan_many=plan_batch)
+        return [(s.index, r.trace, None) for s, r in zip(chunk, results, strict=True)]
+    except Exception:  # noqa: BLE001 - isolate the broken episode, keep the others
+        return [_run_scenario(scenario) for scenario in chunk]
+
+
 def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFrame]:
     """Run ``config`` and return (metrics dict, per-step traces)."""
     make_planner(config)  # fail fast, before starting workers
     scenarios = scenario_set(config.split, config.episodes, config.seed)
+    size = _batch_size(config)
+    chunks = [tuple(scenarios[i : i + size]) for i in range(0, len(scenarios), size)]
     results: list[tuple[int, pd.DataFrame | None, str | None]] = []
     bar = tqdm(total=len(scenarios), desc=f"{config.method}/{config.split}", disable=not progress)
     if config.workers == 1:
         _init_worker(config)
         try:
-            for scenario in scenarios:
-                results.append(_run_scenario(scenario))
-                bar.update()
+            for chunk in chunks:
+                results.extend(_run_chunk(chunk))
+                bar.update(len(chunk))
         finally:
-            _worker_env.close()
+            _close_worker()
     else:
         os.environ.setdefault("OMP_NUM_THREADS", "1")
         outcomes = map_resilient(
-            _run_scenario, scenarios, config.workers, _init_worker, (config,), on_done=lambda _: bar.update()
+            _run_chunk, chunks, config.workers, _init_worker, (config,),
+            on_done=lambda outcome: bar.update(len(chunks[outcome.index])),
         )
-        for scenario, outcome in zip(scenarios, outcomes, strict=True):
-            results.append(outcome.result if outcome.crashed is None else (scenario.index, None, outcome.crashed))
+        for chunk, outcome in zip(chunks, outcomes, strict=True):
+            if outcome.crashed is None:
+                results.extend(outcome.result)
+            else:
+                results.extend((scenario.index, None, outcome.crashed) for scenario in chunk)
     bar.close()
     results.sort(key=lambda item: item[0])
     errors = {index: err for index, _, err in results if err is not None}

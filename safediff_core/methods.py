@@ -32,6 +32,9 @@ class EvalConfig:
     """Constant lateral target offset of the ``geometric`` and ``admittance`` planners."""
     workers: int = 1
     checkpoint: str | None = None
+    batch: int = 1
+    """Environments each worker runs in lockstep, planned in one model batch (learned methods only;
+    the non-learned planners run one environment at a time whatever this says)."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -42,5 +45,7 @@ class EvalConfig:
             raise ValueError(f"--episodes must be > 0, got {self.episodes}")
         if self.workers <= 0:
             raise ValueError(f"--workers must be > 0, got {self.workers}")
+        if self.batch <= 0:
+            raise ValueError(f"--batch must be > 0, got {self.batch}")
         if self.method in LEARNED_METHODS and self.checkpoint is None:
             raise ValueError(f"method {self.method!r} is learned and needs --checkpoint RUN_DIR")

@@ -20,6 +20,7 @@ KEYS = {
     "plan_ms_p50_haptic_act",
     "plan_ms_p50_unidoormanip",
     "eval_scenarios_per_s",
+    "eval_scenarios_per_s_batch",
     "train_samples_per_s",
 }
 

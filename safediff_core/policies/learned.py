@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -78,17 +79,17 @@ class LearnedPlanner:
         force = torch.from_numpy(n.normalize_force(obs["force_history"]))[None]
         return image.to(device), state.to(device), force.to(device)
 
+    def replica(self) -> LearnedPlanner:
+        """A planner of its own episode state (noise, ensemble history) sharing this one's model, for
+        :func:`plan_batch`."""
+        return LearnedPlanner(self.model, self.normalizer, self.sample_steps, self.ensemble_decay)
+
     def plan(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        if "image" not in obs:
-            raise ValueError("a learned planner needs camera images: evaluate with a camera-equipped environment")
-        image, state, force = self._tensors(obs)
-        if self.model.stochastic:
-            normalised = self.model.sample(
-                image, state, force, generator=self._generator, steps=self.sample_steps, initial_noise=self._noise
-            )
-        else:
-            normalised = self.model.sample(image, state, force)
-        plan = self.normalizer.unnormalize_label(normalised[0].cpu().numpy(), obs["state"]).astype(np.float64)
+        return plan_batch([self], [obs])[0]
+
+    def _finish(self, normalised: np.ndarray, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """Normalised plan (L, D) -> metres and unit quaternions, ensembled for ACT."""
+        plan = self.normalizer.unnormalize_label(normalised, obs["state"]).astype(np.float64)
         plan[:, 3:] = _unit_quaternions(plan[:, 3:], obs["state"][3:7])
         if self.ensemble_decay is not None:
             plan = self._ensembled(plan, obs["state"][3:7])
@@ -106,6 +107,30 @@ class LearnedPlanner:
         fused[0, :3] = weights @ candidates[:, :3]
         fused[0, 3:] = _unit_quaternions((weights @ candidates[:, 3:])[None], current_quat)[0]
         return fused
+
+
+def plan_batch(planners: Sequence[LearnedPlanner], observations: Sequence[dict]) -> list[np.ndarray]:
+    """Plan for several episodes with one model call: the observations are stacked into one batch.
+
+    Every planner must share one model (:meth:`LearnedPlanner.replica`); each keeps its own starting
+    noise and ensemble history, so a plan is what that planner alone would return, up to the last
+    bits of batched arithmetic.
+    """
+    model = planners[0].model
+    if any(p.model is not model for p in planners):
+        raise ValueError("plan_batch needs planners that share one model (use LearnedPlanner.replica)")
+    for obs in observations:
+        if "image" not in obs:
+            raise ValueError("a learned planner needs camera images: evaluate with a camera-equipped environment")
+    tensors = [p._tensors(obs) for p, obs in zip(planners, observations, strict=True)]
+    image, state, force = (torch.cat(parts) for parts in zip(*tensors, strict=True))
+    if model.stochastic:
+        noise = torch.cat([p._noise for p in planners])
+        normalised = model.sample(image, state, force, steps=planners[0].sample_steps, initial_noise=noise)
+    else:
+        normalised = model.sample(image, state, force)
+    batch = normalised.cpu().numpy()
+    return [p._finish(batch[i], obs) for i, (p, obs) in enumerate(zip(planners, observations, strict=True))]
 
 
 def _unit_quaternions(quats: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import deque
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -11,6 +13,7 @@ from safediff_core.env import DoorOpeningEnv
 from safediff_core.metrics import MetricsConfig, episode_success
 from safediff_core.policies.planners import Planner, PlannerContext
 from safediff_core.randomization import EpisodeParams
+from safediff_core.scenarios import Scenario
 
 TRACE_COLUMNS = (
     "episode",
@@ -62,34 +65,112 @@ def run_episode(
     handed to the controller before replanning (1 = replan every tick, the paper's setting).
     The ``success`` column (repeated on every row) follows :func:`safediff_core.metrics.episode_success`.
     """
-    if execute < 1:
-        raise ValueError(f"execute must be >= 1, got {execute}")
-    options: dict = {}
-    if params is not None:
-        options["params"] = params
-    elif door_id is not None:
-        options["door_id"] = door_id
-    obs, info = env.reset(seed=seed, options=options)
-    planner_rng = np.random.default_rng([seed, 0x5AFED1FF])
-    planner.reset(PlannerContext(arc=env.arc, goal_angle=env.config.goal_angle, rng=planner_rng))
-    rows: list[dict] = []
-    plans: list[np.ndarray] = []
-    frames: list[np.ndarray] = []
-    done = False
-    while not done:
-        plan = np.asarray(planner.plan(obs), dtype=float)
+    recorder = EpisodeRecorder(env, planner, seed=seed, door_id=door_id, params=params, episode=episode,
+                               record_plans=record_plans, record_frames=record_frames)
+    while not recorder.done:
+        recorder.execute(planner.plan(recorder.obs), execute)
+    return recorder.result(metrics_config)
+
+
+def plan_each(planners: Sequence[Planner], observations: Sequence[dict]) -> list[np.ndarray]:
+    """Plan for several episodes one at a time (what planners without batched inference do)."""
+    return [planner.plan(obs) for planner, obs in zip(planners, observations, strict=True)]
+
+
+def run_episodes_lockstep(
+    envs: Sequence[DoorOpeningEnv],
+    planners: Sequence[Planner],
+    scenarios: Sequence[Scenario],
+    plan_many: Callable[[Sequence[Planner], Sequence[dict]], list[np.ndarray]] = plan_each,
+    execute: int = 1,
+    metrics_config: MetricsConfig | None = None,
+) -> list[EpisodeResult]:
+    """Run ``scenarios`` on ``len(envs)`` environments in lockstep, planning for all of them at once.
+
+    Slot ``i`` owns ``envs[i]`` and ``planners[i]``; when its episode ends it starts the next
+    scenario, so the batch stays full. ``plan_many`` plans every running episode in one call
+    (:func:`safediff_core.policies.learned.plan_batch` stacks them into one model batch). Each
+    episode is the one :func:`run_episode` runs (same seeds, same planner resets); a batched model
+    only rounds differently in the last bits. Results come back in the order of ``scenarios``.
+    """
+    if len(envs) != len(planners) or not envs:
+        raise ValueError(f"need one planner per environment, got {len(envs)} environments, {len(planners)} planners")
+    queue = deque(scenarios)
+    running: dict[int, tuple[Scenario, EpisodeRecorder]] = {}
+    results: dict[int, EpisodeResult] = {}
+
+    def start(slot: int) -> None:
+        if queue:
+            scenario = queue.popleft()
+            recorder = EpisodeRecorder(envs[slot], planners[slot], seed=scenario.seed, door_id=scenario.door_id,
+                                       episode=scenario.index)
+            running[slot] = (scenario, recorder)
+
+    for slot in range(len(envs)):
+        start(slot)
+    while running:
+        slots = sorted(running)
+        plans = plan_many([planners[s] for s in slots], [running[s][1].obs for s in slots])
+        for slot, plan in zip(slots, plans, strict=True):
+            scenario, recorder = running[slot]
+            recorder.execute(plan, execute)
+            if recorder.done:
+                results[scenario.index] = recorder.result(metrics_config)
+                del running[slot]
+                start(slot)
+    return [results[s.index] for s in scenarios]
+
+
+class EpisodeRecorder:
+    """One episode in progress: resets the environment and the planner, executes plans, records rows."""
+
+    def __init__(
+        self,
+        env: DoorOpeningEnv,
+        planner: Planner,
+        *,
+        seed: int,
+        door_id: int | None = None,
+        params: EpisodeParams | None = None,
+        episode: int = 0,
+        record_plans: bool = False,
+        record_frames: bool = False,
+    ) -> None:
+        options: dict = {}
+        if params is not None:
+            options["params"] = params
+        elif door_id is not None:
+            options["door_id"] = door_id
+        self.env = env
+        self.episode = episode
+        self.obs, self.info = env.reset(seed=seed, options=options)
+        planner_rng = np.random.default_rng([seed, 0x5AFED1FF])
+        planner.reset(PlannerContext(arc=env.arc, goal_angle=env.config.goal_angle, rng=planner_rng))
+        self.rows: list[dict] = []
+        self.plans: list[np.ndarray] = []
+        self.frames: list[np.ndarray] = []
+        self.record_plans, self.record_frames = record_plans, record_frames
+        self.done = False
+
+    def execute(self, plan: np.ndarray, execute: int = 1) -> None:
+        """Hand the first ``execute`` states of ``plan`` to the controller, one tick each."""
+        if execute < 1:
+            raise ValueError(f"execute must be >= 1, got {execute}")
+        plan = np.asarray(plan, dtype=float)
         if plan.ndim != 2 or plan.shape[1] != 7:
             raise ValueError(f"planner returned shape {plan.shape}, expected (L, 7)")
-        if record_plans:
-            plans.append(plan.copy())
+        if self.record_plans:
+            self.plans.append(plan.copy())
+        env = self.env
         for state in plan[:execute]:
-            obs, _, terminated, truncated, info = env.step(state)
-            if record_frames and "image" in obs:
-                frames.append(obs["image"])
-            force, measured = info["force"], obs["force"]
-            rows.append(
+            self.obs, _, terminated, truncated, info = env.step(state)
+            self.info = info
+            if self.record_frames and "image" in self.obs:
+                self.frames.append(self.obs["image"])
+            force, measured = info["force"], self.obs["force"]
+            self.rows.append(
                 {
-                    "episode": episode,
+                    "episode": self.episode,
                     "step": info["tick"] - 1,
                     "t": info["time"],
                     "door_angle_deg": info["door_angle_deg"],
@@ -105,10 +186,15 @@ def run_episode(
                     "door_id": env.params.door_id,
                 }
             )
-            done = terminated or truncated
-            if done:
+            self.done = terminated or truncated
+            if self.done:
                 break
-    trace = pd.DataFrame(rows)
-    trace["failure"] = info["failure"] or ""
-    trace["success"] = episode_success(trace, metrics_config or MetricsConfig(), failure=info["failure"])
-    return EpisodeResult(params=env.params, trace=trace, failure=info["failure"], plans=plans, frames=frames)
+
+    def result(self, metrics_config: MetricsConfig | None = None) -> EpisodeResult:
+        trace = pd.DataFrame(self.rows)
+        failure = self.info["failure"]
+        trace["failure"] = failure or ""
+        trace["success"] = episode_success(trace, metrics_config or MetricsConfig(), failure=failure)
+        return EpisodeResult(
+            params=self.env.params, trace=trace, failure=failure, plans=self.plans, frames=self.frames
+        )
