@@ -79,6 +79,7 @@ CATALOGUE: dict[str, FigureEntry] = {
     "06_shift_recovery.csv": FigureEntry("zero-shot drop in the real-proxy domain and what fine-tuning recovers", "Q2"),
     "06_reading.md": FigureEntry("generated reading of the Table 2 claims", "Table 2"),
     "06_force_traces.png": FigureEntry("one disturbed real-proxy trial for every model", "Table 2, Q3"),
+    "07_ours_vs_paper.png": FigureEntry("our Table 1 values against the paper's, the diagonal is agreement", "Table 1"),
     "07_summary.md": FigureEntry("the results report (the README's results section)", "all"),
 }
 

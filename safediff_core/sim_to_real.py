@@ -4,8 +4,10 @@ The paper (Sec. 5, real world) trains See-Hear-Feel and SafeDiff V+T on 110 real
 and SafeDiff V+T pre-trained on simulation and fine-tuned on 20% of the real ones; it tests each on
 the seen door, on two unseen doors and on the seen door under the impulsive disturbance, 10 trials
 per cell. We run the same rows on the real-proxy domain (``safediff_core.domains.REAL_PROXY``) and
-add one row the paper does not have: the simulation model with **no** real-proxy data, which
-measures how large the shift is (the zero-shot drop) and how much of it fine-tuning recovers.
+add rows the paper does not have: simulation models with **no** real-proxy data (V+T, and
+Haptic-ACT, our strongest learned model in simulation), which measure how large the shift is (the
+zero-shot drop against the same model on the main simulator's ``test_seen``) and how much of it
+fine-tuning recovers.
 
 Our "Sim 100%" is the main simulator's ``train`` split at the profile's size (the model notebooks
 02-04 train), not the paper's 700 simulated demonstrations of its lab scene: the pre-trained model
@@ -59,7 +61,9 @@ RECIPES: tuple[Recipe, ...] = (
     Recipe("safediff_real", "safediff", "Real-proxy 100%", 1.0, False),
     Recipe("safediff_sim_real20", "safediff", "Sim 100% + Real-proxy 20%", 0.2, True),
     Recipe("safediff_sim", "safediff", "Sim 100% (zero-shot, ours)", 0.0, True, in_paper=False),
+    Recipe("haptic_act_sim", "haptic_act", "Sim 100% (zero-shot, ours)", 0.0, True, in_paper=False),
 )
+ZERO_SHOT = tuple(r for r in RECIPES if r.fraction == 0.0)
 PAPER_TRAINING = {"Real-proxy 100%": "Real 100%", "Sim 100% + Real-proxy 20%": "Sim 100% + Real 20%"}
 """Our training-set names -> the paper's, to put its rows beside ours."""
 TABLE2_METRICS = ("SuR", "AHF", "MHF", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15")
@@ -88,30 +92,35 @@ def table2(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, s
     return pd.concat(parts, ignore_index=True)
 
 
-def shift_and_recovery(long: pd.DataFrame, in_domain: dict[str, float]) -> pd.DataFrame:
-    """The acceptance numbers: how much the zero-shot simulation model loses on the real-proxy seen door
-    against its own main-simulator ``test_seen`` result (``in_domain``: its SuR and AHF), and how much
-    of that fine-tuning on 20% recovers. Recovery = (zero-shot - fine-tuned) / (zero-shot - in-domain)
-    for AHF (lower is better) and the mirror for SuR; NaN where there is no drop to recover."""
+def shift_and_recovery(long: pd.DataFrame, in_domain: dict[str, dict[str, float]]) -> pd.DataFrame:
+    """The acceptance numbers, per zero-shot simulation model: how much it loses on the real-proxy seen
+    door against its own main-simulator ``test_seen`` result (``in_domain[recipe key]``: its SuR and
+    AHF), and, for V+T, how much of that fine-tuning on 20% recovers. Recovery = (zero-shot -
+    fine-tuned) / (zero-shot - in-domain) for AHF (lower is better) and the mirror for SuR; NaN where
+    there is no drop to recover or no fine-tuned model."""
     value = long.set_index(["recipe", "cell", "metric"])["value"]
+    tuned_of = {"safediff_sim": "safediff_sim_real20"}
     rows = []
-    for metric, lower_is_better in (("AHF", True), ("SuR", False)):
-        zero = float(value[("safediff_sim", "seen", metric)])
-        tuned = float(value[("safediff_sim_real20", "seen", metric)])
-        home = float(in_domain[metric])
-        drop = zero - home if lower_is_better else home - zero
-        gain = zero - tuned if lower_is_better else tuned - zero
-        rows.append(
-            {
-                "metric": metric,
-                "main simulator (test_seen)": home,
-                "real-proxy zero-shot": zero,
-                "real-proxy fine-tuned (20%)": tuned,
-                "drop": drop,
-                "recovered": gain,
-                "recovered share": gain / drop if drop > 0 else float("nan"),
-            }
-        )
+    for recipe in ZERO_SHOT:
+        for metric, lower_is_better in (("AHF", True), ("SuR", False)):
+            zero = float(value[(recipe.key, "seen", metric)])
+            tuned_key = tuned_of.get(recipe.key)
+            tuned = float(value[(tuned_key, "seen", metric)]) if tuned_key else float("nan")
+            home = float(in_domain[recipe.key][metric])
+            drop = zero - home if lower_is_better else home - zero
+            gain = zero - tuned if lower_is_better else tuned - zero
+            rows.append(
+                {
+                    "model": recipe.method,
+                    "metric": metric,
+                    "main simulator (test_seen)": home,
+                    "real-proxy zero-shot": zero,
+                    "real-proxy fine-tuned (20%)": tuned,
+                    "drop": drop,
+                    "recovered": gain,
+                    "recovered share": gain / drop if drop > 0 and tuned_key else float("nan"),
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -152,14 +161,21 @@ def table2_reading(long: pd.DataFrame, recovery: pd.DataFrame, proxy_demos: int)
     def point(key: str, cell: str, metric: str = "AHF") -> float:
         return float(value.loc[(key, cell, metric), "value"])
 
-    ahf = recovery.set_index("metric").loc["AHF"]
+    rows = recovery[recovery["metric"] == "AHF"].set_index("model")
+    lines = []
+    for recipe in ZERO_SHOT:
+        row = rows.loc[recipe.method]
+        lines.append(
+            f"**Zero-shot drop, {recipe.method}.** The simulation model has AHF "
+            f"{row['main simulator (test_seen)']:.2f} N on the main simulator's seen doors and "
+            f"{ci(recipe.key, 'seen')} N on the real-proxy seen door: "
+            + (f"a loss of {row['drop']:.2f} N." if row["drop"] > 0 else f"no loss ({row['drop']:.2f} N).")
+        )
+    ahf = rows.loc["safediff"]
     drop, gain, share = float(ahf["drop"]), float(ahf["recovered"]), float(ahf["recovered share"])
     tuned = int(round(0.2 * proxy_demos))
-    lines = [
-        f"**Zero-shot drop.** The simulation V+T has AHF {ahf['main simulator (test_seen)']:.2f} N on the main "
-        f"simulator's seen doors and {ci('safediff_sim', 'seen')} N on the real-proxy seen door: "
-        + (f"a loss of {drop:.2f} N." if drop > 0 else f"no loss ({drop:.2f} N)."),
-        f"**Fine-tuning on 20%** ({tuned} demonstrations) gives {ci('safediff_sim_real20', 'seen')} N: "
+    lines += [
+        f"**Fine-tuning V+T on 20%** ({tuned} demonstrations) gives {ci('safediff_sim_real20', 'seen')} N: "
         + (
             f"{gain:.2f} N of the drop recovered ({100 * share:.0f}%)."
             if drop > 0
