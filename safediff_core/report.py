@@ -244,7 +244,18 @@ def results_markdown(figures_dir: Path) -> str:
         reading = figures_dir / "06_reading.md"
         if reading.exists():
             out += [reading.read_text().strip(), ""]
+    if not index.empty:
+        times = notebook_times(index)
+        out += ["### Wall time per notebook (the latest provenance record of each; this machine)", "",
+                times.to_markdown(index=False), ""]
     return "\n".join(out).rstrip() + "\n"
+
+
+def notebook_times(index: pd.DataFrame) -> pd.DataFrame:
+    """Each notebook's wall time as its provenance records say (the largest ``wall_time_s`` it wrote:
+    the clock runs from the notebook's start), with the profile and commit of that run."""
+    rows = index.sort_values("wall_time_s").groupby("notebook").tail(1).sort_values("notebook")
+    return rows[["notebook", "profile", "commit", "wall_time_s"]].rename(columns={"wall_time_s": "wall time (s)"})
 
 
 def update_readme(readme: Path, block: str) -> Path:
