@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import subprocess
@@ -11,6 +10,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from safediff_core import __version__
+from safediff_core.atomic import write_json_atomic
 
 
 def git_commit(repo: Path | None = None) -> str:
@@ -60,10 +60,7 @@ def write_provenance(path: Path, *, profile: str, seed: int, wall_time_s: float,
     }
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(record, indent=2, default=str))
-    os.replace(tmp, path)
-    return path
+    return write_json_atomic(path, record, default=str)
 
 
 class Stopwatch:

@@ -9,13 +9,13 @@ The README's results section lies between two markers and is replaced whole by
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from safediff_core.atomic import write_text_atomic
 from safediff_core.benchmark import METHOD_LABELS
 from safediff_core.paper_tables import paper_table1, paper_table2
 
@@ -125,7 +125,7 @@ def write_figures_readme(figures_dir: Path) -> Path:
     else:
         columns = ["file", "shows", "reproduces", "notebook", "profile", "seed", "commit"]
         lines.append(index[columns].to_markdown(index=False))
-    return _atomic_write(Path(figures_dir) / "README.md", "\n".join(lines) + "\n")
+    return write_text_atomic(Path(figures_dir) / "README.md", "\n".join(lines) + "\n")
 
 
 def _read(figures_dir: Path, name: str) -> pd.DataFrame | None:
@@ -266,11 +266,6 @@ def update_readme(readme: Path, block: str) -> Path:
         raise ValueError(f"{readme} must hold the results markers once each:\n{README_BEGIN}\n{README_END}")
     head, rest = text.split(README_BEGIN)
     _, tail = rest.split(README_END)
-    return _atomic_write(readme, f"{head}{README_BEGIN}\n{block.strip()}\n{README_END}{tail}")
+    return write_text_atomic(readme, f"{head}{README_BEGIN}\n{block.strip()}\n{README_END}{tail}")
 
 
-def _atomic_write(path: Path, text: str) -> Path:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-    return path

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
+from safediff_core.atomic import write_json_atomic, write_text_atomic
 from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard, shard_name, write_shard
 from safediff_core.doors import get_door
 from safediff_core.env import EnvConfig
@@ -229,7 +230,7 @@ def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
         bar.update(n)
     bar.close()
     index = build_index(config.split_dir, config.fingerprint())
-    _write_json(
+    write_json_atomic(
         config.split_dir / "generation.json",
         {
             "split": config.split,
@@ -281,11 +282,6 @@ def generate_command(config: GenerateConfig) -> str:
         command += f" --episodes-per-shard {config.episodes_per_shard}"
     return command
 
-
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    os.replace(tmp, path)
 
 
 def build_index(split_dir: Path, fingerprint: str | None = None) -> pd.DataFrame:
@@ -383,8 +379,4 @@ def write_dataset_card(dataset_dir: Path) -> Path:
         "plus `episode_ends`), `episodes.parquet` (one row per episode, every randomised parameter) and",
         "`generation.json`.",
     ]
-    path = dataset_dir / "DATASET.md"
-    tmp = dataset_dir / ".DATASET.md.tmp"
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, path)
-    return path
+    return write_text_atomic(dataset_dir / "DATASET.md", "\n".join(lines) + "\n")

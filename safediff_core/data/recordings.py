@@ -45,6 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
+from safediff_core.atomic import write_json_atomic
 from safediff_core.data.storage import DatasetError, read_shard, shard_name, write_shard
 from safediff_core.expert import Demonstration
 from safediff_core.randomization import EpisodeParams
@@ -198,7 +199,7 @@ def import_recordings(
         write_shard(split_dir / shard_name(shard), demos, records, fingerprint)
         shards += 1
     build_index(split_dir, fingerprint)
-    _write_json(split_dir / "generation.json", {"split": split, "imported_from": str(recordings_dir), **meta})
+    write_json_atomic(split_dir / "generation.json", {"split": split, "imported_from": str(recordings_dir), **meta})
     return ImportReport(episodes=len(files), steps=steps, shards=shards, split_dir=split_dir)
 
 
@@ -254,14 +255,9 @@ def export_recordings(dataset_dir: Path, split: str, out_dir: Path, door: str = 
             np.savez_compressed(tmp, **arrays)
             os.replace(tmp, out_dir / f"episode_{record['index']:05d}.npz")
             count += 1
-    _write_json(
+    write_json_atomic(
         out_dir / "recording.json",
         {"schema": SCHEMA_VERSION, "control_hz": 10, "door": door, "seen": seen, "label_horizon": horizon},
     )
     return count
 
-
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    os.replace(tmp, path)

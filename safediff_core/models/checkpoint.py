@@ -16,6 +16,7 @@ from pathlib import Path
 
 from torch import nn
 
+from safediff_core.atomic import write_json_atomic
 from safediff_core.data.windows import Normalizer
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
@@ -26,11 +27,6 @@ CHECKPOINT_FORMAT = 1
 class CheckpointError(ValueError):
     """A checkpoint folder that cannot be used for what was asked; the message says why."""
 
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def save_checkpoint(
@@ -51,8 +47,8 @@ def save_checkpoint(
         **({"diffusion_config": dataclasses.asdict(model.diffusion_config)} if model.stochastic else {}),
         **(extra or {}),
     }
-    _atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
-    _atomic_write_text(run_dir / "normalizer.json", json.dumps(dataclasses.asdict(normalizer), indent=2))
+    write_json_atomic(run_dir / "config.json", config)
+    write_json_atomic(run_dir / "normalizer.json", dataclasses.asdict(normalizer))
     return run_dir
 
 
