@@ -7,7 +7,6 @@ time SafeDiff at its default size; the weights are untrained, which does not cha
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import statistics
@@ -18,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
+from safediff_core.atomic import write_json_atomic, write_text_atomic
 from safediff_core.env import DoorOpeningEnv, EnvConfig
 from safediff_core.policies import OraclePlanner, PlannerContext, run_episode
 from safediff_core.policies.rollout import run_episodes_lockstep
@@ -41,9 +41,36 @@ def _timed(fn, repeats: int) -> list[float]:
     return out
 
 
+def _api_calls(env: DoorOpeningEnv):
+    """The PyBullet calls one 500 Hz step makes besides ``stepSimulation``, made the same way (state
+    reads, Jacobian, inverse dynamics, torque commands, force readout), on the current state."""
+    from safediff_core.env import ARM_JOINTS, EE_LINK
+
+    c, robot, door = env._client, env._robot, env._door
+    states = p.getJointStates(robot, ARM_JOINTS, physicsClientId=c)
+    q, qd = [s[0] for s in states], [s[1] for s in states]
+    zeros = env._zeros7
+
+    def calls():
+        p.getJointStates(robot, ARM_JOINTS, physicsClientId=c)
+        p.getLinkState(robot, EE_LINK, physicsClientId=c)
+        p.calculateJacobian(robot, EE_LINK, env._tool_in_link_list, q, qd, zeros, physicsClientId=c)
+        p.calculateInverseDynamics(robot, q, qd, zeros, physicsClientId=c)
+        p.setJointMotorControlArray(robot, ARM_JOINTS, p.TORQUE_CONTROL, forces=zeros, physicsClientId=c)
+        p.setJointMotorControl2(door, 0, p.TORQUE_CONTROL, force=0.0, physicsClientId=c)
+        p.getConstraintState(env._grasp, physicsClientId=c)
+        p.getJointState(door, 0, physicsClientId=c)
+
+    return calls
+
+
 def measure_steps(ticks: int = 20) -> dict[str, float]:
     """``physics_step_us`` (bare ``stepSimulation`` of the grasped scene) and ``env_step_us`` (one 500 Hz
-    step with the impedance controller and force readout, i.e. a control tick / substeps)."""
+    step with the impedance controller and force readout, i.e. a control tick / substeps).
+
+    What bounds the ratio: ``env_step_api_us`` is the step's other PyBullet calls alone, so
+    ``env_api_floor_ratio`` = (physics + those calls) / physics is the ratio with no Python work at
+    all, and ``env_step_python_us`` the rest (numpy control law, force split, bookkeeping)."""
     env = DoorOpeningEnv(EnvConfig(camera=None))
     try:
         obs, _ = env.reset(seed=BENCH_SEED, options={"door_id": BENCH_DOOR})
@@ -57,12 +84,22 @@ def measure_steps(ticks: int = 20) -> dict[str, float]:
             tick_s.append(time.perf_counter() - start)
         n = env.config.substeps
         client = env._client
+        calls = _api_calls(env)
+        api_s = _timed(lambda: [calls() for _ in range(n)], ticks)
         physics_s = _timed(lambda: [p.stepSimulation(physicsClientId=client) for _ in range(n)], ticks)
     finally:
         env.close()
     env_us = 1e6 * statistics.median(tick_s) / n
     physics_us = 1e6 * statistics.median(physics_s) / n
-    return {"physics_step_us": physics_us, "env_step_us": env_us, "env_overhead_ratio": env_us / physics_us}
+    api_us = 1e6 * statistics.median(api_s) / n
+    return {
+        "physics_step_us": physics_us,
+        "env_step_us": env_us,
+        "env_overhead_ratio": env_us / physics_us,
+        "env_step_api_us": api_us,
+        "env_step_python_us": env_us - physics_us - api_us,
+        "env_api_floor_ratio": (physics_us + api_us) / physics_us,
+    }
 
 
 def measure_episode(repeats: int = 3) -> dict[str, float]:
@@ -266,18 +303,22 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
     }
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_path.with_name(f".{out_path.name}.tmp")
-    tmp.write_text(json.dumps(record, indent=2))
-    os.replace(tmp, out_path)
-    markdown = out_path.with_suffix(".md")
-    tmp = markdown.with_name(f".{markdown.name}.tmp")
-    tmp.write_text(bench_markdown(record))
-    os.replace(tmp, markdown)
+    write_json_atomic(out_path, record)
+    write_text_atomic(out_path.with_suffix(".md"), bench_markdown(record))
     return record
 
 
 TABLE_ROWS = (
     ("env_step_us", "µs", "physics_step_us", "bare physics step (µs)", "env_overhead_ratio", "<= 3 (ratio)"),
+    (
+        "env_step_api_us",
+        "µs",
+        "physics_step_us",
+        "bare physics step (µs)",
+        "env_api_floor_ratio",
+        "ratio with no Python work",
+    ),
+    ("env_step_python_us", "µs", None, None, None, "numpy control law, force split, bookkeeping"),
     ("episode_s", "s", "episode_simulated_s", "simulated seconds", "episode_realtime_factor", "<= 0.2 s for 4.5 s"),
     ("frame_ms", "ms", None, None, None, ""),
     ("generate_eps_per_s_2w", "episodes/s", "generate_eps_per_s_1w", "1 worker", "generate_speedup_2w", ""),

@@ -23,6 +23,8 @@ METHOD_LABELS = {
     "unidoormanip": "UniDoorManip",
     "safediff_v": "SafeDiff (V)",
     "safediff": "SafeDiff (V+T)",
+    "safediff_v+dagger": "SafeDiff (V) + DAgger",
+    "safediff+dagger": "SafeDiff (V+T) + DAgger",
 }
 
 SHORT_LABELS = {
@@ -34,6 +36,8 @@ SHORT_LABELS = {
     "unidoormanip": "UniDoorManip",
     "safediff_v": "SafeDiff V",
     "safediff": "SafeDiff V+T",
+    "safediff_v+dagger": "V + DAgger",
+    "safediff+dagger": "V+T + DAgger",
 }
 """For axis ticks."""
 
@@ -86,28 +90,30 @@ def wide_with_intervals(long: pd.DataFrame, digits: int = 2) -> pd.DataFrame:
     return wide[[c for c in TABLE_COLUMNS if c in wide.columns]].reset_index()
 
 
+def compare_methods(long: pd.DataFrame, a: str, b: str, split: str, metric: str, lower_is_better: bool) -> dict:
+    """One claim "``a`` is better than ``b`` on ``metric``" checked on a long table (with intervals);
+    "clearly" = the two 95% intervals do not overlap."""
+    value = long.set_index(["method", "split", "metric"])
+    ra, rb = value.loc[(a, split, metric)], value.loc[(b, split, metric)]
+    better = ra["value"] < rb["value"] if lower_is_better else ra["value"] > rb["value"]
+    separated = ra["high"] < rb["low"] if lower_is_better else ra["low"] > rb["high"]
+    return {
+        "split": split,
+        "claim": f"{METHOD_LABELS.get(a, a)} {'lower' if lower_is_better else 'higher'} {metric} than "
+        f"{METHOD_LABELS.get(b, b)}",
+        "holds": bool(better),
+        "clearly (95% CIs apart)": bool(better and separated),
+        "ours": f"{ra['value']:.2f} vs {rb['value']:.2f}",
+    }
+
+
 def claims_table(long: pd.DataFrame, learned_baselines: tuple[str, ...]) -> pd.DataFrame:
     """The paper's Table 1 claims, checked on our numbers; "clearly" = the 95% intervals do not overlap."""
-    value = long.set_index(["method", "split", "metric"])
-
-    def compare(a: str, b: str, split: str, metric: str, lower_is_better: bool) -> dict:
-        ra, rb = value.loc[(a, split, metric)], value.loc[(b, split, metric)]
-        better = ra["value"] < rb["value"] if lower_is_better else ra["value"] > rb["value"]
-        separated = ra["high"] < rb["low"] if lower_is_better else ra["low"] > rb["high"]
-        return {
-            "split": split,
-            "claim": f"{METHOD_LABELS.get(a, a)} {'lower' if lower_is_better else 'higher'} {metric} than "
-            f"{METHOD_LABELS.get(b, b)}",
-            "holds": bool(better),
-            "clearly (95% CIs apart)": bool(better and separated),
-            "ours": f"{ra['value']:.2f} vs {rb['value']:.2f}",
-        }
-
     rows = []
     for split in sorted(long["split"].unique()):
         for other in ("safediff_v", *learned_baselines):
-            rows.append(compare("safediff", other, split, "AHF", lower_is_better=True))
-            rows.append(compare("safediff", other, split, "SuR", lower_is_better=False))
+            rows.append(compare_methods(long, "safediff", other, split, "AHF", lower_is_better=True))
+            rows.append(compare_methods(long, "safediff", other, split, "SuR", lower_is_better=False))
     return pd.DataFrame(rows)
 
 

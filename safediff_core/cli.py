@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from safediff_core.methods import LEARNED_METHODS, METHODS, EvalConfig
-from safediff_core.profiles import PROFILES, SPLIT_DOORS, TRAINING_SPLITS, get_profile
+from safediff_core.profiles import EXTRA_TRAINING_SPLITS, PROFILES, SPLIT_DOORS, TRAINING_SPLITS, get_profile
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -40,6 +40,9 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--workers", type=int, default=None, help="local worker processes (default: the profile's)")
     gen.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (the cluster extra)")
     gen.add_argument("--episodes-per-shard", type=int, default=16)
+    gen.add_argument(
+        "--executor", type=Path, default=None, help="onpolicy split: run directory of the executed model"
+    )
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help=f"one of {', '.join(LEARNED_METHODS)}")
     tr.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets epochs and recipe)")
@@ -48,6 +51,13 @@ def _build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--fraction", type=float, default=1.0, help="train on the first FRACTION of its episodes")
     tr.add_argument(
         "--init-from", type=Path, default=None, help="fine-tune: start from this run's best/ (or a checkpoint folder)"
+    )
+    tr.add_argument(
+        "--add",
+        type=Path,
+        action="append",
+        default=[],
+        help="a split folder (e.g. DATASET/onpolicy) whose episodes join the training windows; repeatable",
     )
     tr.add_argument("--out", required=True, type=Path, help="run directory for checkpoints and the log")
     tr.add_argument("--epochs", type=int, default=None)
@@ -106,7 +116,12 @@ def _train(args: argparse.Namespace) -> int:
         raise ValueError(f"--split {args.split!r} holds no demonstrations: choose one of {', '.join(TRAINING_SPLITS)}")
     from safediff_core.training import TrainingData, train_config_for_profile, train_planner
 
-    data = TrainingData(args.data, args.split, args.fraction, args.init_from)
+    for folder in args.add:
+        if folder.name not in EXTRA_TRAINING_SPLITS or not (folder / "episodes.parquet").exists():
+            raise ValueError(
+                f"--add {folder}: expected a generated split folder named one of {', '.join(EXTRA_TRAINING_SPLITS)}"
+            )
+    data = TrainingData(args.data, args.split, args.fraction, args.init_from, tuple(args.add))
     config = train_config_for_profile(
         args.profile,
         proxy=data.proxy,
@@ -123,6 +138,7 @@ def _train(args: argparse.Namespace) -> int:
         split=args.split,
         fraction=args.fraction,
         init_from=args.init_from,
+        add=data.add,
     )
     best = report["best"] or {}
     chosen = ", ".join(f"{k} {best[k]:.4g}" for k in ("val_loss", "rollout_SuR", "rollout_AHF") if k in best)
@@ -146,6 +162,7 @@ def _generate(args: argparse.Namespace) -> int:
         workers=args.workers if args.workers is not None else profile.workers,
         scheduler=args.scheduler,
         episodes_per_shard=args.episodes_per_shard,
+        executor=args.executor,
     )
     report = generate(config)
     print(

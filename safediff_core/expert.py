@@ -8,6 +8,12 @@ together with the forces this causes. Each episode therefore has 5-6 perturbatio
 :class:`~safediff_core.randomization.EpisodeParams`). The **label** recorded at every tick is the
 oracle's plan, the next ``L`` safe states on the true arc, never the perturbed target: the model
 must learn to map "I feel this force" to "the safe states are over there".
+
+**On-policy relabelling** (DAgger, Ross et al. 2011): with an ``executor`` (a trained planner) the
+executed target is the executor's first planned state instead of the perturbed oracle's, and the
+label is still the oracle's plan. The oracle's plan is a function of the observation and the true
+arc alone, so every state the learned policy drifts into gets its exact safe label: the data
+cover the states a closed loop of that model visits, which demonstrations alone never show.
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ import numpy as np
 from safediff_core.arc import Z_AXIS, DoorArc
 from safediff_core.env import DoorOpeningEnv
 from safediff_core.policies import OraclePlanner, PlannerContext
-from safediff_core.policies.planners import ArcFollowerConfig
+from safediff_core.policies.planners import ArcFollowerConfig, Planner
 from safediff_core.randomization import EpisodeParams
 
 
@@ -77,16 +83,22 @@ def record_demonstration(
     door_id: int,
     horizon: int = 16,
     on_tick: Callable[[DoorOpeningEnv], None] | None = None,
+    executor: Planner | None = None,
 ) -> Demonstration:
     """Run the perturbed expert for one episode and record every tick.
 
     ``on_tick(env)`` is called after the reset and after every tick (e.g. a meshcat recorder).
+    ``executor``: execute this planner's first state, unperturbed, and label with the oracle
+    (on-policy relabelling, see the module docstring); ``offsets`` then hold how far the executed
+    target was from the oracle's.
     """
     if env.config.camera is None:
         raise ValueError("demonstrations record images: build the environment with a camera")
     obs, _ = env.reset(seed=seed, options={"door_id": door_id})
     planner = OraclePlanner(ArcFollowerConfig(horizon=horizon))
     planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng([seed, 0x5AFED1FF])))
+    if executor is not None:
+        executor.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng([seed, 0xE8EC])))
     rows: dict[str, list] = {
         k: []
         for k in (
@@ -107,10 +119,14 @@ def record_demonstration(
         on_tick(env)
     while not done:
         label = planner.plan(obs)
-        t_next = (env._tick + 1) / env.config.control_hz
-        offset = perturbation_offset(env.params, env.arc, float(obs["door_angle"]), t_next)
-        action = label[0].copy()
-        action[:3] += offset
+        if executor is None:
+            t_next = (env._tick + 1) / env.config.control_hz
+            offset = perturbation_offset(env.params, env.arc, float(obs["door_angle"]), t_next)
+            action = label[0].copy()
+            action[:3] += offset
+        else:
+            action = np.asarray(executor.plan(obs)[0], dtype=np.float64)
+            offset = action[:3] - label[0, :3]
         rows["images"].append(obs["image"])
         rows["states"].append(obs["state"])
         rows["force_histories"].append(obs["force_history"])

@@ -37,6 +37,9 @@ class Profile:
     proxy_epochs: int = 30
     """Epochs of the real-proxy trainings: 110 demonstrations are a tenth of ``quick``'s data, so an
     epoch is a tenth as long."""
+    onpolicy_episodes: int = 300
+    """Closed-loop episodes of a trained model relabelled by the oracle (the ``onpolicy`` split,
+    DAgger's aggregated data; see :mod:`safediff_core.expert`)."""
 
 
 PROFILES: dict[str, Profile] = {
@@ -51,6 +54,7 @@ PROFILES: dict[str, Profile] = {
         proxy_demos=8,
         proxy_trials=2,
         proxy_epochs=2,
+        onpolicy_episodes=8,
     ),
     "quick": Profile(
         "quick",
@@ -75,6 +79,7 @@ PROFILES: dict[str, Profile] = {
         proxy_demos=110,
         proxy_trials=50,
         proxy_epochs=60,
+        onpolicy_episodes=1200,
     ),
     "paper": Profile(
         "paper",
@@ -96,13 +101,15 @@ SPLIT_DOORS: dict[str, tuple[int, ...]] = {
     "test_seen": SEEN_DOOR_IDS,
     "test_unseen": UNSEEN_DOOR_IDS,
     "val": SEEN_DOOR_IDS,
+    "onpolicy": SEEN_DOOR_IDS,
     "proxy_train": PROXY_SEEN_DOOR_IDS,
     "proxy_val": PROXY_SEEN_DOOR_IDS,
     "proxy_seen": PROXY_SEEN_DOOR_IDS,
     "proxy_unseen": PROXY_UNSEEN_DOOR_IDS,
 }
 """Which doors each scenario split draws from. ``val`` holds the closed-loop scenarios that training
-rolls out to pick its checkpoint: seen doors, seeds of their own, never a test scenario. The
+rolls out to pick its checkpoint: seen doors, seeds of their own, never a test scenario. ``onpolicy`` holds a trained
+model's own closed-loop episodes on seen doors, labelled by the oracle (DAgger). The
 ``proxy_*`` splits are the real-proxy domain's: demonstrations, validation and test trials on its
 seen door, and test trials on its two unseen doors."""
 
@@ -111,6 +118,9 @@ SPLIT_DOMAIN: dict[str, str] = {split: "real_proxy" if split.startswith("proxy_"
 
 TRAINING_SPLITS = ("train", "proxy_train")
 """Splits that hold demonstrations to train on (their doors are drawn per scenario, not cycled)."""
+
+EXTRA_TRAINING_SPLITS = ("onpolicy",)
+"""Splits that may be added to a training split's windows (``train --add-split``)."""
 
 
 def get_profile(name: str) -> Profile:
@@ -126,6 +136,7 @@ def split_size(profile: Profile, split: str) -> int:
         "train": profile.train_episodes,
         "test_seen": profile.test_seen_episodes,
         "test_unseen": profile.test_unseen_episodes,
+        "onpolicy": profile.onpolicy_episodes,
         "proxy_train": profile.proxy_demos,
         "proxy_seen": profile.proxy_trials,
         "proxy_unseen": profile.proxy_trials,

@@ -34,7 +34,8 @@ def scenario_set(split: str, n: int, base_seed: int = 0) -> list[Scenario]:
 
     Test splits cycle through their doors in order (balanced coverage: with 12 unseen doors, 24
     scenarios meet each door twice); ``train`` draws its door uniformly from the seed, as the
-    paper's "door type uniform over assets" (``val`` and the real-proxy ``proxy_train`` / ``proxy_val`` too).
+    paper's "door type uniform over assets" (``val``, ``onpolicy`` and the real-proxy ``proxy_train`` /
+    ``proxy_val`` too).
     """
     if split not in SPLIT_DOORS:
         raise ValueError(f"unknown split {split!r}: choose one of {', '.join(SPLIT_DOORS)}")
@@ -44,7 +45,7 @@ def scenario_set(split: str, n: int, base_seed: int = 0) -> list[Scenario]:
     out = []
     for i in range(n):
         seed = int(np.random.SeedSequence([base_seed, _split_code(split), i]).generate_state(1)[0])
-        if split in ("train", "val", "proxy_train", "proxy_val"):
+        if split in ("train", "val", "onpolicy", "proxy_train", "proxy_val"):
             door = doors[int(np.random.default_rng(seed).integers(len(doors)))]
         else:
             door = doors[i % len(doors)]

@@ -43,7 +43,7 @@ from tqdm.auto import tqdm
 
 from safediff_core.data.generate import load_index
 from safediff_core.data.windows import WindowDataset, split_episodes
-from safediff_core.models.checkpoint import save_checkpoint
+from safediff_core.models.checkpoint import resolve_checkpoint_dir, save_checkpoint
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import build_model, default_config
@@ -176,16 +176,11 @@ def _episode_subset(index, fraction: float):
     return index.head(max(2, int(round(fraction * len(index)))))
 
 
-def _checkpoint_dir(path: Path) -> Path:
-    """A checkpoint folder, given either itself or a run directory (whose ``best/`` is used)."""
-    return path / "best" if (path / "best" / "config.json").exists() else path
-
-
 def _load_init(init_from: Path, method: str, model_config: PlanIOConfig):
     """The model and normaliser fine-tuning starts from; another method or architecture is refused."""
     from safediff_core.models.checkpoint import load_checkpoint
 
-    model, normalizer, _ = load_checkpoint(_checkpoint_dir(Path(init_from)), method, model_config)
+    model, normalizer, _ = load_checkpoint(init_from, method, model_config)
     return model, normalizer
 
 
@@ -215,6 +210,7 @@ def train_planner(
     split: str = "train",
     fraction: float = 1.0,
     init_from: Path | None = None,
+    add: tuple[Path, ...] = (),
 ) -> dict:
     """Train ``method`` on ``split`` of ``dataset_dir``; checkpoints go to ``out_dir``.
 
@@ -224,6 +220,9 @@ def train_planner(
     normaliser is kept, since the weights were learned in its units), its method and architecture
     must be this run's. The closed-loop rollouts that pick ``best/`` run in the split's own domain
     (``proxy_val`` for ``proxy_train``).
+
+    ``add``: split folders (e.g. ``DATASET/onpolicy``) whose every episode joins the training windows
+    (never the validation episodes), in the main split's normalised units: DAgger's aggregated data.
 
     If ``out_dir`` holds the training state of an interrupted run with the same settings, training
     resumes after its last finished epoch; a run directory of other settings is refused.
@@ -243,6 +242,9 @@ def train_planner(
     train_set = WindowDataset(dataset_dir, split, train_ids, normalizer=init[1] if init else None)
     normalizer = train_set.normalizer
     train_tensors = train_set.tensors()
+    for folder in map(Path, add):
+        added = WindowDataset(folder.parent, folder.name, normalizer=normalizer).tensors()
+        train_tensors = {k: torch.cat([train_tensors[k], added[k]]) for k in train_tensors}
     val_tensors = WindowDataset(dataset_dir, split, val_ids, normalizer=normalizer).tensors() if val_ids else None
     model = build_model(method, model_config, diffusion_config).to(device)
     if init is not None:
@@ -260,7 +262,8 @@ def train_planner(
         "dataset": str(Path(dataset_dir).resolve()),
         "split": split,
         "fraction": fraction,
-        "init_from": str(_checkpoint_dir(Path(init_from)).resolve()) if init_from is not None else None,
+        "init_from": str(resolve_checkpoint_dir(Path(init_from)).resolve()) if init_from is not None else None,
+        **({"add": [str(Path(f).resolve()) for f in add]} if add else {}),
     }
     extra = {
         "train_config": settings["train_config"],
@@ -268,11 +271,12 @@ def train_planner(
         "split": split,
         "fraction": fraction,
         "init_from": settings["init_from"],
+        **({"add": settings["add"]} if add else {}),
         "train_episodes": len(train_ids),
         "val_episodes": len(val_ids),
     }
     generator = torch.Generator().manual_seed(train_config.seed)
-    n = len(train_set)
+    n = len(train_tensors["state"])
     steps_per_epoch = max(1, n // train_config.batch_size)
     total_steps = steps_per_epoch * train_config.epochs
     log_rows: list[dict] = []
@@ -365,13 +369,14 @@ def train_planner(
 
 @dataclass(frozen=True)
 class TrainingData:
-    """What a run trains on: a split of a dataset folder, a leading fraction of it, and the checkpoint
-    it is fine-tuned from (``None``: from scratch)."""
+    """What a run trains on: a split of a dataset folder, a leading fraction of it, the checkpoint
+    it is fine-tuned from (``None``: from scratch) and split folders added whole (on-policy data)."""
 
     dataset_dir: Path
     split: str = "train"
     fraction: float = 1.0
     init_from: Path | None = None
+    add: tuple[Path, ...] = ()
 
     @property
     def proxy(self) -> bool:
@@ -393,10 +398,12 @@ def run_dir_for(
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
     config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
     model_config = default_config(method)
-    init = _checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
+    init = resolve_checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
     key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), dataclasses.asdict(config)]
     if data != TrainingData(data.dataset_dir):
         key += [data.split, data.fraction, init]
+    if data.add:
+        key += [f"{Path(f).parent.name}/{Path(f).name}" for f in data.add]
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
     return Path(artifacts_dir) / profile / "runs" / f"{method}-{digest}"
 
@@ -419,6 +426,7 @@ def train_for_profile(
         split=data.split,
         fraction=data.fraction,
         init_from=data.init_from,
+        add=data.add,
     )
     return run_dir
 

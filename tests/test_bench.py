@@ -10,6 +10,8 @@ KEYS = {
     "physics_step_us",
     "env_step_us",
     "env_overhead_ratio",
+    "env_step_api_us",
+    "env_api_floor_ratio",
     "episode_s",
     "frame_ms",
     "generate_eps_per_s_1w",
@@ -40,3 +42,17 @@ def test_bench_quick_writes_every_key(tmp_path):
     assert figures["env_overhead_ratio"] > 1.0 and figures["episode_s"] > 0
     for key, value in figures.items():
         assert value is not None, f"{key} was not measured"
+
+
+def test_plan_profile_accounts_for_the_plan(tmp_path):
+    """The profile's parts are consistent: kernels are a part of a forward pass, ten forward passes
+    (plus encoding) are about a plan, and the frozen network computes the same noise."""
+    from safediff_core.plan_profile import write_plan_profile
+
+    record = write_plan_profile(tmp_path / "plan_profile.json", threads=1, repeats=3)
+    f = record["figures"]
+    assert 0 < f["kernel_ms_per_forward"] < f["profiled_ms_per_forward"]
+    assert f["ops_per_forward"] > 100 and f["weights_mb"] > 10
+    assert 0.5 * f["plan_ms"] < f["sample_steps"] * f["forward_ms"] + f["encode_ms"] < 2.0 * f["plan_ms"]
+    assert f["frozen_max_abs_diff"] < 1e-4
+    assert "| plan (eager) |" in (tmp_path / "plan_profile.md").read_text()

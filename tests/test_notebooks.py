@@ -3,7 +3,7 @@
 As in ``make reproduce``, the notebooks share one artifacts folder (datasets, runs and evaluations
 are reused by fingerprint: notebook 04 trains only the baselines, 05 trains nothing), and one
 temporary figures folder, so a test run never overwrites the committed ``figures/``, each notebook's
-own outputs (by their ``NN_`` prefix) are checked, and notebook 07 reports on all of them.
+own outputs (by their ``NN_`` prefix) are checked, and notebook 08 reports on all of them.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ def shared_artifacts(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def shared_figures(tmp_path_factory):
-    """One figures folder for the session, as in ``make reproduce``: notebook 07 reports on the others."""
+    """One figures folder for the session, as in ``make reproduce``: notebook 08 reports on the others."""
     return tmp_path_factory.mktemp("figures")
 
 
@@ -50,6 +50,6 @@ def test_notebook_runs_at_smoke(path, tmp_path_factory, shared_artifacts, shared
     for name in produced:
         if name.endswith((".png", ".html", ".csv")):
             assert name.rsplit(".", 1)[0] + ".json" in produced, f"{name} lacks its provenance JSON"
-    if path.name.startswith("07_"):
+    if path.name.startswith("08_"):
         index = (shared_figures / "README.md").read_text()
         assert "06_table2.md" in index and "04_table1.csv" in index, "the figures index lists every notebook's files"

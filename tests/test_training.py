@@ -116,3 +116,40 @@ def test_rollouts_every_k_epochs_select_among_rolled_out_epochs(dataset, tmp_pat
         assert len(list(csv.DictReader(f))) == 3
     proxy = train_config_for_profile("quick", proxy=True)
     assert proxy.epochs == 30 and proxy.rollout_every == 5
+
+
+def test_on_policy_data_are_the_models_own_states_labelled_by_the_oracle(dataset, tmp_path):
+    """DAgger: the onpolicy split executes a trained model's plans and records the oracle's labels;
+    ``add`` puts every one of its windows into training, none into validation."""
+    from safediff_core.data.generate import checkpoint_digest, load_index
+    from safediff_core.data.storage import read_shard
+
+    config = TrainConfig(epochs=1, batch_size=32, rollout_episodes=0)
+    train_planner(dataset, tmp_path / "model", model_config=TINY, train_config=config, progress=False)
+    with pytest.raises(ValueError, match="--executor"):
+        GenerateConfig(split="onpolicy", out=tmp_path / "bad", profile="smoke")
+    with pytest.raises(ValueError, match="--executor"):
+        GenerateConfig(split="train", out=tmp_path / "bad", profile="smoke", executor=tmp_path / "model")
+    onpolicy = GenerateConfig(
+        split="onpolicy", out=tmp_path / "onpolicy", profile="smoke", episodes=2, executor=tmp_path / "model"
+    )
+    generate(onpolicy, progress=False)
+    shard = read_shard(next((tmp_path / "onpolicy" / "onpolicy").glob("shard_*.zarr")))
+    # the executed targets are the model's, not the oracle's: an untrained-ish model is centimetres off
+    assert float(abs(shard["offsets"]).max()) > 0.005
+    # the label's first state is the oracle's target for that observation (executed target minus offset)
+    assert shard["labels"][:, 0, :3] == pytest.approx(shard["actions"][:, :3] - shard["offsets"], abs=1e-5)
+    added = train_planner(
+        dataset,
+        tmp_path / "dagger",
+        model_config=TINY,
+        train_config=config,
+        progress=False,
+        add=(tmp_path / "onpolicy" / "onpolicy",),
+    )
+    alone = train_planner(dataset, tmp_path / "alone", model_config=TINY, train_config=config, progress=False)
+    assert added["windows"] == alone["windows"] + int(load_index(tmp_path / "onpolicy", "onpolicy")["steps"].sum())
+    # on-policy data belong to one model: another executor is another dataset
+    assert checkpoint_digest(tmp_path / "dagger") != checkpoint_digest(tmp_path / "model")
+    other = GenerateConfig(split="onpolicy", out=tmp_path, profile="smoke", episodes=2, executor=tmp_path / "dagger")
+    assert other.fingerprint() != onpolicy.fingerprint()

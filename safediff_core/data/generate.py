@@ -53,11 +53,19 @@ class GenerateConfig:
     horizon: int = 16
     """L: safe states per label."""
     image_size: int = 64
+    executor: Path | None = None
+    """Run directory (or checkpoint folder) of a trained planner whose plans are executed while the
+    oracle labels: the ``onpolicy`` split's relabelled closed-loop data (DAgger)."""
 
     def __post_init__(self) -> None:
         get_profile(self.profile)
         if self.split not in SPLIT_DOORS:
             raise ValueError(f"unknown split {self.split!r}: choose one of {', '.join(SPLIT_DOORS)}")
+        if (self.split == "onpolicy") != (self.executor is not None):
+            raise ValueError(
+                "the onpolicy split is a trained model's relabelled episodes: generate it with --executor "
+                "RUN_DIR, and only it"
+            )
         for name in ("workers", "episodes_per_shard", "horizon", "image_size"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
@@ -83,8 +91,21 @@ class GenerateConfig:
         label horizon, seeds, sharding. (The demonstrator's settings were added when its planner lost its
         hidden phase: datasets of the old demonstrator get another fingerprint and are never reused.)"""
         expert = ArcFollowerConfig(horizon=self.horizon)
-        text = repr((FORMAT_VERSION, self.env_config(), expert, self.split, self.seed, self.episodes_per_shard))
-        return hashlib.sha1(text.encode()).hexdigest()[:16]
+        parts = (FORMAT_VERSION, self.env_config(), expert, self.split, self.seed, self.episodes_per_shard)
+        if self.executor is not None:
+            parts += (checkpoint_digest(self.executor),)
+        return hashlib.sha1(repr(parts).encode()).hexdigest()[:16]
+
+
+def checkpoint_digest(run_dir: Path) -> str:
+    """Digest of a checkpoint's weights and config: on-policy data belong to exactly one model."""
+    from safediff_core.models.checkpoint import resolve_checkpoint_dir
+
+    folder = resolve_checkpoint_dir(Path(run_dir))
+    digest = hashlib.sha1()
+    for name in ("config.json", "model.safetensors"):
+        digest.update((folder / name).read_bytes())
+    return digest.hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -95,6 +116,7 @@ class ShardTask:
     fingerprint: str
     env_config: EnvConfig
     horizon: int
+    executor: str | None = None
 
 
 @dataclass
@@ -143,11 +165,18 @@ def run_shard(task: ShardTask) -> tuple[int, int]:
     from safediff_core.env import DoorOpeningEnv
     from safediff_core.expert import record_demonstration
 
+    executor = None
+    if task.executor is not None:
+        from safediff_core.policies.learned import LearnedPlanner
+
+        executor = LearnedPlanner.from_checkpoint(Path(task.executor), threads=1)
     env = DoorOpeningEnv(task.env_config)
     try:
         demos, records = [], []
         for scenario in task.scenarios:
-            demo = record_demonstration(env, seed=scenario.seed, door_id=scenario.door_id, horizon=task.horizon)
+            demo = record_demonstration(
+                env, seed=scenario.seed, door_id=scenario.door_id, horizon=task.horizon, executor=executor
+            )
             demos.append(demo)
             records.append(_episode_record(scenario, demo, task.index))
     finally:
@@ -168,6 +197,7 @@ def _plan(config: GenerateConfig) -> list[ShardTask]:
             fingerprint=config.fingerprint(),
             env_config=env_config,
             horizon=config.horizon,
+            executor=str(config.executor) if config.executor is not None else None,
         )
         for i, start in enumerate(range(0, len(scenarios), per))
     ]
@@ -240,6 +270,7 @@ def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
             "episodes_per_shard": config.episodes_per_shard,
             "horizon": config.horizon,
             "image_size": config.image_size,
+            "executor": str(config.executor) if config.executor is not None else None,
             "fingerprint": config.fingerprint(),
             "format_version": FORMAT_VERSION,
             "command": generate_command(config),
@@ -280,6 +311,8 @@ def generate_command(config: GenerateConfig) -> str:
         command += f" --seed {config.seed}"
     if config.episodes_per_shard != GenerateConfig.episodes_per_shard:
         command += f" --episodes-per-shard {config.episodes_per_shard}"
+    if config.executor is not None:
+        command += f" --executor {config.executor}"
     return command
 
 

@@ -28,6 +28,11 @@ class CheckpointError(ValueError):
     """A checkpoint folder that cannot be used for what was asked; the message says why."""
 
 
+def resolve_checkpoint_dir(path: Path) -> Path:
+    """A checkpoint folder, given either itself or a training run directory (whose ``best/`` is used)."""
+    path = Path(path)
+    return path / "best" if (path / "best" / "config.json").exists() else path
+
 
 def save_checkpoint(
     run_dir: Path, model: nn.Module, method: str, normalizer: Normalizer, extra: dict | None = None
@@ -64,12 +69,13 @@ def _build_config(cls, data: dict, where: Path):
 def load_checkpoint(
     run_dir: Path, expected_method: str | None = None, expected_config: PlanIOConfig | None = None
 ) -> tuple[nn.Module, Normalizer, dict]:
-    """Load a checkpoint folder; returns (model in eval mode, normaliser, the stored config dict)."""
+    """Load a checkpoint folder (or a run directory's ``best/``); returns (model in eval mode,
+    normaliser, the stored config dict)."""
     from safetensors.torch import load_file
 
     from safediff_core.models.registry import METHOD_SPECS, build_model, default_config
 
-    run_dir = Path(run_dir)
+    run_dir = resolve_checkpoint_dir(run_dir)
     config_path = run_dir / "config.json"
     if not config_path.exists():
         raise CheckpointError(f"{run_dir} is not a safediff checkpoint (no config.json)")
