@@ -106,6 +106,49 @@ REAL_PROXY = Domain(
 
 DOMAINS: dict[str, Domain] = {d.name: d for d in (SIM, REAL_PROXY)}
 
+SHIFT_GROUPS: dict[str, tuple[str, ...]] = {
+    "camera and light": ("camera", "randomization.light_range"),
+    "force sensor": ("force_sensor",),
+    "controller gains": (
+        "randomization.ee_stiffness",
+        "randomization.ee_damping",
+        "rot_stiffness",
+        "rot_damping",
+    ),
+    "hinges": ("randomization.hinge_friction_range", "randomization.hinge_stiffness_range"),
+    "door size": ("randomization.scale_range",),
+}
+"""The real-proxy domain's shifts in groups a lab would name, as ``Domain`` field paths: the
+per-shift ablation (notebook 06) applies one group at a time. Together they are every parameter in
+which the two domains differ (a test checks that none escapes)."""
+
+
+def partial_domain(groups: tuple[str, ...], base: Domain = SIM, shifted: Domain = REAL_PROXY) -> Domain:
+    """``base`` with only the named :data:`SHIFT_GROUPS` taken from ``shifted`` (the ablation's
+    domains: ``()`` is the base domain, every group the shifted one). Validation rollouts stay in
+    ``shifted``'s split, as the doors do."""
+    unknown = set(groups) - set(SHIFT_GROUPS)
+    if unknown:
+        raise ValueError(f"unknown shift group(s) {sorted(unknown)}: choose from {', '.join(SHIFT_GROUPS)}")
+    domain_changes: dict = {}
+    randomization_changes: dict = {}
+    for group in groups:
+        for path in SHIFT_GROUPS[group]:
+            owner, _, name = path.rpartition(".")
+            if owner:
+                randomization_changes[name] = getattr(shifted.randomization, name)
+            else:
+                domain_changes[name] = getattr(shifted, name)
+    name = "+".join(groups) if groups else "none"
+    return dataclasses.replace(
+        base,
+        name=f"{base.name} with {shifted.name}'s {name}",
+        summary=f"{base.summary}; from {shifted.name}: {', '.join(groups) or 'nothing'}",
+        randomization=dataclasses.replace(base.randomization, **randomization_changes),
+        val_split=shifted.val_split,
+        **domain_changes,
+    )
+
 
 def domain_of_split(split: str) -> Domain:
     """The domain a scenario split runs in."""

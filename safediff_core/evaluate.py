@@ -14,19 +14,19 @@ import json
 import math
 import os
 import traceback
-from dataclasses import asdict
 from pathlib import Path
 
 import pandas as pd
 from tqdm.auto import tqdm
 
-from safediff_core.domains import split_env_config
+from safediff_core.domains import partial_domain, split_env_config
 from safediff_core.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
 from safediff_core.methods import LEARNED_METHODS, REFERENCE_METHODS, EvalConfig
 from safediff_core.metrics import compute_metrics
 from safediff_core.parallel import map_resilient
 from safediff_core.policies import AdmittancePlanner, GeometricPlanner, OraclePlanner, Planner, run_episode
 from safediff_core.policies.rollout import run_episodes_lockstep
+from safediff_core.profiles import SPLIT_DOORS
 from safediff_core.scenarios import Scenario, scenario_set
 
 
@@ -49,7 +49,11 @@ def make_env_config(config: EvalConfig) -> EnvConfig:
     """Environment of an evaluation: the split's domain and doors; no camera for the non-learned
     planners (they need no image)."""
     disturbance = DisturbanceConfig() if config.disturbance else None
-    return split_env_config(config.split, render=config.method not in REFERENCE_METHODS, disturbance=disturbance)
+    render = config.method not in REFERENCE_METHODS
+    if config.shifts is not None:
+        domain = partial_domain(config.shifts)
+        return domain.env_config(SPLIT_DOORS[config.split], render=render, disturbance=disturbance)
+    return split_env_config(config.split, render=render, disturbance=disturbance)
 
 
 _worker_envs: list[DoorOpeningEnv] = []
@@ -133,7 +137,7 @@ def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFr
     trace_df = pd.concat(traces, ignore_index=True)
     trace_df.insert(0, "seed", trace_df["episode"].map({s.index: s.seed for s in scenarios}))
     metrics = {"method": config.method, "split": config.split, **compute_metrics(trace_df)}
-    metrics["config"] = asdict(config)
+    metrics["config"] = config.record()
     if errors:
         metrics["errors"] = {str(k): v for k, v in errors.items()}
     return metrics, trace_df
@@ -169,7 +173,7 @@ def evaluate_once(config: EvalConfig, out_dir: Path, progress: bool = True) -> t
     metrics_path, traces_path = out_dir / "metrics.json", out_dir / "traces.parquet"
     if metrics_path.exists() and traces_path.exists():
         stored = json.loads(metrics_path.read_text())
-        if stored.get("config") == json.loads(json.dumps(asdict(config))):
+        if stored.get("config") == json.loads(json.dumps(config.record())):
             return stored, pd.read_parquet(traces_path)
     metrics, traces = evaluate(config, progress=progress)
     write_results(out_dir, metrics, traces)

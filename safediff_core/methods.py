@@ -3,7 +3,7 @@ can check its arguments and answer in one line before the simulator loads."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 from safediff_core.profiles import SPLIT_DOORS
 
@@ -35,6 +35,20 @@ class EvalConfig:
     batch: int = 1
     """Environments each worker runs in lockstep, planned in one model batch (learned methods only;
     the non-learned planners run one environment at a time whatever this says)."""
+    shifts: tuple[str, ...] | None = None
+    """Real-proxy splits only: apply just these groups of the real-proxy domain's shifts
+    (``safediff_core.domains.SHIFT_GROUPS``; ``()`` = the main simulator on the proxy's doors), the
+    per-shift ablation. ``None``: the split's whole domain."""
+
+    def record(self) -> dict:
+        """The config as stored in ``metrics.json``; ``shifts`` only when set, so results stored before
+        the field existed still match their configuration."""
+        record = asdict(self)
+        if self.shifts is None:
+            del record["shifts"]
+        else:
+            record["shifts"] = list(self.shifts)
+        return record
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -49,3 +63,11 @@ class EvalConfig:
             raise ValueError(f"--batch must be > 0, got {self.batch}")
         if self.method in LEARNED_METHODS and self.checkpoint is None:
             raise ValueError(f"method {self.method!r} is learned and needs --checkpoint RUN_DIR")
+        if self.shifts is not None:
+            from safediff_core.domains import SHIFT_GROUPS
+
+            if not self.split.startswith("proxy_"):
+                raise ValueError(f"shifts apply to the real-proxy splits only, not {self.split!r}")
+            unknown = set(self.shifts) - set(SHIFT_GROUPS)
+            if unknown:
+                raise ValueError(f"unknown shift group(s) {sorted(unknown)}: choose from {', '.join(SHIFT_GROUPS)}")

@@ -79,6 +79,8 @@ CATALOGUE: dict[str, FigureEntry] = {
     "06_shift_recovery.csv": FigureEntry("zero-shot drop in the real-proxy domain and what fine-tuning recovers", "Q2"),
     "06_reading.md": FigureEntry("generated reading of the Table 2 claims", "Table 2"),
     "06_force_traces.png": FigureEntry("one disturbed real-proxy trial for every model", "Table 2, Q3"),
+    "06_shift_ablation.csv": FigureEntry("zero-shot models under one real-proxy shift group at a time", "-"),
+    "06_shift_ablation.png": FigureEntry("the same with intervals, the main-simulator result as a line", "-"),
     "07_bc_training.png": FigureEntry("validation loss vs validation-rollout AHF of the behaviour-cloned runs", "-"),
     "07_onpolicy_data.csv": FigureEntry("the on-policy (DAgger) episodes: executor, size, its closed-loop record", "-"),
     "07_target_deviation.png": FigureEntry("executed target minus the oracle's: demonstrations vs closed loop", "-"),

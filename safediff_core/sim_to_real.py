@@ -19,9 +19,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from safediff_core.benchmark import bootstrap_intervals
+from safediff_core.domains import SHIFT_GROUPS
 from safediff_core.training import TrainingData
 
 
@@ -199,3 +201,29 @@ def table2_reading(long: pd.DataFrame, recovery: pd.DataFrame, proxy_demos: int)
         f"{ci('admittance', 'seen')} N."
     )
     return lines
+
+
+ABLATION_CONDITIONS: tuple[tuple[str, tuple[str, ...] | None], ...] = (
+    ("none (main simulator on the proxy door)", ()),
+    *((group, (group,)) for group in SHIFT_GROUPS),
+    ("all (the real-proxy domain)", None),
+)
+"""The per-shift ablation: (condition name, ``EvalConfig.shifts``). Every condition runs the real-proxy
+seen door's trials; only the listed shift groups of the real-proxy domain are applied."""
+
+
+def shift_ablation(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, seed: int = 0) -> pd.DataFrame:
+    """Long table of the ablation: one row per (recipe, condition, metric) with a 95% bootstrap interval,
+    and each condition's change against "none" (positive = worse: more AHF, less SuR)."""
+    parts = []
+    for (key, condition), trace in traces.items():
+        part = bootstrap_intervals(trace, resamples, seed)
+        part = part[part["metric"].isin(("SuR", "AHF", "MHF"))]
+        part.insert(0, "condition", condition)
+        part.insert(0, "recipe", key)
+        parts.append(part)
+    long = pd.concat(parts, ignore_index=True)
+    base = long[long["condition"] == ABLATION_CONDITIONS[0][0]].set_index(["recipe", "metric"])["value"]
+    reference = base.reindex(list(zip(long["recipe"], long["metric"], strict=True))).to_numpy()
+    sign = np.where(long["metric"] == "SuR", -1.0, 1.0)
+    return long.assign(worse_than_none=sign * (long["value"].to_numpy() - reference))

@@ -99,3 +99,33 @@ def test_oracle_opens_the_proxy_doors():
         finally:
             env.close()
         assert result.trace["door_angle_deg"].max() > 30 and result.trace["harmful_force"].max() < 5
+
+
+def test_shift_groups_cover_every_shift_one_group_at_a_time():
+    """The per-shift ablation: each group's domain differs from the main simulator in exactly that
+    group's parameters, all groups together are the real-proxy domain, and no shift escapes."""
+    from safediff_core.domains import SHIFT_GROUPS, partial_domain
+
+    every = {row["parameter"] for row in domain_shift_table(SIM, REAL_PROXY)}
+    covered = set()
+    for group, paths in SHIFT_GROUPS.items():
+        changed = {row["parameter"] for row in domain_shift_table(SIM, partial_domain((group,)))}
+        assert changed and all(any(c == p or c.startswith(p + ".") for p in paths) for c in changed), group
+        covered |= changed
+    assert covered == every
+    assert domain_shift_table(REAL_PROXY, partial_domain(tuple(SHIFT_GROUPS))) == []
+    assert domain_shift_table(SIM, partial_domain(())) == []
+    with pytest.raises(ValueError, match="unknown shift group"):
+        partial_domain(("weather",))
+
+
+def test_evaluation_with_one_shift_runs_the_proxy_doors_in_that_domain():
+    from safediff_core.evaluate import make_env_config
+    from safediff_core.methods import EvalConfig
+
+    config = make_env_config(EvalConfig(method="oracle", split="proxy_seen", episodes=1, shifts=("force sensor",)))
+    assert config.door_ids == PROXY_SEEN_DOOR_IDS
+    assert config.force_sensor == REAL_PROXY.force_sensor and config.randomization == SIM.randomization
+    assert "shifts" not in EvalConfig(method="oracle", split="proxy_seen", episodes=1).record()
+    with pytest.raises(ValueError, match="real-proxy splits only"):
+        EvalConfig(method="oracle", split="test_seen", episodes=1, shifts=())

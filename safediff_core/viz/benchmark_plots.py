@@ -114,3 +114,37 @@ def plot_ours_vs_paper(
     axes[0, -1].legend(fontsize=6, loc="best")
     fig.tight_layout()
     return fig
+
+
+def plot_shift_ablation(long: pd.DataFrame, home: dict[str, dict[str, float]], labels: dict[str, str]) -> plt.Figure:
+    """The per-shift ablation (``safediff_core.sim_to_real.shift_ablation``): per model (column) and
+    metric (row), each condition's value with its 95% interval; the dashed line is the same model on
+    the main simulator's ``test_seen`` (``home[recipe][metric]``)."""
+    recipes = list(dict.fromkeys(long["recipe"]))
+    conditions = list(dict.fromkeys(long["condition"]))
+    metrics = ("AHF", "SuR")
+    fig, axes = plt.subplots(
+        len(metrics),
+        len(recipes),
+        figsize=(5.2 * len(recipes), 2.2 + 0.75 * len(conditions)),
+        squeeze=False,
+        sharey=True,
+    )
+    y = np.arange(len(conditions))
+    for c, recipe in enumerate(recipes):
+        for r, metric in enumerate(metrics):
+            ax = axes[r, c]
+            rows = long[(long["recipe"] == recipe) & (long["metric"] == metric)].set_index("condition")
+            value = rows["value"].reindex(conditions).to_numpy()
+            err = np.nan_to_num(
+                np.vstack([value - rows["low"].reindex(conditions), rows["high"].reindex(conditions) - value])
+            )
+            ax.errorbar(value, y, xerr=err, fmt="o", color="tab:blue", capsize=3)
+            ax.axvline(home[recipe][metric], color="black", ls="--", lw=1, label="main simulator, test_seen")
+            ax.set_yticks(y, conditions, fontsize=8)
+            ax.invert_yaxis()
+            ax.set_xlabel(f"{metric} ({'%' if metric == 'SuR' else 'N'})")
+            ax.set_title(f"{labels.get(recipe, recipe)} · {metric}", fontsize=9)
+    axes[0, 0].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
