@@ -64,8 +64,11 @@ RECIPES: tuple[Recipe, ...] = (
     Recipe("safediff_sim_real20", "safediff", "Sim 100% + Real-proxy 20%", 0.2, True),
     Recipe("safediff_sim", "safediff", "Sim 100% (zero-shot, ours)", 0.0, True, in_paper=False),
     Recipe("haptic_act_sim", "haptic_act", "Sim 100% (zero-shot, ours)", 0.0, True, in_paper=False),
+    Recipe("haptic_act_sim_real20", "haptic_act", "Sim 100% + Real-proxy 20%", 0.2, True, in_paper=False),
 )
 ZERO_SHOT = tuple(r for r in RECIPES if r.fraction == 0.0)
+FINE_TUNED_OF = {"safediff_sim": "safediff_sim_real20", "haptic_act_sim": "haptic_act_sim_real20"}
+"""Each zero-shot simulation model's 20% fine-tuned version: the recovery it achieves is measured."""
 PAPER_TRAINING = {"Real-proxy 100%": "Real 100%", "Sim 100% + Real-proxy 20%": "Sim 100% + Real 20%"}
 """Our training-set names -> the paper's, to put its rows beside ours."""
 TABLE2_METRICS = ("SuR", "AHF", "MHF", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15")
@@ -94,33 +97,44 @@ def table2(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, s
     return pd.concat(parts, ignore_index=True)
 
 
-def shift_and_recovery(long: pd.DataFrame, in_domain: dict[str, dict[str, float]]) -> pd.DataFrame:
-    """The acceptance numbers, per zero-shot simulation model: how much it loses on the real-proxy seen
-    door against its own main-simulator ``test_seen`` result (``in_domain[recipe key]``: its SuR and
-    AHF), and, for V+T, how much of that fine-tuning on 20% recovers. Recovery = (zero-shot -
-    fine-tuned) / (zero-shot - in-domain) for AHF (lower is better) and the mirror for SuR; NaN where
-    there is no drop to recover or no fine-tuned model."""
-    value = long.set_index(["recipe", "cell", "metric"])["value"]
-    tuned_of = {"safediff_sim": "safediff_sim_real20"}
+BASE_COLUMN = "proxy door, main-simulator settings"
+
+
+def shift_and_recovery(ablation: pd.DataFrame, in_domain: dict[str, dict[str, float]]) -> pd.DataFrame:
+    """The acceptance numbers, per zero-shot simulation model, all on the same real-proxy seen-door
+    trials (the ablation's, :func:`shift_ablation`): the **drop** from the proxy door under the main
+    simulator's settings ("none") to the whole real-proxy domain ("all"), whether it is clear of the
+    intervals, and what 20% fine-tuning recovers of it (the fine-tuned model under "all").
+
+    The same door on both sides is the point: comparing with the main simulator's ``test_seen`` (its
+    other doors; ``in_domain[recipe key]``, kept as a column for context) mixes the shift with how
+    hard the proxy door is. Recovery = (zero-shot - fine-tuned) / drop for AHF (lower is better) and
+    the mirror for SuR; NaN where there is no drop to recover."""
+    value = ablation.set_index(["recipe", "condition", "metric"])
+    none, everything = ABLATION_CONDITIONS[0][0], ABLATION_CONDITIONS[-1][0]
     rows = []
     for recipe in ZERO_SHOT:
+        tuned_key = FINE_TUNED_OF.get(recipe.key)
         for metric, lower_is_better in (("AHF", True), ("SuR", False)):
-            zero = float(value[(recipe.key, "seen", metric)])
-            tuned_key = tuned_of.get(recipe.key)
-            tuned = float(value[(tuned_key, "seen", metric)]) if tuned_key else float("nan")
-            home = float(in_domain[recipe.key][metric])
-            drop = zero - home if lower_is_better else home - zero
-            gain = zero - tuned if lower_is_better else tuned - zero
+            base, zero = value.loc[(recipe.key, none, metric)], value.loc[(recipe.key, everything, metric)]
+            has_tuned = (tuned_key, everything, metric) in value.index
+            tuned = float(value.loc[(tuned_key, everything, metric), "value"]) if has_tuned else float("nan")
+            sign = 1.0 if lower_is_better else -1.0
+            drop = sign * (zero["value"] - base["value"])
+            clear = zero["low"] > base["high"] if lower_is_better else zero["high"] < base["low"]
+            gain = sign * (zero["value"] - tuned)
             rows.append(
                 {
                     "model": recipe.method,
                     "metric": metric,
-                    "main simulator (test_seen)": home,
-                    "real-proxy zero-shot": zero,
+                    "main simulator (test_seen, other doors)": float(in_domain[recipe.key][metric]),
+                    BASE_COLUMN: float(base["value"]),
+                    "real-proxy zero-shot": float(zero["value"]),
                     "real-proxy fine-tuned (20%)": tuned,
-                    "drop": drop,
-                    "recovered": gain,
-                    "recovered share": gain / drop if drop > 0 and tuned_key else float("nan"),
+                    "drop": float(drop),
+                    "drop clear of the intervals": bool(drop > 0 and clear),
+                    "recovered": float(gain),
+                    "recovered share": float(gain / drop) if drop > 0 and has_tuned else float("nan"),
                 }
             )
     return pd.DataFrame(rows)
@@ -163,27 +177,30 @@ def table2_reading(long: pd.DataFrame, recovery: pd.DataFrame, proxy_demos: int)
     def point(key: str, cell: str, metric: str = "AHF") -> float:
         return float(value.loc[(key, cell, metric), "value"])
 
-    rows = recovery[recovery["metric"] == "AHF"].set_index("model")
+    rows = recovery.set_index(["model", "metric"])
+    tuned = int(round(0.2 * proxy_demos))
     lines = []
     for recipe in ZERO_SHOT:
-        row = rows.loc[recipe.method]
-        lines.append(
-            f"**Zero-shot drop, {recipe.method}.** The simulation model has AHF "
-            f"{row['main simulator (test_seen)']:.2f} N on the main simulator's seen doors and "
-            f"{ci(recipe.key, 'seen')} N on the real-proxy seen door: "
-            + (f"a loss of {row['drop']:.2f} N." if row["drop"] > 0 else f"no loss ({row['drop']:.2f} N).")
+        ahf, sur = rows.loc[(recipe.method, "AHF")], rows.loc[(recipe.method, "SuR")]
+        verdict = "a clear loss" if ahf["drop clear of the intervals"] or sur["drop clear of the intervals"] else (
+            "a loss within the intervals" if ahf["drop"] > 0 or sur["drop"] > 0 else "no loss")
+        line = (
+            f"**The shift, {recipe.method}.** On the same seen-door trials, the simulation model goes from AHF "
+            f"{ahf[BASE_COLUMN]:.2f} N / SuR {sur[BASE_COLUMN]:.0f}% "
+            f"under the main simulator's settings to {ahf['real-proxy zero-shot']:.2f} N / "
+            f"{sur['real-proxy zero-shot']:.0f}% in the real-proxy domain: {verdict}."
         )
-    ahf = rows.loc["safediff"]
-    drop, gain, share = float(ahf["drop"]), float(ahf["recovered"]), float(ahf["recovered share"])
-    tuned = int(round(0.2 * proxy_demos))
-    lines += [
-        f"**Fine-tuning V+T on 20%** ({tuned} demonstrations) gives {ci('safediff_sim_real20', 'seen')} N: "
-        + (
-            f"{gain:.2f} N of the drop recovered ({100 * share:.0f}%)."
-            if drop > 0
-            else f"a change of {gain:.2f} N against zero-shot."
-        ),
-    ]
+        if recipe.key in FINE_TUNED_OF and np.isfinite(ahf["real-proxy fine-tuned (20%)"]):
+            line += (
+                f" Fine-tuned on 20% ({tuned} demonstrations): {ahf['real-proxy fine-tuned (20%)']:.2f} N / "
+                f"{sur['real-proxy fine-tuned (20%)']:.0f}%"
+                + (
+                    f", {100 * ahf['recovered share']:.0f}% of the AHF drop recovered."
+                    if np.isfinite(ahf["recovered share"])
+                    else f" (AHF change {ahf['recovered']:.2f} N; there was no drop to recover)."
+                )
+            )
+        lines.append(line)
     for claim, (a, b, cell, paper) in {
         "Pre-training helps (fine-tuned V+T vs V+T on real-proxy 100%)": (
             "safediff_sim_real20", "safediff_real", "seen", "3.76 vs 4.74"),
