@@ -78,7 +78,7 @@ def profile_plan(threads: int = 2, repeats: int = 30) -> dict:
                 model.net(noisy, timestep, conditions)
         events = prof.key_averages()
         total_us = sum(e.self_cpu_time_total for e in events)
-        out["ops_per_forward"] = sum(e.count for e in events) / repeats
+        out["ops_per_forward"] = sum(e.count for e in events) / repeats  # nested events included
         out["kernel_ms_per_forward"] = sum(e.self_cpu_time_total for e in events if e.key in KERNEL_OPS) / repeats / 1e3
         out["profiled_ms_per_forward"] = total_us / repeats / 1e3
         out["top_ops"] = [
@@ -123,7 +123,7 @@ def profile_markdown(record: dict) -> str:
         "|---|---|",
         f"| plan (eager) | {f['plan_ms']:.1f} ms |",
         f"| one forward pass (eager) | {f['forward_ms']:.2f} ms |",
-        f"| operators per forward pass | {f['ops_per_forward']:.0f} |",
+        f"| profiler events per forward pass (nested operators counted) | {f['ops_per_forward']:.0f} |",
         f"| compute kernels per forward (matmul, conv) | {f['kernel_ms_per_forward']:.2f} ms |",
         f"| weights | {f['weights_mb']:.1f} MB |",
         f"| reading every weight once | {f['read_all_weights_ms']:.2f} ms |",
