@@ -25,6 +25,7 @@ METHOD_LABELS = {
     "safediff": "SafeDiff (V+T)",
     "safediff_v+dagger": "SafeDiff (V) + DAgger",
     "safediff+dagger": "SafeDiff (V+T) + DAgger",
+    "haptic_act+dagger": "Haptic-ACT + DAgger",
 }
 
 SHORT_LABELS = {
@@ -38,6 +39,7 @@ SHORT_LABELS = {
     "safediff": "SafeDiff V+T",
     "safediff_v+dagger": "V + DAgger",
     "safediff+dagger": "V+T + DAgger",
+    "haptic_act+dagger": "ACT + DAgger",
 }
 """For axis ticks."""
 

@@ -102,13 +102,15 @@ def target_deviations(split_dir: Path, max_episodes: int | None = None) -> np.nd
 
 def dagger_claims(long: pd.DataFrame, methods: tuple[str, ...]) -> pd.DataFrame:
     """What DAgger changes, checked on a long table with intervals (both splits): each method with
-    DAgger against itself without, and the paper's Q1 claim (V+T against V) with DAgger on both."""
+    DAgger against itself without, and SafeDiff V+T against every other method with DAgger on both
+    (the paper's claims, on equal data)."""
     rows = []
     for split in sorted(long["split"].unique()):
         for method in methods:
             for metric, lower in (("AHF", True), ("SuR", False)):
                 rows.append(compare_methods(long, method + DAGGER, method, split, metric, lower))
-        if {"safediff", "safediff_v"} <= set(methods):
-            for metric, lower in (("AHF", True), ("SuR", False)):
-                rows.append(compare_methods(long, "safediff" + DAGGER, "safediff_v" + DAGGER, split, metric, lower))
+        if "safediff" in methods:
+            for other in (m for m in methods if m != "safediff"):
+                for metric, lower in (("AHF", True), ("SuR", False)):
+                    rows.append(compare_methods(long, "safediff" + DAGGER, other + DAGGER, split, metric, lower))
     return pd.DataFrame(rows)

@@ -35,7 +35,7 @@ def plot_training_comparison(logs: dict[str, pd.DataFrame]) -> plt.Figure:
         if "rollout_AHF" in log:
             axes[1].plot(log["epoch"], log["rollout_AHF"], marker="o", label=label)
     axes[0].set_yscale("log")
-    axes[0].set_ylabel("validation noise-prediction MSE")
+    axes[0].set_ylabel("validation loss (each method's own)")
     axes[1].set_ylabel("validation rollout AHF (N)")
     for ax in axes:
         ax.set_xlabel("epoch")
