@@ -156,7 +156,7 @@ class _RolloutScorer:
         from safediff_core.policies import run_episode
         from safediff_core.policies.learned import LearnedPlanner
 
-        planner = LearnedPlanner(model, normalizer)
+        planner = LearnedPlanner.for_model(model, normalizer)
         traces = [
             run_episode(self.env, planner, seed=s.seed, door_id=s.door_id, episode=s.index).trace
             for s in self.scenarios

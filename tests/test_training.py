@@ -153,3 +153,36 @@ def test_on_policy_data_are_the_models_own_states_labelled_by_the_oracle(dataset
     assert checkpoint_digest(tmp_path / "dagger") != checkpoint_digest(tmp_path / "model")
     other = GenerateConfig(split="onpolicy", out=tmp_path, profile="smoke", episodes=2, executor=tmp_path / "dagger")
     assert other.fingerprint() != onpolicy.fingerprint()
+
+
+def test_validation_rollouts_plan_as_evaluation_does(monkeypatch):
+    """Checkpoint selection must roll out the policy that is evaluated: Haptic-ACT with its temporal
+    ensembling (the rollouts once ran it without)."""
+    import numpy as np
+
+    from safediff_core import policies
+    from safediff_core.data.windows import Normalizer
+    from safediff_core.models.registry import build_model
+
+    class Captured(Exception):
+        pass
+
+    planners = []
+
+    def capture(env, planner, **kwargs):
+        planners.append(planner)
+        raise Captured
+
+    monkeypatch.setattr(policies, "run_episode", capture)
+    rng = np.random.default_rng(0)
+    normalizer = Normalizer.fit(rng.normal(size=(8, 27)), rng.normal(size=(8, 16, 7)), rng.normal(size=(8, 8, 3)))
+    scorer = training._RolloutScorer(episodes=1, seed=0)
+    try:
+        for method in ("haptic_act", "safediff"):
+            model = build_model(method).eval()
+            with pytest.raises(Captured):
+                scorer.score(model, normalizer)
+            assert planners[-1].ensemble_decay == getattr(model.model_config, "ensemble_decay", None)
+    finally:
+        scorer.close()
+    assert planners[0].ensemble_decay is not None

@@ -61,6 +61,13 @@ class LearnedPlanner:
         """
         torch.set_num_threads(threads)
         model, normalizer, _ = load_checkpoint(run_dir, expected_method=method)
+        return cls.for_model(model, normalizer, sample_steps)
+
+    @classmethod
+    def for_model(cls, model: nn.Module, normalizer: Normalizer, sample_steps: int | None = None) -> LearnedPlanner:
+        """The planner a model is evaluated with: Haptic-ACT with its configured temporal ensembling.
+        Training's validation rollouts use this too, so the checkpoint is chosen on the policy that
+        is evaluated (they once ran ACT without its ensembling)."""
         return cls(model, normalizer, sample_steps, ensemble_decay=getattr(model.model_config, "ensemble_decay", None))
 
     def reset(self, context: PlannerContext) -> None:
