@@ -40,6 +40,9 @@ class Profile:
     onpolicy_episodes: int = 300
     """Closed-loop episodes of a trained model relabelled by the oracle (the ``onpolicy`` split,
     DAgger's aggregated data; see :mod:`safediff_core.expert`)."""
+    ablation_trials: int = 20
+    """Trials per condition of the real-proxy per-shift ablation (notebook 06): twice Table 2's 10,
+    the same trials in every condition."""
 
 
 PROFILES: dict[str, Profile] = {
@@ -54,7 +57,8 @@ PROFILES: dict[str, Profile] = {
         proxy_demos=8,
         proxy_trials=2,
         proxy_epochs=2,
-        onpolicy_episodes=8,
+        onpolicy_episodes=4,
+        ablation_trials=2,
     ),
     "quick": Profile(
         "quick",
@@ -80,6 +84,7 @@ PROFILES: dict[str, Profile] = {
         proxy_trials=50,
         proxy_epochs=60,
         onpolicy_episodes=1200,
+        ablation_trials=100,
     ),
     "paper": Profile(
         "paper",
