@@ -153,7 +153,8 @@ def measure_generation(workers: tuple[int, ...] = (1, 2), episodes: int = 16) ->
     return out
 
 
-def _model_inputs(batch: int):
+def model_inputs(batch: int):
+    """Random SafeDiff-size inputs (image, robot state, force history) of ``batch`` planning calls."""
     import torch
 
     from safediff_core.models.safediff import SafeDiffConfig
@@ -167,10 +168,10 @@ def _model_inputs(batch: int):
 
 
 def _plan_latency(model, plans: int) -> dict[str, float]:
-    single = _model_inputs(1)
+    single = model_inputs(1)
     model.sample(*single)  # warm-up
     latencies = sorted(_timed(lambda: model.sample(*single), plans))
-    batched = _model_inputs(32)
+    batched = model_inputs(32)
     per_env = statistics.median(_timed(lambda: model.sample(*batched), max(2, plans // 10))) / 32
     return {
         "plan_ms_p50": 1e3 * latencies[len(latencies) // 2],
@@ -196,7 +197,7 @@ def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
     torch.manual_seed(0)
     model = build_model("safediff").train()
     optimizer = torch.optim.AdamW(model.parameters(), lr=1e-4)
-    image, state, force = _model_inputs(64)
+    image, state, force = model_inputs(64)
     batch = {"image": image, "state": state, "force_history": force, "label": torch.rand(64, 16, 7) * 2 - 1}
 
     def step():

@@ -69,13 +69,23 @@ def bootstrap_intervals(
     return pd.DataFrame(rows)
 
 
-def benchmark_table(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, seed: int = 0) -> pd.DataFrame:
-    """Long table: one row per (method, split, metric) with value and 95% interval."""
+def benchmark_table(
+    traces: dict[tuple[str, str], pd.DataFrame],
+    resamples: int = 1000,
+    seed: int = 0,
+    names: tuple[str, str] = ("method", "split"),
+    metrics: tuple[str, ...] | None = None,
+) -> pd.DataFrame:
+    """Long table: one row per (key, metric) with value and 95% interval; ``names`` are the columns of
+    the two parts of each key (Table 1: method and split; Table 2: recipe and cell), ``metrics`` the
+    metrics kept (all when ``None``)."""
     parts = []
-    for (method, split), trace in traces.items():
+    for (first, second), trace in traces.items():
         part = bootstrap_intervals(trace, resamples, seed)
-        part.insert(0, "split", split)
-        part.insert(0, "method", method)
+        if metrics is not None:
+            part = part[part["metric"].isin(metrics)]
+        part.insert(0, names[1], second)
+        part.insert(0, names[0], first)
         parts.append(part)
     return pd.concat(parts, ignore_index=True)
 

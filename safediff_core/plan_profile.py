@@ -53,13 +53,13 @@ def profile_plan(threads: int = 2, repeats: int = 30) -> dict:
     on their values)."""
     from torch.profiler import ProfilerActivity, profile
 
-    from safediff_core.bench import _model_inputs
+    from safediff_core.bench import model_inputs
     from safediff_core.models.registry import build_model
 
     torch.set_num_threads(threads)
     torch.manual_seed(0)
     model = build_model("safediff").eval()
-    image, state, force = _model_inputs(1)
+    image, state, force = model_inputs(1)
     steps = model.diffusion_config.sample_steps
     with torch.no_grad():
         conditions = model.net.encode_conditions(image, state, force)

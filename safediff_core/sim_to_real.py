@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from safediff_core.benchmark import bootstrap_intervals
+from safediff_core.benchmark import benchmark_table
 from safediff_core.domains import SHIFT_GROUPS
 from safediff_core.training import TrainingData
 
@@ -85,16 +85,10 @@ def training_data(recipe: Recipe, proxy_dataset: Path, sim_run: Path) -> Trainin
 def table2(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, seed: int = 0) -> pd.DataFrame:
     """Long table: one row per (recipe, cell, metric) with value and 95% bootstrap interval over trials."""
     labels = {r.key: r for r in RECIPES}
-    parts = []
-    for (key, cell), trace in traces.items():
-        part = bootstrap_intervals(trace, resamples, seed)
-        part = part[part["metric"].isin(TABLE2_METRICS)]
-        part.insert(0, "cell", cell)
-        part.insert(0, "training", labels[key].training if key in labels else "")
-        part.insert(0, "method", labels[key].method if key in labels else key)
-        part.insert(0, "recipe", key)
-        parts.append(part)
-    return pd.concat(parts, ignore_index=True)
+    long = benchmark_table(traces, resamples, seed, names=("recipe", "cell"), metrics=TABLE2_METRICS)
+    long.insert(1, "method", [labels[k].method if k in labels else k for k in long["recipe"]])
+    long.insert(2, "training", [labels[k].training if k in labels else "" for k in long["recipe"]])
+    return long
 
 
 BASE_COLUMN = "proxy door, main-simulator settings"
@@ -232,14 +226,7 @@ seen door's trials; only the listed shift groups of the real-proxy domain are ap
 def shift_ablation(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, seed: int = 0) -> pd.DataFrame:
     """Long table of the ablation: one row per (recipe, condition, metric) with a 95% bootstrap interval,
     and each condition's change against "none" (positive = worse: more AHF, less SuR)."""
-    parts = []
-    for (key, condition), trace in traces.items():
-        part = bootstrap_intervals(trace, resamples, seed)
-        part = part[part["metric"].isin(("SuR", "AHF", "MHF"))]
-        part.insert(0, "condition", condition)
-        part.insert(0, "recipe", key)
-        parts.append(part)
-    long = pd.concat(parts, ignore_index=True)
+    long = benchmark_table(traces, resamples, seed, names=("recipe", "condition"), metrics=("SuR", "AHF", "MHF"))
     base = long[long["condition"] == ABLATION_CONDITIONS[0][0]].set_index(["recipe", "metric"])["value"]
     reference = base.reindex(list(zip(long["recipe"], long["metric"], strict=True))).to_numpy()
     sign = np.where(long["metric"] == "SuR", -1.0, 1.0)
