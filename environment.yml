@@ -10,6 +10,8 @@ dependencies:
       - torch==2.13.0
       - pybullet==3.2.7
       - numpy==2.4.6
+      - numba==0.68.1
+      - llvmlite==0.50.0
       - pandas==3.1.2
       - pyarrow==26.0.1
       - matplotlib==3.11.2

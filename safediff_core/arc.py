@@ -50,15 +50,19 @@ class DoorArc:
         return self.hinge + self._rotation(angle) @ self.grasp_offset
 
     def tangent(self, angle: float) -> np.ndarray:
-        """Unit tangent of the arc at ``angle``, pointing in the opening direction.
+        """Unit tangent of the arc at ``angle``, pointing in the opening direction."""
+        return np.array([*self.tangent_xy(angle), 0.0])
 
-        ``axis_sign * (z x radial) / |radial|``, written out in scalars: it runs at 500 Hz.
+    def tangent_xy(self, angle: float) -> tuple[float, float]:
+        """The tangent's x and y components (its z is 0) as floats: the 500 Hz force split uses them.
+
+        ``axis_sign * (z x radial) / |radial|``, written out in scalars.
         """
         c, s = math.cos(self.axis_sign * angle), math.sin(self.axis_sign * angle)
         gx, gy = float(self.grasp_offset[0]), float(self.grasp_offset[1])
         rx, ry = c * gx - s * gy, s * gx + c * gy
         norm = math.hypot(rx, ry)
-        return np.array([-self.axis_sign * ry / norm, self.axis_sign * rx / norm, 0.0])
+        return -self.axis_sign * ry / norm, self.axis_sign * rx / norm
 
     def orientation(self, angle: float) -> np.ndarray:
         """Safe tool orientation at ``angle``: the grasp orientation turned with the door."""
@@ -84,13 +88,16 @@ class DoorArc:
         return arc_length / self.radius
 
 
-def decompose_force(force: np.ndarray, tangent: np.ndarray) -> tuple[float, float]:
+def decompose_force(force, tangent) -> tuple[float, float]:
     """Split a handle force into (effective, harmful) parts.
 
     effective = F . t (signed: positive pulls the door open), harmful = |F - (F . t) t|, with ``t``
     the unit arc tangent at the door's *actual* angle. The harmful part does no work on the door; it
-    only strains handle, hinge and arm, which is what the paper's force safety is about.
+    only strains handle, hinge and arm, which is what the paper's force safety is about. Any
+    3-sequences (tuples in the 500 Hz loop, arrays elsewhere); plain float arithmetic.
     """
-    effective = float(force @ tangent)
-    fx, fy, fz = force - effective * tangent
-    return effective, math.sqrt(fx * fx + fy * fy + fz * fz)
+    fx, fy, fz = force
+    tx, ty, tz = tangent
+    effective = float(fx * tx + fy * ty + fz * tz)
+    hx, hy, hz = fx - effective * tx, fy - effective * ty, fz - effective * tz
+    return effective, math.sqrt(hx * hx + hy * hy + hz * hz)

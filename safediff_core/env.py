@@ -30,7 +30,7 @@ import pybullet as p
 import pybullet_data
 
 from safediff_core.arc import DoorArc, decompose_force
-from safediff_core.controller import IIWA14_TORQUE_LIMITS, ImpedanceGains, impedance_torques
+from safediff_core.controller import ImpedanceController, ImpedanceGains
 from safediff_core.doors import SEEN_DOOR_IDS, get_door, write_texture, write_urdf
 from safediff_core.randomization import EpisodeParams, RandomizationConfig, draw_episode_params
 from safediff_core.sensors import ForceSensor, ForceSensorConfig
@@ -278,7 +278,7 @@ class DoorOpeningEnv(gym.Env):
             get_door(door_id)
             params = draw_episode_params(self.np_random, door_id, self.config.randomization, self.config.max_duration_s)
         self.params = params
-        self._gains = ImpedanceGains(
+        gains = ImpedanceGains(
             stiffness=params.ee_stiffness,
             damping=params.ee_damping,
             rot_stiffness=self.config.rot_stiffness,
@@ -286,6 +286,7 @@ class DoorOpeningEnv(gym.Env):
         )
         self._load_door(params)
         self._place_robot_at_handle()
+        self._controller = ImpedanceController(gains, self._q_rest, float(self._tool_in_link[2]))
         self._disturbance_dirs = self._draw_disturbance_directions()
         self._tick = 0
         self._time = 0.0
@@ -455,6 +456,24 @@ class DoorOpeningEnv(gym.Env):
             return None
         return dist.magnitude_m * self._disturbance_dirs[k - 1]
 
+    def _substep_targets(self, position: np.ndarray, quat: np.ndarray, dt: float) -> list[tuple[float, ...]]:
+        """The tick's 500 Hz targets as float tuples: position interpolated linearly and orientation by
+        slerp from the previous tick's target to the new one, each displaced by the disturbance
+        impulse active at its step's end time. Computed for all substeps at once, outside the loop."""
+        n = self.config.substeps
+        fractions = np.arange(1, n + 1) / n
+        start_pos, start_quat = self._target[:3], self._target[3:]
+        positions = start_pos + fractions[:, None] * (position - start_pos)
+        if self.config.disturbance is not None:
+            t = self._time
+            for i in range(n):  # the same accumulated clock as the loop's ``self._time += dt``
+                t += dt
+                offset = self._disturbance_offset(t)
+                if offset is not None:
+                    positions[i] += offset
+        targets = np.concatenate([positions, quat_slerp(start_quat, quat, fractions)], axis=1)
+        return [tuple(target) for target in targets.tolist()]
+
     # ------------------------------------------------------------------ stepping
     def step(self, action: np.ndarray):
         """Track ``action`` (target tool pose at the end of the tick) for one 0.1 s control tick."""
@@ -464,46 +483,29 @@ class DoorOpeningEnv(gym.Env):
         if action.shape != (7,) or not np.all(np.isfinite(action)):
             raise ValueError(f"action must be a finite 7-D pose (pos 3 + quat xyzw 4), got shape {action.shape}")
         target_quat = action[3:] / np.linalg.norm(action[3:])
-        start_pos, start_quat = self._target[:3], self._target[3:]
         c = self._client
         robot, door = self._robot, self._door
-        gains = self._gains
-        n = self.config.substeps
+        controller = self._controller
         dt = 1.0 / self.config.physics_hz
-        stiffness = self.params.hinge_stiffness
+        stiffness = float(self.params.hinge_stiffness)
         angle_before = self._door_angle
         harmful_peak = 0.0
-        tool_offset = self._tool_in_link[2]
-        delta = action[:3] - start_pos
         max_force_sq = self.config.max_force_n**2
+        tangent_xy = self.arc.tangent_xy
         door_q = self._door_angle
-        for i in range(n):
-            frac = (i + 1) / n
-            pos_t = start_pos + frac * delta
-            quat_t = quat_slerp(start_quat, target_quat, frac)
-            offset = self._disturbance_offset(self._time + dt)
-            if offset is not None:
-                pos_t = pos_t + offset
+        for target in self._substep_targets(action[:3], target_quat, dt):
             states = p.getJointStates(robot, ARM_JOINTS, physicsClientId=c)
-            q = [s[0] for s in states]
-            qd = [s[1] for s in states]
+            q = tuple([s[0] for s in states])
+            qd = tuple([s[1] for s in states])
             link = p.getLinkState(robot, EE_LINK, physicsClientId=c)
-            x, y, z, w = quat = link[5]
-            # tool = link origin + R(quat) @ (0, 0, d): the third column of R, scaled.
-            tool = np.array(link[4]) + tool_offset * np.array(
-                [2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)]
-            )
             lin, ang = p.calculateJacobian(
                 robot, EE_LINK, self._tool_in_link_list, q, qd, self._zeros7, physicsClientId=c
             )
-            jac = np.array((*lin, *ang))
-            bias = np.array(p.calculateInverseDynamics(robot, q, qd, self._zeros7, physicsClientId=c))
-            qd_a = np.array(qd)
-            tau = impedance_torques(gains, jac, tool, quat, qd_a, pos_t, quat_t, self._q_rest - np.array(q), bias)
-            if not math.isfinite(tau.sum()):
+            bias = p.calculateInverseDynamics(robot, q, qd, self._zeros7, physicsClientId=c)
+            tau = controller.torques(lin, ang, link[4], link[5], q, qd, target, tuple(bias))
+            if tau is None:
                 self._failure = "physics: non-finite torques"
                 break
-            tau = np.clip(tau, -IIWA14_TORQUE_LIMITS, IIWA14_TORQUE_LIMITS)
             p.setJointMotorControlArray(robot, ARM_JOINTS, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c)
             p.setJointMotorControl2(door, 0, p.TORQUE_CONTROL, force=-stiffness * door_q, physicsClientId=c)
             p.stepSimulation(physicsClientId=c)
@@ -514,7 +516,7 @@ class DoorOpeningEnv(gym.Env):
             if not force_sq <= max_force_sq:  # also catches NaN
                 self._failure = "physics: handle force above limit"
                 break
-            _, harmful = decompose_force(np.array(force), self.arc.tangent(door_q))
+            _, harmful = decompose_force(force, (*tangent_xy(door_q), 0.0))
             harmful_peak = max(harmful_peak, harmful)
         self._door_angle = door_q
         self._force = self._read_force()
@@ -611,6 +613,7 @@ class DoorOpeningEnv(gym.Env):
             "effective_force": effective,
             "harmful_force": harmful,
             "harmful_force_peak": max(harmful_peak, harmful),
+            "disturbed": self._disturbance_offset(self._time) is not None,
             "failure": self._failure,
             "target": self._target.copy(),
         }

@@ -51,11 +51,12 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     )
 
 
-def orientation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
+def rotation_vector_between(target, current) -> tuple[float, float, float]:
     """Rotation vector (axis * angle, rad, world frame) that turns ``current`` into ``target``.
 
     Takes the short way round, so the impedance controller never spins the wrist by 2 pi - e.
-    Scalar arithmetic: it runs at 500 Hz.
+    Plain floats in and out (tuples, lists or arrays of 4): it runs at 500 Hz, where each numpy call
+    costs more than this whole function's arithmetic.
     """
     ax, ay, az, aw = target
     bx, by, bz, bw = -current[0], -current[1], -current[2], current[3]
@@ -67,20 +68,30 @@ def orientation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
         x, y, z, w = -x, -y, -z, -w
     s = math.sqrt(x * x + y * y + z * z)
     scale = 2.0 if s < 1e-12 else 2.0 * math.atan2(s, w) / s
-    return np.array([x * scale, y * scale, z * scale])
+    return x * scale, y * scale, z * scale
 
 
-def quat_slerp(a: np.ndarray, b: np.ndarray, fraction: float) -> np.ndarray:
-    """Spherical interpolation between unit quaternions (short arc)."""
+def orientation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """:func:`rotation_vector_between` as an array."""
+    return np.array(rotation_vector_between(target, current))
+
+
+def quat_slerp(a: np.ndarray, b: np.ndarray, fraction: float | np.ndarray) -> np.ndarray:
+    """Spherical interpolation between unit quaternions (short arc).
+
+    ``fraction`` may be an array of shape ``(n,)``: then the result is ``(n, 4)``, one quaternion per
+    fraction, in one pass (the environment interpolates a whole control tick's 50 targets at once).
+    """
+    f = np.asarray(fraction, dtype=float)[..., None]
     dot = float(np.dot(a, b))
     if dot < 0.0:
         b = -b
         dot = -dot
     if dot > 0.9995:
-        out = a + fraction * (b - a)
-        return out / np.linalg.norm(out)
+        out = a + f * (b - a)
+        return out / np.linalg.norm(out, axis=-1, keepdims=True)
     theta = np.arccos(np.clip(dot, -1.0, 1.0))
-    return (np.sin((1 - fraction) * theta) * a + np.sin(fraction * theta) * b) / np.sin(theta)
+    return (np.sin((1 - f) * theta) * a + np.sin(f * theta) * b) / np.sin(theta)
 
 
 def canonical_hemisphere(q: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -102,3 +102,67 @@ def test_oracle_plan_is_a_function_of_the_observation(env):
     fresh.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(1)))
     np.testing.assert_array_equal(fresh.plan(obs), later)
     assert not np.allclose(first, later), "the plan should move on as the door opens"
+
+
+def _impedance_law_with_numpy(gains, jac, tool, tool_quat, q, qd, target, rest, bias, limits):
+    """The controller's law as its module docstring writes it, in plain numpy: the reference."""
+    from safediff_core.transforms import orientation_error
+
+    twist = jac @ qd
+    wrench = np.concatenate(
+        [
+            gains.stiffness * (target[:3] - tool) - gains.damping * twist[:3],
+            gains.rot_stiffness * orientation_error(target[3:], tool_quat) - gains.rot_damping * twist[3:],
+        ]
+    )
+    posture = gains.nullspace_stiffness * (rest - q) - gains.nullspace_damping * qd
+    correction = np.linalg.solve(jac @ jac.T + 1e-6 * np.eye(6), jac @ posture)
+    return np.clip(jac.T @ (wrench - correction) + posture + bias, -limits, limits)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_compiled_impedance_law_matches_the_numpy_formula(seed):
+    from safediff_core.controller import IIWA14_TORQUE_LIMITS, ImpedanceController, ImpedanceGains
+    from safediff_core.transforms import quat_to_matrix
+
+    rng = np.random.default_rng(seed)
+    gains = ImpedanceGains(stiffness=rng.uniform(2500, 3500), damping=rng.uniform(80, 120))
+    jac = rng.normal(size=(6, 7))
+    link_pos, q, qd, rest, bias = (
+        rng.normal(size=3),
+        rng.normal(size=7),
+        rng.normal(size=7),
+        rng.normal(size=7),
+        rng.normal(size=7),
+    )
+    link_quat = rng.normal(size=4)
+    link_quat /= np.linalg.norm(link_quat)
+    target = np.concatenate([link_pos + rng.normal(scale=0.02, size=3), rng.normal(size=4)])
+    target[3:] /= np.linalg.norm(target[3:])
+    offset = 0.045
+    controller = ImpedanceController(gains, rest, offset)
+    as_tuple = lambda a: tuple(a.tolist())  # noqa: E731 - PyBullet hands the controller tuples
+    tau = controller.torques(
+        tuple(map(as_tuple, jac[:3])),
+        tuple(map(as_tuple, jac[3:])),
+        as_tuple(link_pos),
+        as_tuple(link_quat),
+        as_tuple(q),
+        as_tuple(qd),
+        as_tuple(target),
+        as_tuple(bias),
+    )
+    tool = link_pos + quat_to_matrix(link_quat) @ np.array([0.0, 0.0, offset])
+    expected = _impedance_law_with_numpy(gains, jac, tool, link_quat, q, qd, target, rest, bias, IIWA14_TORQUE_LIMITS)
+    assert np.abs(expected).max() > 1.0, "the case should produce real torques"
+    np.testing.assert_allclose(tau, expected, rtol=1e-9, atol=1e-9)
+
+
+def test_non_finite_torques_are_reported_as_none():
+    from safediff_core.controller import ImpedanceController, ImpedanceGains
+
+    controller = ImpedanceController(ImpedanceGains(), np.zeros(7), 0.0)
+    rows = tuple((0.1,) * 7 for _ in range(3))
+    zeros7 = (0.0,) * 7
+    nan_target = (float("nan"), 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    assert controller.torques(rows, rows, (0.0,) * 3, (0.0, 0.0, 0.0, 1.0), zeros7, zeros7, nan_target, zeros7) is None
