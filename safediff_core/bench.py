@@ -238,10 +238,14 @@ def _plan_all_then_follow(planners, observations):
     return [p.oracle.plan(obs) for p, obs in zip(planners, observations, strict=True)]
 
 
-def measure_closed_loop(episodes: int = 2, batch: int = 8) -> dict[str, float]:
+def measure_closed_loop(episodes: int = 2, batch: int = 32) -> dict[str, float]:
     """``eval_scenarios_per_s``: SafeDiff replanning at 10 Hz from camera, state and force, in one
     process with 2 torch threads (see :class:`_PlanThenFollowOracle`); ``eval_scenarios_per_s_batch``:
-    the same with ``batch`` environments in lockstep, planned in one model call (``evaluate --batch``)."""
+    the same with ``batch`` environments in lockstep, planned in one model call (``evaluate --batch``).
+
+    What bounds it: ``eval_plan_seconds_per_scenario`` is the planning alone at that batch (control
+    ticks per scenario times the batched plan's cost per environment), ``eval_env_seconds_per_scenario``
+    the rest (stepping, rendering, bookkeeping); their sum is what one process spends per scenario."""
     from safediff_core.data.windows import Normalizer
     from safediff_core.models.checkpoint import save_checkpoint
     from safediff_core.models.diffusion import ConditionalDiffusion
@@ -263,8 +267,17 @@ def measure_closed_loop(episodes: int = 2, batch: int = 8) -> dict[str, float]:
         seconds = time.perf_counter() - start
         envs += [DoorOpeningEnv(EnvConfig()) for _ in range(batch - 1)]
         planners = [planner] + [_PlanThenFollowOracle(planner.learned.replica()) for _ in range(batch - 1)]
+        plan_seconds = 0.0
+
+        def timed_plan_many(planners_, observations):
+            nonlocal plan_seconds
+            start_plan = time.perf_counter()
+            plans = _plan_all_then_follow(planners_, observations)
+            plan_seconds += time.perf_counter() - start_plan
+            return plans
+
         start = time.perf_counter()
-        run_episodes_lockstep(envs, planners, scenario_set("test_unseen", batch), plan_many=_plan_all_then_follow)
+        run_episodes_lockstep(envs, planners, scenario_set("test_unseen", batch), plan_many=timed_plan_many)
         batched_seconds = time.perf_counter() - start
     finally:
         for environment in envs:
@@ -275,6 +288,8 @@ def measure_closed_loop(episodes: int = 2, batch: int = 8) -> dict[str, float]:
         "eval_ticks_per_s": ticks / seconds,
         "eval_scenarios_per_s_batch": batch / batched_seconds,
         "eval_batch": batch,
+        "eval_plan_seconds_per_scenario": plan_seconds / batch,
+        "eval_env_seconds_per_scenario": (batched_seconds - plan_seconds) / batch,
     }
 
 
@@ -287,7 +302,7 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
     figures.update(measure_episode(repeats=1 if quick else 3))
     figures.update(measure_generation(workers=(1,) if quick else (1, 2), episodes=2 if quick else 16))
     figures.update(measure_model(plans=3 if quick else 20))
-    figures.update(measure_closed_loop(episodes=1 if quick else 2, batch=2 if quick else 8))
+    figures.update(measure_closed_loop(episodes=1 if quick else 2, batch=2 if quick else 32))
     record = {
         "figures": figures,
         "notes": {"model": MODEL_NOTE},
@@ -319,7 +334,7 @@ TABLE_ROWS = (
         "env_api_floor_ratio",
         "ratio with no Python work",
     ),
-    ("env_step_python_us", "µs", None, None, None, "numpy control law, force split, bookkeeping"),
+    ("env_step_python_us", "µs", None, None, None, "control-law call, force split, bookkeeping"),
     ("episode_s", "s", "episode_simulated_s", "simulated seconds", "episode_realtime_factor", "<= 0.2 s for 4.5 s"),
     ("frame_ms", "ms", None, None, None, ""),
     ("generate_eps_per_s_2w", "episodes/s", "generate_eps_per_s_1w", "1 worker", "generate_speedup_2w", ""),
@@ -332,6 +347,14 @@ TABLE_ROWS = (
     ),
     ("eval_scenarios_per_s", "scenarios/s", "eval_ticks_per_s", "control ticks/s", None, ">= 4"),
     ("eval_scenarios_per_s_batch", "scenarios/s", "eval_scenarios_per_s", "one env at a time", None, ">= 4"),
+    (
+        "eval_plan_seconds_per_scenario",
+        "s",
+        "eval_env_seconds_per_scenario",
+        "environment (s)",
+        None,
+        "batched planning per scenario",
+    ),
     ("train_samples_per_s", "samples/s", None, None, None, ""),
 )
 

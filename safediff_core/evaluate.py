@@ -25,7 +25,7 @@ from safediff_core.methods import LEARNED_METHODS, REFERENCE_METHODS, EvalConfig
 from safediff_core.metrics import compute_metrics
 from safediff_core.parallel import map_resilient
 from safediff_core.policies import AdmittancePlanner, GeometricPlanner, OraclePlanner, Planner, run_episode
-from safediff_core.policies.rollout import run_episodes_lockstep
+from safediff_core.policies.rollout import TRACE_COLUMNS, run_episodes_lockstep
 from safediff_core.profiles import SPLIT_DOORS
 from safediff_core.scenarios import Scenario, scenario_set
 
@@ -167,14 +167,17 @@ def evaluate_once(config: EvalConfig, out_dir: Path, progress: bool = True) -> t
     """:func:`evaluate` unless ``out_dir`` already holds the results of exactly this ``config``.
 
     The notebooks share evaluations this way (03's rows are 04's Table 1 rows); a folder holding
-    another configuration is re-evaluated and overwritten atomically.
+    another configuration, or traces written before a column of :data:`TRACE_COLUMNS` existed, is
+    re-evaluated and overwritten atomically.
     """
     out_dir = Path(out_dir)
     metrics_path, traces_path = out_dir / "metrics.json", out_dir / "traces.parquet"
     if metrics_path.exists() and traces_path.exists():
         stored = json.loads(metrics_path.read_text())
         if stored.get("config") == json.loads(json.dumps(config.record())):
-            return stored, pd.read_parquet(traces_path)
+            traces = pd.read_parquet(traces_path)
+            if set(TRACE_COLUMNS) <= set(traces.columns):
+                return stored, traces
     metrics, traces = evaluate(config, progress=progress)
     write_results(out_dir, metrics, traces)
     return metrics, traces

@@ -8,7 +8,12 @@ Definitions, with our reading of the vague parts (``shared/paper/PAPER.md``):
 * **success**: the door passes ``success_angle_deg`` (30 degrees in simulation) and the episode's
   peak **harmful** force stays under ``max_force_n`` (20 N). We read the paper's "peak force" as the
   harmful force because the effective force must grow with hinge friction, which is no safety
-  issue. A physics failure is never a success.
+  issue. A physics failure is never a success. Under the impulsive disturbance (notebook 05) the
+  states sampled while an impulse displaces the commanded target (trace column ``disturbed``) are
+  exempt from the peak-force part: the impulse's own force is set by the push and the controller's
+  stiffness (3 cm x 3000 N/m = 90 N), before any planner could react, so counting it would make
+  every method fail, the oracle included. The paper's Table 2 reads the same way: its disturbed
+  rows have SuR 100% with a mean peak force of 28-32 N. Every other metric counts those states.
 * **SuR**: successful episodes / all episodes, in %.
 * **AHF** / **MHF**: mean over episodes of each episode's mean / maximum harmful force, in N, over
   *all* episodes (failures included: a failed opening still strained the door).
@@ -36,6 +41,9 @@ class MetricsConfig:
     """The door must open past this angle."""
     max_force_n: float = 20.0
     """Peak harmful force allowed in a successful episode."""
+    impulse_exempt: bool = True
+    """Leave the states sampled during a disturbance impulse out of the peak-force criterion (see the
+    module docstring); ``False`` is the strict reading, under which no method succeeds when disturbed."""
     thresholds_n: tuple[float, ...] = (5.0, 10.0, 15.0)
     """Force thresholds f of SaR-95@f and SaR-80@f."""
     safe_fractions: tuple[int, ...] = (95, 80)
@@ -62,12 +70,15 @@ def safe_fraction(harmful: np.ndarray, threshold_n: float) -> float:
 
 
 def episode_success(trace: pd.DataFrame, config: MetricsConfig, failure: str | None = None) -> bool:
-    """Success of one episode's trace: door past the angle, peak harmful force under the limit."""
+    """Success of one episode's trace: door past the angle, peak harmful force under the limit
+    (outside disturbance impulses, when ``config.impulse_exempt`` and the trace has ``disturbed``)."""
     if len(trace) == 0 or failure:
         return False
-    return bool(
-        trace["door_angle_deg"].max() > config.success_angle_deg and trace["harmful_force"].max() < config.max_force_n
-    )
+    harmful = trace["harmful_force"]
+    if config.impulse_exempt and "disturbed" in trace.columns:
+        harmful = harmful[~trace["disturbed"].to_numpy(dtype=bool)]
+    peak = float(harmful.max()) if len(harmful) else 0.0
+    return bool(trace["door_angle_deg"].max() > config.success_angle_deg and peak < config.max_force_n)
 
 
 def summarize_episodes(traces: pd.DataFrame, config: MetricsConfig | None = None) -> pd.DataFrame:

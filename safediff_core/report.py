@@ -67,6 +67,7 @@ CATALOGUE: dict[str, FigureEntry] = {
     "05_disturbance.md": FigureEntry("every method on unseen doors, calm and disturbed, with intervals", "Q2"),
     "05_disturbance_long.csv": FigureEntry("the same in long form", "Q2"),
     "05_disturbance_traces.png": FigureEntry("harmful force through the impulses, one scenario", "App. figure"),
+    "05_success_rule.csv": FigureEntry("SuR with and without the impulse exemption; peaks in and out of pushes", "Q2"),
     "05_recovery.csv": FigureEntry("recovery time after each impulse", "Q2"),
     "05_recovery.png": FigureEntry("recovery times per method", "Q2"),
     "06_domain_shift.csv": FigureEntry("every parameter of the real-proxy domain next to the main simulator's", "-"),

@@ -23,6 +23,8 @@ KEYS = {
     "plan_ms_p50_unidoormanip",
     "eval_scenarios_per_s",
     "eval_scenarios_per_s_batch",
+    "eval_plan_seconds_per_scenario",
+    "eval_env_seconds_per_scenario",
     "train_samples_per_s",
 }
 

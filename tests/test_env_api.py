@@ -76,6 +76,19 @@ def test_disturbance_displaces_the_target():
     calm = run_episode(calm_env, OraclePlanner(), seed=0, door_id=3).trace
     rough = run_episode(rough_env, OraclePlanner(), seed=0, door_id=3).trace
     assert rough.harmful_force_peak.max() > calm.harmful_force_peak.max() + 10.0
+    assert not calm.disturbed.any()
+    # A state is flagged when its sample time lies inside an impulse, [onset, onset + duration); a
+    # sample exactly at an impulse edge (t = 2.0 or 2.1 s) depends on the accumulated 500 Hz clock.
+    onsets, duration = DisturbanceConfig().onsets(rough.t.max()), DisturbanceConfig().duration_s
+    for t, flagged in zip(rough.t, rough.disturbed, strict=True):
+        near = any(o - 1e-6 <= t <= o + duration + 1e-6 for o in onsets)
+        clearly_inside = any(o + 1e-6 < t < o + duration - 1e-6 for o in onsets)
+        assert (flagged and near) or (not flagged and not clearly_inside), f"t = {t}"
+    assert rough.disturbed.any()
+    pushed = rough[rough.disturbed]
+    assert pushed.harmful_force.min() > 50.0, "the push itself: about K x 3 cm"
+    assert rough[~rough.disturbed].harmful_force.max() < 20.0, "the oracle is back on the arc between impulses"
+    assert bool(rough.success.iloc[0]), "so it succeeds with the impulses exempt from the peak criterion"
     calm_env.close()
     rough_env.close()
 

@@ -54,6 +54,18 @@ def test_physics_failure_is_never_a_success():
     assert m["SuR"] == 0.0
 
 
+def test_impulse_states_are_exempt_from_the_peak_criterion_only():
+    trace = make_trace(0, [2.0, 90.0, 3.0, 2.0], 40.0)
+    trace["disturbed"] = [False, True, False, False]
+    m = compute_metrics(trace)
+    assert m["SuR"] == 100.0, "the 90 N was sampled during an impulse"
+    assert m["MHF"] == 90.0 and m["AHF"] == pytest.approx(97.0 / 4), "the forces still count everywhere else"
+    assert m["SaR95@5"] == 0.0 and m["SaR80@5"] == 0.0, "3 of 4 states <= 5 N: under 80%"
+    assert compute_metrics(trace, MetricsConfig(impulse_exempt=False))["SuR"] == 0.0, "the strict reading"
+    trace["disturbed"] = [False, False, True, False]
+    assert compute_metrics(trace)["SuR"] == 0.0, "a 90 N outside the impulse fails the episode"
+
+
 def test_no_successful_episode_gives_undefined_sar():
     m = compute_metrics(make_trace(0, [30.0, 30.0], 40.0))
     assert m["SuR"] == 0.0

@@ -25,6 +25,7 @@ TRACE_COLUMNS = (
     "force_x",
     "force_y",
     "force_z",
+    "disturbed",
     "success",
 )
 """The ``traces.parquet`` contract (DESIGN.md): one row per executed planned state."""
@@ -183,6 +184,7 @@ class EpisodeRecorder:
                     "measured_y": float(measured[1]),
                     "measured_z": float(measured[2]),
                     "harmful_force_peak": info["harmful_force_peak"],
+                    "disturbed": info["disturbed"],
                     "door_id": env.params.door_id,
                 }
             )
