@@ -63,7 +63,6 @@ class ImpedanceController:
         tool_offset_m: float,
         torque_limits: np.ndarray = IIWA14_TORQUE_LIMITS,
     ) -> None:
-        self.gains = gains
         self._params = np.array(
             [
                 gains.stiffness,

@@ -55,8 +55,8 @@ def rotation_vector_between(target, current) -> tuple[float, float, float]:
     """Rotation vector (axis * angle, rad, world frame) that turns ``current`` into ``target``.
 
     Takes the short way round, so the impedance controller never spins the wrist by 2 pi - e.
-    Plain floats in and out (tuples, lists or arrays of 4): it runs at 500 Hz, where each numpy call
-    costs more than this whole function's arithmetic.
+    Plain floats in and out (tuples, lists or arrays of 4), so that numba can compile the same
+    function into the 500 Hz impedance law (``controller._rotation_vector``).
     """
     ax, ay, az, aw = target
     bx, by, bz, bw = -current[0], -current[1], -current[2], current[3]
