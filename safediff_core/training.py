@@ -116,8 +116,11 @@ def _device() -> torch.device:
     return torch.device("cuda" if torch.cuda.is_available() else "cpu")
 
 
-def _batch(tensors: dict[str, torch.Tensor], index: torch.Tensor, device: torch.device) -> dict[str, torch.Tensor]:
-    """Rows ``index`` of the in-memory split, images as float (B, 3, H, W) in [0, 1]."""
+def assemble_batch(
+    tensors: dict[str, torch.Tensor], index: torch.Tensor, device: torch.device
+) -> dict[str, torch.Tensor]:
+    """Rows ``index`` of the in-memory split, images as float (B, 3, H, W) in [0, 1] (also what
+    :mod:`safediff_core.train_profile` times)."""
     return {
         "image": tensors["image"][index].to(device).permute(0, 3, 1, 2).float().div_(255.0),
         "state": tensors["state"][index].to(device),
@@ -134,7 +137,7 @@ def _validation_loss(model: torch.nn.Module, tensors: dict, batch_size: int, dev
         total, n = 0.0, len(tensors["label"])
         for start in range(0, n, batch_size):
             index = torch.arange(start, min(start + batch_size, n))
-            total += float(model.compute_loss(_batch(tensors, index, device))) * len(index)
+            total += float(model.compute_loss(assemble_batch(tensors, index, device))) * len(index)
     return total / max(n, 1)
 
 
@@ -320,7 +323,7 @@ def train_planner(
                 for group in optimizer.param_groups:
                     group["lr"] = train_config.lr * _lr_factor(train_config, step, total_steps, steps_per_epoch)
                 index = order[i * train_config.batch_size : (i + 1) * train_config.batch_size]
-                loss = model.compute_loss(_batch(train_tensors, index, device))
+                loss = model.compute_loss(assemble_batch(train_tensors, index, device))
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 optimizer.step()

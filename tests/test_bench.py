@@ -58,3 +58,20 @@ def test_plan_profile_accounts_for_the_plan(tmp_path):
     assert 0.5 * f["plan_ms"] < f["sample_steps"] * f["forward_ms"] + f["encode_ms"] < 2.0 * f["plan_ms"]
     assert f["frozen_max_abs_diff"] < 1e-4
     assert "| plan (eager) |" in (tmp_path / "plan_profile.md").read_text()
+
+
+def test_train_profile_accounts_for_the_step(tmp_path):
+    """The phases of a training step are each measured and together about the step; the bit-identity
+    checks of the two arithmetic-changing speed-ups compare real parameters (booleans, not missing)."""
+    from safediff_core.train_profile import write_train_profile
+
+    record = write_train_profile(tmp_path / "train_profile.json", threads=2, batch_size=8, repeats=2)
+    f = record["figures"]
+    parts = f["batch_ms"] + f["forward_ms"] + f["backward_ms"] + f["optimizer_ms"] + f["ema_ms"]
+    assert all(f[k] > 0 for k in ("batch_ms", "forward_ms", "backward_ms", "optimizer_ms", "ema_ms"))
+    assert 0.5 * f["step_ms"] < parts < 2.0 * f["step_ms"]
+    assert 0 < f["image_encoder_forward_backward_ms"] < f["forward_ms"] + f["backward_ms"]
+    assert f["reference_repeatable"] is True  # else the identity checks below would mean nothing
+    assert isinstance(f["fused_adamw_bit_identical"], bool) and isinstance(f["one_thread_bit_identical"], bool)
+    assert f["two_processes_samples_per_s_bound"] == 2 * f["one_thread_samples_per_s"]
+    assert "| one training step |" in (tmp_path / "train_profile.md").read_text()
