@@ -13,26 +13,14 @@ measures, in one run on the current machine, what bounds one forward pass:
 
 from __future__ import annotations
 
-import statistics
-import time
 from pathlib import Path
 
 import torch
 
-from safediff_core.atomic import write_json_atomic, write_text_atomic
-from safediff_core.provenance import git_commit, machine_description
+from safediff_core.measurement import median_ms, write_measurement
 
 KERNEL_OPS = ("aten::addmm", "aten::mm", "aten::bmm", "aten::_slow_conv2d_forward", "aten::slow_conv_transpose2d")
 """Operators that do the arithmetic; everything else is layout, normalisation, activation, bookkeeping."""
-
-
-def _median_ms(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
 
 
 class _TraceableNet(torch.nn.Module):
@@ -69,9 +57,9 @@ def profile_plan(threads: int = 2, repeats: int = 30) -> dict:
         out: dict = {
             "threads": threads,
             "sample_steps": steps,
-            "plan_ms": _median_ms(lambda: model.sample(image, state, force), repeats),
-            "encode_ms": _median_ms(lambda: model.net.encode_conditions(image, state, force), repeats),
-            "forward_ms": _median_ms(lambda: model.net(noisy, timestep, conditions), repeats),
+            "plan_ms": median_ms(lambda: model.sample(image, state, force), repeats),
+            "encode_ms": median_ms(lambda: model.net.encode_conditions(image, state, force), repeats),
+            "forward_ms": median_ms(lambda: model.net(noisy, timestep, conditions), repeats),
         }
         with profile(activities=[ProfilerActivity.CPU]) as prof:
             for _ in range(repeats):
@@ -91,7 +79,7 @@ def profile_plan(threads: int = 2, repeats: int = 30) -> dict:
         ]
         weights = [p.detach() for p in model.net.parameters()]
         out["weights_mb"] = sum(w.numel() * w.element_size() for w in weights) / 1e6
-        out["read_all_weights_ms"] = _median_ms(lambda: [w.sum() for w in weights], repeats)
+        out["read_all_weights_ms"] = median_ms(lambda: [w.sum() for w in weights], repeats)
         frozen = torch.jit.optimize_for_inference(
             torch.jit.freeze(
                 torch.jit.trace(
@@ -104,7 +92,7 @@ def profile_plan(threads: int = 2, repeats: int = 30) -> dict:
         args = (noisy, timestep, conditions.global_cond, conditions.force_tokens)
         for _ in range(3):
             frozen(*args)
-        out["frozen_forward_ms"] = _median_ms(lambda: frozen(*args), repeats)
+        out["frozen_forward_ms"] = median_ms(lambda: frozen(*args), repeats)
         out["frozen_max_abs_diff"] = float((frozen(*args) - model.net(noisy, timestep, conditions)).abs().max())
     out["kernel_floor_plan_ms"] = out["kernel_ms_per_forward"] * steps + out["encode_ms"]
     out["frozen_plan_ms_estimate"] = out["frozen_forward_ms"] * steps + out["encode_ms"]
@@ -141,14 +129,4 @@ def profile_markdown(record: dict) -> str:
 
 def write_plan_profile(out_path: Path, threads: int = 2, repeats: int = 30) -> dict:
     """Run :func:`profile_plan` and write ``out_path`` (JSON) and the markdown table beside it."""
-    start = time.perf_counter()
-    figures = profile_plan(threads, repeats)
-    record = {
-        "figures": figures,
-        "git_commit": git_commit(),
-        "machine": machine_description(),
-        "wall_time_s": time.perf_counter() - start,
-    }
-    write_json_atomic(Path(out_path), record)
-    write_text_atomic(Path(out_path).with_suffix(".md"), profile_markdown(record))
-    return record
+    return write_measurement(out_path, lambda: profile_plan(threads, repeats), profile_markdown)

@@ -16,27 +16,14 @@ the diffusion loss, backward, AdamW, the EMA update), in one run on the current 
 from __future__ import annotations
 
 import copy
-import statistics
-import time
 from pathlib import Path
 
 import torch
 
-from safediff_core.atomic import write_json_atomic, write_text_atomic
-from safediff_core.provenance import git_commit, machine_description
+from safediff_core.measurement import median_ms, write_measurement
 
 IDENTITY_STEPS = 3
 """Optimiser steps after which two variants' parameters are compared bit for bit."""
-
-
-def _median_ms(fn, repeats: int) -> float:
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
 
 
 def _store(batch: int, seed: int = 0) -> dict[str, torch.Tensor]:
@@ -100,19 +87,19 @@ def profile_training(threads: int = 2, batch_size: int | None = None, repeats: i
         ema.step(model.parameters())
 
     out: dict = {"threads": threads, "batch_size": batch_size, "parameters": sum(p.numel() for p in model.parameters())}
-    out["step_ms"] = _median_ms(full_step, repeats)
+    out["step_ms"] = median_ms(full_step, repeats, warmup=True)
     out["samples_per_s"] = batch_size / out["step_ms"] * 1e3
-    out["batch_ms"] = _median_ms(lambda: assemble_batch(store, index, torch.device("cpu")), repeats)
-    out["forward_ms"] = _median_ms(lambda: model.compute_loss(batch), repeats)  # with autograd's graph
-    out["backward_ms"] = _median_ms(forward_backward, repeats) - out["forward_ms"]
-    out["optimizer_ms"] = _median_ms(optimizer.step, repeats)
-    out["ema_ms"] = _median_ms(lambda: ema.step(model.parameters()), repeats)
+    out["batch_ms"] = median_ms(lambda: assemble_batch(store, index, torch.device("cpu")), repeats, warmup=True)
+    out["forward_ms"] = median_ms(lambda: model.compute_loss(batch), repeats, warmup=True)  # with autograd's graph
+    out["backward_ms"] = median_ms(forward_backward, repeats, warmup=True) - out["forward_ms"]
+    out["optimizer_ms"] = median_ms(optimizer.step, repeats, warmup=True)
+    out["ema_ms"] = median_ms(lambda: ema.step(model.parameters()), repeats, warmup=True)
 
     def encoder_forward_backward():
         model.zero_grad(set_to_none=True)
         model.net.image_encoder(batch["image"]).sum().backward()
 
-    out["image_encoder_forward_backward_ms"] = _median_ms(encoder_forward_backward, repeats)
+    out["image_encoder_forward_backward_ms"] = median_ms(encoder_forward_backward, repeats, warmup=True)
     with profile(activities=[ProfilerActivity.CPU]) as prof:
         for _ in range(repeats):
             full_step()
@@ -133,7 +120,7 @@ def profile_training(threads: int = 2, batch_size: int | None = None, repeats: i
     fused_model, fused = fresh(fused=True)
     fused_params = _train_steps(fused_model, fused, batch, IDENTITY_STEPS)
     out["fused_adamw_bit_identical"] = _bit_identical(reference, fused_params)
-    out["fused_optimizer_ms"] = _median_ms(fused.step, repeats)
+    out["fused_optimizer_ms"] = median_ms(fused.step, repeats, warmup=True)
     if threads > 1:
         torch.set_num_threads(1)
         try:
@@ -142,7 +129,7 @@ def profile_training(threads: int = 2, batch_size: int | None = None, repeats: i
                 reference, _train_steps(one_model, one_optimizer, batch, IDENTITY_STEPS)
             )
             model.load_state_dict(initial)
-            out["one_thread_samples_per_s"] = batch_size / _median_ms(full_step, repeats) * 1e3
+            out["one_thread_samples_per_s"] = batch_size / median_ms(full_step, repeats, warmup=True) * 1e3
         finally:
             torch.set_num_threads(threads)
         out["two_processes_samples_per_s_bound"] = 2 * out["one_thread_samples_per_s"]
@@ -191,14 +178,4 @@ def train_profile_markdown(record: dict) -> str:
 
 def write_train_profile(out_path: Path, threads: int = 2, batch_size: int | None = None, repeats: int = 5) -> dict:
     """Run :func:`profile_training` and write ``out_path`` (JSON) and the markdown table beside it."""
-    start = time.perf_counter()
-    figures = profile_training(threads, batch_size, repeats)
-    record = {
-        "figures": figures,
-        "git_commit": git_commit(),
-        "machine": machine_description(),
-        "wall_time_s": time.perf_counter() - start,
-    }
-    write_json_atomic(Path(out_path), record)
-    write_text_atomic(Path(out_path).with_suffix(".md"), train_profile_markdown(record))
-    return record
+    return write_measurement(out_path, lambda: profile_training(threads, batch_size, repeats), train_profile_markdown)
