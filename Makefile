@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PROFILE ?= quick
 STAMP := $(VENV)/.installed
 
-.PHONY: test reproduce bootstrap lint clean-venv
+.PHONY: test test-fast reproduce bootstrap lint clean-venv
 
 bootstrap: $(STAMP)
 
@@ -18,10 +18,15 @@ $(STAMP): requirements.txt pyproject.toml
 
 lint: bootstrap
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/nbstripout --verify notebooks/*.ipynb
 
 test: lint
 	$(PY) -m pytest
+
+# The edit loop: the unit lane alone (under 2 minutes), no lint.
+test-fast: bootstrap
+	$(PY) -m pytest tests/unit
 
 reproduce: bootstrap
 	$(PY) -m safediff_core notebooks --profile $(PROFILE)

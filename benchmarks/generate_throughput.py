@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from safediff_core.bench import measure_generation
+from safediff_core.perf.bench import measure_generation
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)

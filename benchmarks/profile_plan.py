@@ -1,6 +1,6 @@
 """Where SafeDiff's plan latency goes: profile, kernel floor, weights, traced-and-frozen network.
 
-Writes ``benchmarks/results/plan_profile.json`` and ``.md`` (see ``safediff_core.plan_profile``).
+Writes ``benchmarks/results/plan_profile.json`` and ``.md`` (see ``safediff_core.perf.plan_profile``).
 """
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from safediff_core.plan_profile import write_plan_profile
+from safediff_core.perf.plan_profile import write_plan_profile
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)

@@ -1,7 +1,7 @@
 """Where SafeDiff's training time goes: phases of one step, top operators, and the speed-ups that
 would change the arithmetic (fused AdamW, one thread per process), each checked for bit identity.
 
-Writes ``benchmarks/results/train_profile.json`` and ``.md`` (see ``safediff_core.train_profile``).
+Writes ``benchmarks/results/train_profile.json`` and ``.md`` (see ``safediff_core.perf.train_profile``).
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from safediff_core.train_profile import write_train_profile
+from safediff_core.perf.train_profile import write_train_profile
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)

@@ -1,10 +1,9 @@
 """safediff: an open, runnable reproduction of SafeDiff (CoRL 2025) on a simulated KUKA iiwa14.
 
-Modules, one job each: ``doors`` (catalogue, URDF), ``randomization`` (the paper's table), ``env``
-(PyBullet environment), ``controller`` (Cartesian impedance), ``arc`` (the safe trajectory and the
-force decomposition), ``policies`` (planners and the receding-horizon loop), ``scenarios`` and
-``profiles`` (what to run at which scale), ``evaluate`` and ``metrics`` (the paper's numbers),
-``viz`` (figures and meshcat scenes), ``provenance`` (where every figure came from).
+The folders are the layers, bottom first: ``utils`` (plumbing) and ``errors``, ``sim`` (the simulator),
+``task`` (profiles, splits, scenarios, metrics), ``models``, ``policies``, ``data``, ``training``,
+``experiments`` (the paper's tables), ``perf`` and ``viz``, then ``cli``. A module imports only from its
+own layer or below.
 """
 
 __version__ = "0.1.0"

@@ -1,7 +1,10 @@
-"""Command line: ``python -m safediff_core evaluate ...`` (the contract of DESIGN.md).
+"""Command line: ``python -m safediff_core {generate,train,evaluate,import,bench,notebooks} ...``.
 
-Bad input (unknown method, split, profile or door; episodes <= 0) gives one clear error line on
-stderr and exit status 2, never a traceback.
+The commands and their outputs are a contract (see the README's "Command line"): extend, do not break.
+
+Bad input (unknown method, split, profile or door; episodes <= 0; a file that is not what it should
+be) raises a :class:`~safediff_core.errors.SafeDiffError`: one clear error line on stderr and exit
+status 2. Any other exception is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
@@ -11,8 +14,10 @@ import sys
 import time
 from pathlib import Path
 
-from safediff_core.methods import LEARNED_METHODS, METHODS, EvalConfig
-from safediff_core.profiles import EXTRA_TRAINING_SPLITS, PROFILES, SPLIT_DOORS, TRAINING_SPLITS, get_profile
+from safediff_core.errors import ConfigError, SafeDiffError
+from safediff_core.experiments.methods import LEARNED_METHODS, METHODS, EvalConfig, get_method
+from safediff_core.task.profiles import PROFILES, get_profile
+from safediff_core.task.splits import SPLITS, splits_with_role
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -20,7 +25,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     ev = sub.add_parser("evaluate", help="run a method on a scenario set; writes metrics.json and traces.parquet")
     ev.add_argument("--method", required=True, help=f"one of {', '.join(METHODS)}")
-    ev.add_argument("--split", required=True, help=f"one of {', '.join(SPLIT_DOORS)}")
+    ev.add_argument("--split", required=True, help=f"one of {', '.join(SPLITS)}")
     ev.add_argument("--episodes", type=int, default=None, help="scenarios to run (default: the profile's)")
     ev.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets defaults)")
     ev.add_argument("--seed", type=int, default=0, help="base seed of the scenario set")
@@ -33,16 +38,14 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", required=True, type=Path, help="output directory")
     gen = sub.add_parser("generate", help="generate a scenario set of demonstrations (resumable)")
     gen.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
-    gen.add_argument("--split", required=True, help=f"one of {', '.join(SPLIT_DOORS)}")
+    gen.add_argument("--split", required=True, help=f"one of {', '.join(SPLITS)}")
     gen.add_argument("--out", required=True, type=Path, help="dataset directory (one folder per split inside)")
     gen.add_argument("--episodes", type=int, default=None, help="scenarios (default: the profile's split size)")
     gen.add_argument("--seed", type=int, default=0, help="base seed of the scenario set")
     gen.add_argument("--workers", type=int, default=None, help="local worker processes (default: the profile's)")
     gen.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (the cluster extra)")
     gen.add_argument("--episodes-per-shard", type=int, default=16)
-    gen.add_argument(
-        "--executor", type=Path, default=None, help="onpolicy split: run directory of the executed model"
-    )
+    gen.add_argument("--executor", type=Path, default=None, help="onpolicy split: run directory of the executed model")
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help=f"one of {', '.join(LEARNED_METHODS)}")
     tr.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets epochs and recipe)")
@@ -91,7 +94,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         checkpoint=args.checkpoint,
         batch=args.batch,
     )
-    from safediff_core.evaluate import evaluate, write_results  # loads the simulator
+    from safediff_core.experiments.evaluate import evaluate, write_results  # loads the simulator
 
     start = time.perf_counter()
     metrics, traces = evaluate(config)
@@ -105,21 +108,20 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    if args.method not in METHODS:
-        raise ValueError(f"unknown method {args.method!r}: choose one of {', '.join(METHODS)}")
-    if args.method not in LEARNED_METHODS:
-        raise ValueError(
+    if not get_method(args.method).learned:
+        raise ConfigError(
             f"{args.method!r} is a non-learned planner and needs no training: "
             f"trainable are {', '.join(LEARNED_METHODS)}"
         )
-    if args.split not in TRAINING_SPLITS:
-        raise ValueError(f"--split {args.split!r} holds no demonstrations: choose one of {', '.join(TRAINING_SPLITS)}")
+    training_splits = splits_with_role("train")
+    if args.split not in training_splits:
+        raise ConfigError(f"--split {args.split!r} holds no demonstrations: choose one of {', '.join(training_splits)}")
     from safediff_core.training import TrainingData, train_config_for_profile, train_planner
 
     for folder in args.add:
-        if folder.name not in EXTRA_TRAINING_SPLITS or not (folder / "episodes.parquet").exists():
-            raise ValueError(
-                f"--add {folder}: expected a generated split folder named one of {', '.join(EXTRA_TRAINING_SPLITS)}"
+        if folder.name not in splits_with_role("extra") or not (folder / "episodes.parquet").exists():
+            raise ConfigError(
+                f"--add {folder}: expected a generated split folder named one of {', '.join(splits_with_role('extra'))}"
             )
     data = TrainingData(args.data, args.split, args.fraction, args.init_from, tuple(args.add))
     config = train_config_for_profile(
@@ -130,16 +132,7 @@ def _train(args: argparse.Namespace) -> int:
         seed=args.seed,
         rollout_episodes=args.rollouts,
     )
-    report = train_planner(
-        args.data,
-        args.out,
-        args.method,
-        train_config=config,
-        split=args.split,
-        fraction=args.fraction,
-        init_from=args.init_from,
-        add=data.add,
-    )
+    report = train_planner(data, args.out, args.method, train_config=config)
     best = report["best"] or {}
     chosen = ", ".join(f"{k} {best[k]:.4g}" for k in ("val_loss", "rollout_SuR", "rollout_AHF") if k in best)
     print(
@@ -190,19 +183,19 @@ def main(argv: list[str] | None = None) -> int:
             print(f"imported {report.episodes} episodes ({report.steps} ticks) -> {report.split_dir}")
             return 0
         if args.command == "bench":
-            from safediff_core.bench import run_bench
+            from safediff_core.perf.bench import run_bench
 
             record = run_bench(args.out, quick=args.quick)
             for key, value in record["figures"].items():
                 print(f"{key:32s} {value:.3f}")
             return 0
         if args.command == "notebooks":
-            from safediff_core.notebook_runner import run_all
+            from safediff_core.utils.notebook_runner import run_all
 
             get_profile(args.profile)
             run_all(args.profile, args.seed)
             return 0
-    except ValueError as err:
+    except SafeDiffError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     return 1

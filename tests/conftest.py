@@ -1,4 +1,8 @@
-"""Shared fixtures: one environment per test module (creating PyBullet clients is cheap but not free)."""
+"""Shared fixtures: one environment per test module (creating PyBullet clients is cheap but not free).
+
+The lanes are folders: ``unit/`` (fast, in-process: ``make test-fast``), ``integration/`` (command-line
+subprocesses, generation, training), ``notebooks/`` (every notebook at ``smoke``); each test gets its
+lane's marker, so ``pytest -m unit`` selects the same tests as ``pytest tests/unit``."""
 
 from __future__ import annotations
 
@@ -7,10 +11,20 @@ import dataclasses
 import pytest
 import torch
 
-from safediff_core.env import DoorOpeningEnv, EnvConfig
-from safediff_core.randomization import EpisodeParams
+from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
+from safediff_core.sim.randomization import EpisodeParams
 
 torch.set_num_threads(1)  # tiny models gain nothing from a second thread, and oversubscribed OpenMP stalls
+
+LANES = ("unit", "integration", "notebooks")
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        lane = next((part for part in item.path.parts if part in LANES), None)
+        if lane is not None:
+            item.add_marker("notebook" if lane == "notebooks" else lane)
+
 
 MID_DOOR = 4
 """A seen door of middle size (handle radius about 0.43 m at scale 0.9)."""

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from safediff_core.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
 from safediff_core.policies import GeometricPlanner, OraclePlanner, run_episode
+from safediff_core.sim.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
 
 GOLDEN_PATH = Path(__file__).parent / "data" / "golden_traces.parquet"
 CASES = (

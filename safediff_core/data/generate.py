@@ -1,6 +1,6 @@
 """Generate scenario sets of demonstrations at any scale, resumably, locally or on a Dask cluster.
 
-A split's scenarios (``safediff_core.scenarios``) are cut into contiguous work units of
+A split's scenarios (``safediff_core.task.scenarios``) are cut into contiguous work units of
 ``episodes_per_shard``; each unit becomes one shard, written whole or not at all. Re-running the
 same command skips the shards that are complete and redoes the rest, so an interrupted generation
 (a killed worker, a lost machine) finishes with exactly the dataset an uninterrupted run writes.
@@ -22,17 +22,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 from tqdm.auto import tqdm
 
-from safediff_core.atomic import write_json_atomic, write_text_atomic
+from safediff_core.data.index import build_index, write_dataset_card
 from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard, shard_name, write_shard
-from safediff_core.doors import get_door
-from safediff_core.env import EnvConfig
-from safediff_core.metrics import MetricsConfig
+from safediff_core.errors import ConfigError
 from safediff_core.policies.planners import ArcFollowerConfig
-from safediff_core.profiles import SPLIT_DOORS, get_profile, split_size
-from safediff_core.scenarios import Scenario, scenario_set
+from safediff_core.sim.doors import get_door
+from safediff_core.sim.env import EnvConfig
+from safediff_core.task.metrics import MetricsConfig, success_rule
+from safediff_core.task.profiles import get_profile
+from safediff_core.task.scenarios import Scenario, scenario_set
+from safediff_core.task.splits import get_split
+from safediff_core.utils.atomic import write_json_atomic
 
 
 @dataclass(frozen=True)
@@ -59,22 +61,21 @@ class GenerateConfig:
 
     def __post_init__(self) -> None:
         get_profile(self.profile)
-        if self.split not in SPLIT_DOORS:
-            raise ValueError(f"unknown split {self.split!r}: choose one of {', '.join(SPLIT_DOORS)}")
+        get_split(self.split)
         if (self.split == "onpolicy") != (self.executor is not None):
-            raise ValueError(
+            raise ConfigError(
                 "the onpolicy split is a trained model's relabelled episodes: generate it with --executor "
                 "RUN_DIR, and only it"
             )
         for name in ("workers", "episodes_per_shard", "horizon", "image_size"):
             if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.episodes is not None and self.episodes <= 0:
-            raise ValueError(f"--episodes must be > 0, got {self.episodes}")
+            raise ConfigError(f"--episodes must be > 0, got {self.episodes}")
 
     @property
     def n_episodes(self) -> int:
-        return self.episodes if self.episodes is not None else split_size(get_profile(self.profile), self.split)
+        return self.episodes if self.episodes is not None else get_split(self.split).size(get_profile(self.profile))
 
     @property
     def split_dir(self) -> Path:
@@ -82,9 +83,7 @@ class GenerateConfig:
 
     def env_config(self) -> EnvConfig:
         """The split's domain (main simulator or real-proxy) with its doors, at ``image_size``."""
-        from safediff_core.domains import split_env_config
-
-        return split_env_config(self.split, image_size=self.image_size)
+        return get_split(self.split).env_config(image_size=self.image_size)
 
     def fingerprint(self) -> str:
         """What makes two shards interchangeable: format, environment, the demonstrator's settings,
@@ -145,11 +144,7 @@ def _episode_record(scenario: Scenario, demo, shard: int) -> dict:
         "final_angle_deg": float(demo.meta["final_angle_deg"]),
         "radius": float(demo.meta["radius"]),
         "opened": bool(demo.meta["final_angle_deg"] > success.success_angle_deg),
-        "success": bool(
-            demo.meta["final_angle_deg"] > success.success_angle_deg
-            and float(demo.harmful.max()) < success.max_force_n
-            and not demo.failure
-        ),
+        "success": success_rule(demo.meta["final_angle_deg"], float(demo.harmful.max()), bool(demo.failure), success),
         "failure": demo.failure or "",
         "peak_harmful": float(demo.harmful.max()),
         "mean_harmful": float(demo.harmful.mean()),
@@ -162,8 +157,8 @@ def _episode_record(scenario: Scenario, demo, shard: int) -> dict:
 
 def run_shard(task: ShardTask) -> tuple[int, int]:
     """Generate and write one shard; returns (shard index, episodes). Runs in a worker."""
-    from safediff_core.env import DoorOpeningEnv
-    from safediff_core.expert import record_demonstration
+    from safediff_core.data.demonstrator import record_demonstration
+    from safediff_core.sim.env import DoorOpeningEnv
 
     executor = None
     if task.executor is not None:
@@ -314,102 +309,3 @@ def generate_command(config: GenerateConfig) -> str:
     if config.executor is not None:
         command += f" --executor {config.executor}"
     return command
-
-
-
-def build_index(split_dir: Path, fingerprint: str | None = None) -> pd.DataFrame:
-    """Rebuild ``episodes.parquet`` (one row per episode) from the shards' records, atomically."""
-    rows = []
-    for path in sorted(Path(split_dir).glob("shard_*.zarr")):
-        shard = read_shard(path, fingerprint, arrays=("episode_ends",))
-        for record in shard["episodes"]:
-            rows.append(
-                {k: v for k, v in record.items() if k != "params"} | {"params_json": json.dumps(record["params"])}
-            )
-    index = pd.DataFrame(rows).sort_values("index").reset_index(drop=True)
-    if index["index"].duplicated().any():
-        raise DatasetError(f"{split_dir}: episode indices appear in more than one shard")
-    tmp = Path(split_dir) / ".episodes.parquet.tmp"
-    index.to_parquet(tmp, index=False)
-    os.replace(tmp, Path(split_dir) / "episodes.parquet")
-    return index
-
-
-def load_index(dataset_dir: Path, split: str) -> pd.DataFrame:
-    """The episode index of one split, with a clear error when it is missing."""
-    path = Path(dataset_dir) / split / "episodes.parquet"
-    if not path.exists():
-        raise DatasetError(f"no index at {path}: generate the split first (python -m safediff_core generate ...)")
-    return pd.read_parquet(path)
-
-
-def dataset_digest(split_dir: Path) -> str:
-    """SHA-256 over every shard's decoded arrays, in order: equal digests mean identical data."""
-    digest = hashlib.sha256()
-    for path in sorted(Path(split_dir).glob("shard_*.zarr")):
-        shard = read_shard(path)
-        for name in sorted(k for k in shard if k != "episodes"):
-            digest.update(name.encode())
-            digest.update(np.ascontiguousarray(shard[name]).tobytes())
-        digest.update(json.dumps(shard["episodes"], sort_keys=True).encode())
-    return digest.hexdigest()
-
-
-def _describe(series: pd.Series) -> str:
-    return f"{series.min():.3g} / {series.mean():.3g} / {series.max():.3g}"
-
-
-def write_dataset_card(dataset_dir: Path) -> Path:
-    """Write ``DATASET.md`` next to the data: sizes, distributions, how it was made."""
-    dataset_dir = Path(dataset_dir)
-    lines = [
-        "# safediff dataset card",
-        "",
-        "Open SafeDoorManip-style demonstrations (the paper's SafeDoorManip50k was never released), generated by",
-        "`safediff_core.data.generate`: the oracle's safe plan on the true handle arc, executed with 5-6 decaying",
-        "perturbation cycles orthogonal to the arc (A = a exp(-k (t - t0)), a ~ U(3, 18) mm, k ~ U(1.2, 1.8) 1/s),",
-        "recorded at 10 Hz. Label = the next L safe states; see `safediff_core/expert.py`.",
-        "",
-        "| split | episodes | steps | shards | doors | size on disk (MB) | command |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    splits = []
-    for split_dir in sorted(p for p in dataset_dir.iterdir() if (p / "episodes.parquet").exists()):
-        index = pd.read_parquet(split_dir / "episodes.parquet")
-        generation = (
-            json.loads((split_dir / "generation.json").read_text()) if (split_dir / "generation.json").exists() else {}
-        )
-        size = sum(f.stat().st_size for f in split_dir.rglob("*") if f.is_file()) / 1e6
-        lines.append(
-            f"| {split_dir.name} | {len(index)} | {int(index.steps.sum())} | {index.shard.nunique()} | "
-            f"{index.door_id.nunique()} | {size:.1f} | `{generation.get('command', '?')}` |"
-        )
-        splits.append((split_dir.name, index))
-    lines += ["", "## Distributions (min / mean / max)", ""]
-    columns = [
-        "scale",
-        "offset_x",
-        "offset_y",
-        "offset_z",
-        "hinge_friction",
-        "hinge_stiffness",
-        "ee_stiffness",
-        "ee_damping",
-        "light",
-        "perturbation_cycles",
-        "radius",
-        "final_angle_deg",
-        "peak_harmful",
-        "mean_harmful",
-    ]
-    lines.append("| parameter | " + " | ".join(name for name, _ in splits) + " |")
-    lines.append("|---" * (len(splits) + 1) + "|")
-    for column in columns:
-        lines.append(f"| {column} | " + " | ".join(_describe(index[column]) for _, index in splits) + " |")
-    lines += [
-        "",
-        f"Dataset format version {FORMAT_VERSION}. Each split folder holds `shard_*.zarr` (flat per-step arrays",
-        "plus `episode_ends`), `episodes.parquet` (one row per episode, every randomised parameter) and",
-        "`generation.json`.",
-    ]
-    return write_text_atomic(dataset_dir / "DATASET.md", "\n".join(lines) + "\n")

@@ -45,10 +45,10 @@ from pathlib import Path
 
 import numpy as np
 
-from safediff_core.atomic import write_json_atomic
+from safediff_core.data.demonstrator import Demonstration
 from safediff_core.data.storage import DatasetError, read_shard, shard_name, write_shard
-from safediff_core.expert import Demonstration
-from safediff_core.randomization import EpisodeParams
+from safediff_core.sim.randomization import EpisodeParams
+from safediff_core.utils.atomic import write_json_atomic
 
 SCHEMA_VERSION = 1
 REQUIRED = {"image": 4, "ee_pose": 2, "ee_twist": 2, "joint_pos": 2, "joint_vel": 2, "force": 2}
@@ -168,7 +168,7 @@ def import_recordings(
     image_size: int = 64,
 ) -> ImportReport:
     """Import a recording folder as ``split`` of ``dataset_dir`` (shards + ``episodes.parquet``)."""
-    from safediff_core.data.generate import build_index
+    from safediff_core.data.index import build_index
 
     recordings_dir = Path(recordings_dir)
     meta_path = recordings_dir / "recording.json"
@@ -225,7 +225,7 @@ def _import_record(index: int, path: Path, demo: Demonstration, split: str, shar
 def export_recordings(dataset_dir: Path, split: str, out_dir: Path, door: str = "", seen: bool = True) -> int:
     """Write ``split`` of a generated dataset in the recording schema (what a real robot's logger would
     write); returns the number of episodes. Episodes keep their scenario index in the file name."""
-    from safediff_core.data.generate import load_index
+    from safediff_core.data.index import load_index
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -260,4 +260,3 @@ def export_recordings(dataset_dir: Path, split: str, out_dir: Path, door: str = 
         {"schema": SCHEMA_VERSION, "control_hz": 10, "door": door, "seen": seen, "label_horizon": horizon},
     )
     return count
-

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from safediff_core.expert import Demonstration
+from safediff_core.data.demonstrator import Demonstration
+from safediff_core.errors import SafeDiffError
 
 FORMAT_VERSION = 2
 """Bumped whenever what a shard holds changes; older shards are refused, never misread."""
@@ -31,10 +32,10 @@ STEP_ARRAYS: dict[str, str] = {
     "harmful": "float32",
     "effective": "float32",
 }
-"""Per-step arrays of a shard and their dtypes (shapes in :class:`~safediff_core.expert.Demonstration`)."""
+"""Per-step arrays of a shard and their dtypes (shapes in :class:`~safediff_core.data.demonstrator.Demonstration`)."""
 
 
-class DatasetError(ValueError):
+class DatasetError(SafeDiffError):
     """A shard or dataset folder that cannot be used; the message names the file and the problem.
 
     A ``ValueError``: like any bad input, the CLI reports it in one line with exit status 2.

@@ -8,6 +8,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
+from safediff_core.errors import ConfigError
+
 
 def group_count(channels: int, preferred: int = 8) -> int:
     """Largest group count <= ``preferred`` that divides ``channels`` (GroupNorm needs a divisor)."""
@@ -23,7 +25,7 @@ class SinusoidalEmbedding(nn.Module):
     def __init__(self, dim: int) -> None:
         super().__init__()
         if dim % 2:
-            raise ValueError(f"SinusoidalEmbedding dim must be even, got {dim}")
+            raise ConfigError(f"SinusoidalEmbedding dim must be even, got {dim}")
         self.dim = dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B,) -> (B, dim)
@@ -43,7 +45,7 @@ class TemporalConv1d(nn.Conv1d):
 
     def __init__(self, c_in: int, c_out: int, kernel: int) -> None:
         if kernel % 2 == 0:
-            raise ValueError(f"TemporalConv1d needs an odd kernel for 'same' padding, got {kernel}")
+            raise ConfigError(f"TemporalConv1d needs an odd kernel for 'same' padding, got {kernel}")
         super().__init__(c_in, c_out, kernel, padding=kernel // 2)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, C_in, L) -> (B, C_out, L)
@@ -169,7 +171,7 @@ class ImageEncoder(nn.Module):
         super().__init__()
         reduction = 2 ** len(channels)
         if image_size % reduction:
-            raise ValueError(f"ImageEncoder with {len(channels)} levels needs an image size divisible by {reduction}")
+            raise ConfigError(f"ImageEncoder with {len(channels)} levels needs an image size divisible by {reduction}")
         self.shift = shift
         layers: list[nn.Module] = []
         c_in = 3

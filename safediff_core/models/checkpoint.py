@@ -16,15 +16,16 @@ from pathlib import Path
 
 from torch import nn
 
-from safediff_core.atomic import write_json_atomic
-from safediff_core.data.windows import Normalizer
+from safediff_core.errors import SafeDiffError
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
+from safediff_core.models.normalizer import Normalizer
+from safediff_core.utils.atomic import write_json_atomic
 
 CHECKPOINT_FORMAT = 1
 
 
-class CheckpointError(ValueError):
+class CheckpointError(SafeDiffError):
     """A checkpoint folder that cannot be used for what was asked; the message says why."""
 
 

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import torch
 
+from safediff_core.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class PlanIOConfig:
@@ -31,7 +33,7 @@ class PlanIOConfig:
 
     def __post_init__(self) -> None:
         if self.horizon < 1 or self.force_history < 1:
-            raise ValueError(f"horizon and force_history must be >= 1, got {self.horizon}, {self.force_history}")
+            raise ConfigError(f"horizon and force_history must be >= 1, got {self.horizon}, {self.force_history}")
 
 
 @dataclass

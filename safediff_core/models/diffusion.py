@@ -13,6 +13,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
+from safediff_core.errors import ConfigError
 from safediff_core.models.common import PlanIOConfig
 
 BATCH_KEYS = ("image", "state", "force_history", "label")
@@ -30,7 +31,7 @@ class DiffusionConfig:
 
     def __post_init__(self) -> None:
         if not 0 < self.sample_steps <= self.train_steps:
-            raise ValueError(f"sample_steps must lie in 1..{self.train_steps}, got {self.sample_steps}")
+            raise ConfigError(f"sample_steps must lie in 1..{self.train_steps}, got {self.sample_steps}")
 
 
 class ConditionalDiffusion(nn.Module):

@@ -12,12 +12,13 @@ from typing import Any
 
 from torch import nn
 
+from safediff_core.errors import ConfigError
+from safediff_core.models.baselines.haptic_act import HapticACT, HapticACTConfig
+from safediff_core.models.baselines.shf import SeeHearFeelRegressor, SHFConfig
+from safediff_core.models.baselines.unidoormanip import UniDoorManipConfig
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
-from safediff_core.models.haptic_act import HapticACT, HapticACTConfig
 from safediff_core.models.safediff import SafeDiffConfig
-from safediff_core.models.shf import SeeHearFeelRegressor, SHFConfig
-from safediff_core.models.unidoormanip import UniDoorManipConfig
 
 
 @dataclass(frozen=True)
@@ -43,12 +44,12 @@ METHOD_SPECS: dict[str, MethodSpec] = {
     "shf": MethodSpec(SHFConfig, regressor=SeeHearFeelRegressor),
     "haptic_act": MethodSpec(HapticACTConfig, regressor=HapticACT),
 }
-"""The trainable methods (all of ``methods.LEARNED_METHODS``)."""
+"""The trainable methods (the learned rows of ``experiments.methods.METHODS``)."""
 
 
 def method_spec(method: str) -> MethodSpec:
     if method not in METHOD_SPECS:
-        raise ValueError(f"unknown learned method {method!r}: choose one of {', '.join(METHOD_SPECS)}")
+        raise ConfigError(f"unknown learned method {method!r}: choose one of {', '.join(METHOD_SPECS)}")
     return METHOD_SPECS[method]
 
 
@@ -61,7 +62,7 @@ def default_config(method: str, base: PlanIOConfig | None = None) -> PlanIOConfi
     if base is None:
         base = spec.config_class()
     elif type(base) is not spec.config_class:
-        raise ValueError(f"method {method!r} takes a {spec.config_class.__name__}, got a {type(base).__name__}")
+        raise ConfigError(f"method {method!r} takes a {spec.config_class.__name__}, got a {type(base).__name__}")
     return dataclasses.replace(base, **spec.fixed)
 
 
@@ -75,5 +76,5 @@ def build_model(
     if spec.diffusion:
         return ConditionalDiffusion(config, diffusion_config)
     if diffusion_config is not None:
-        raise ValueError(f"method {method!r} is a regressor and takes no diffusion config")
+        raise ConfigError(f"method {method!r} is a regressor and takes no diffusion config")
     return spec.regressor(config)

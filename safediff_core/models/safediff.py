@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
+from safediff_core.errors import ConfigError
 from safediff_core.models.blocks import (
     Conv1dBlock,
     CrossAttention1d,
@@ -42,9 +43,9 @@ class SafeDiffConfig(PlanIOConfig):
         super().__post_init__()
         levels = 2 ** len(self.dims)
         if self.horizon % levels:
-            raise ValueError(f"SafeDiffConfig.horizon must be a multiple of {levels} (2**levels), got {self.horizon}")
+            raise ConfigError(f"SafeDiffConfig.horizon must be a multiple of {levels} (2**levels), got {self.horizon}")
         if any(d % 8 for d in self.dims):
-            raise ValueError(f"SafeDiffConfig.dims must be multiples of 8, got {self.dims}")
+            raise ConfigError(f"SafeDiffConfig.dims must be multiples of 8, got {self.dims}")
 
     @property
     def cond_dim(self) -> int:

@@ -26,8 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from safediff_core.arc import DoorArc
+from safediff_core.errors import ConfigError
 from safediff_core.policies.planners import ArcFollowerConfig, GeometricPlanner, PlannerContext
+from safediff_core.sim.arc import DoorArc
 
 
 @dataclass(frozen=True)
@@ -57,9 +58,9 @@ class AdmittanceConfig:
 
     def __post_init__(self) -> None:
         if not 0 <= self.gain <= 1 or not 0 <= self.leak < 1:
-            raise ValueError(f"need 0 <= gain <= 1 and 0 <= leak < 1, got {self.gain}, {self.leak}")
+            raise ConfigError(f"need 0 <= gain <= 1 and 0 <= leak < 1, got {self.gain}, {self.leak}")
         if self.stiffness_n_m <= 0 or self.max_offset_m < 0 or self.min_travel_m <= 0 or self.prior_weight < 0:
-            raise ValueError("stiffness must be > 0, max_offset_m and prior_weight >= 0, min_travel_m > 0")
+            raise ConfigError("stiffness must be > 0, max_offset_m and prior_weight >= 0, min_travel_m > 0")
 
 
 def fit_hinge(points: np.ndarray, prior: np.ndarray, prior_weight: float) -> np.ndarray:

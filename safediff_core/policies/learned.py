@@ -10,8 +10,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from safediff_core.data.windows import Normalizer
+from safediff_core.errors import ConfigError
 from safediff_core.models.checkpoint import load_checkpoint
+from safediff_core.models.normalizer import Normalizer
 from safediff_core.policies.planners import PlannerContext
 
 
@@ -128,7 +129,7 @@ def plan_batch(planners: Sequence[LearnedPlanner], observations: Sequence[dict])
         raise ValueError("plan_batch needs planners that share one model (use LearnedPlanner.replica)")
     for obs in observations:
         if "image" not in obs:
-            raise ValueError("a learned planner needs camera images: evaluate with a camera-equipped environment")
+            raise ConfigError("a learned planner needs camera images: evaluate with a camera-equipped environment")
     tensors = [p._tensors(obs) for p, obs in zip(planners, observations, strict=True)]
     image, state, force = (torch.cat(parts) for parts in zip(*tensors, strict=True))
     if model.stochastic:
@@ -144,5 +145,3 @@ def _unit_quaternions(quats: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Unit quaternions (N, 4) on the hemisphere of ``reference``."""
     quats = quats / np.linalg.norm(quats, axis=1, keepdims=True)
     return quats * np.where(quats @ reference < 0.0, -1.0, 1.0)[:, None]
-
-

@@ -17,7 +17,8 @@ from typing import Protocol
 
 import numpy as np
 
-from safediff_core.arc import DoorArc
+from safediff_core.errors import ConfigError
+from safediff_core.sim.arc import DoorArc
 
 
 @dataclass(frozen=True)
@@ -94,11 +95,11 @@ class ArcFollowerConfig:
 
     def __post_init__(self) -> None:
         if self.horizon < 1:
-            raise ValueError(f"horizon must be >= 1, got {self.horizon}")
+            raise ConfigError(f"horizon must be >= 1, got {self.horizon}")
         if self.speed_m_s <= 0 or self.max_lead_m <= 0:
-            raise ValueError(f"speed_m_s and max_lead_m must be > 0, got {self.speed_m_s}, {self.max_lead_m}")
+            raise ConfigError(f"speed_m_s and max_lead_m must be > 0, got {self.speed_m_s}, {self.max_lead_m}")
         if self.ramp_deg <= 0 or not 0 < self.ramp_floor <= 1:
-            raise ValueError(f"need ramp_deg > 0 and 0 < ramp_floor <= 1, got {self.ramp_deg}, {self.ramp_floor}")
+            raise ConfigError(f"need ramp_deg > 0 and 0 < ramp_floor <= 1, got {self.ramp_deg}, {self.ramp_floor}")
 
 
 class _ArcFollower(abc.ABC):
@@ -181,7 +182,7 @@ class GeometricPlanner(_ArcFollower):
     ) -> None:
         super().__init__(config)
         if hinge_error_m < 0:
-            raise ValueError(f"hinge_error_m must be >= 0, got {hinge_error_m}")
+            raise ConfigError(f"hinge_error_m must be >= 0, got {hinge_error_m}")
         self.hinge_error_m = hinge_error_m
         self.lateral_offset_m = lateral_offset_m
         self._offset = np.zeros(3)

@@ -9,11 +9,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from safediff_core.env import DoorOpeningEnv
-from safediff_core.metrics import MetricsConfig, episode_success
 from safediff_core.policies.planners import Planner, PlannerContext
-from safediff_core.randomization import EpisodeParams
-from safediff_core.scenarios import Scenario
+from safediff_core.sim.env import DoorOpeningEnv
+from safediff_core.sim.randomization import EpisodeParams
+from safediff_core.task.metrics import MetricsConfig, episode_success
+from safediff_core.task.scenarios import Scenario
 
 TRACE_COLUMNS = (
     "episode",
@@ -28,7 +28,7 @@ TRACE_COLUMNS = (
     "disturbed",
     "success",
 )
-"""The ``traces.parquet`` contract (DESIGN.md): one row per executed planned state."""
+"""The ``traces.parquet`` contract (the README's "Command line"): one row per executed planned state."""
 
 
 @dataclass
@@ -64,10 +64,18 @@ def run_episode(
     ``seed`` fixes everything random: the episode's draws (through ``env.reset``) and the planner's
     own randomness (a separate stream derived from the same seed). ``execute`` planned states are
     handed to the controller before replanning (1 = replan every tick, the paper's setting).
-    The ``success`` column (repeated on every row) follows :func:`safediff_core.metrics.episode_success`.
+    The ``success`` column (repeated on every row) follows :func:`safediff_core.task.metrics.episode_success`.
     """
-    recorder = EpisodeRecorder(env, planner, seed=seed, door_id=door_id, params=params, episode=episode,
-                               record_plans=record_plans, record_frames=record_frames)
+    recorder = EpisodeRecorder(
+        env,
+        planner,
+        seed=seed,
+        door_id=door_id,
+        params=params,
+        episode=episode,
+        record_plans=record_plans,
+        record_frames=record_frames,
+    )
     while not recorder.done:
         recorder.execute(planner.plan(recorder.obs), execute)
     return recorder.result(metrics_config)
@@ -103,8 +111,9 @@ def run_episodes_lockstep(
     def start(slot: int) -> None:
         if queue:
             scenario = queue.popleft()
-            recorder = EpisodeRecorder(envs[slot], planners[slot], seed=scenario.seed, door_id=scenario.door_id,
-                                       episode=scenario.index)
+            recorder = EpisodeRecorder(
+                envs[slot], planners[slot], seed=scenario.seed, door_id=scenario.door_id, episode=scenario.index
+            )
             running[slot] = (scenario, recorder)
 
     for slot in range(len(envs)):
@@ -197,6 +206,4 @@ class EpisodeRecorder:
         failure = self.info["failure"]
         trace["failure"] = failure or ""
         trace["success"] = episode_success(trace, metrics_config or MetricsConfig(), failure=failure)
-        return EpisodeResult(
-            params=self.env.params, trace=trace, failure=failure, plans=self.plans, frames=self.frames
-        )
+        return EpisodeResult(params=self.env.params, trace=trace, failure=failure, plans=self.plans, frames=self.frames)

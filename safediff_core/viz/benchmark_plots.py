@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from safediff_core.benchmark import SHORT_LABELS
+from safediff_core.experiments.methods import SHORT_LABELS
 
 
 def plot_benchmark_bars(
@@ -14,7 +14,7 @@ def plot_benchmark_bars(
     metrics: tuple[str, ...] = ("SuR", "AHF", "MHF", "SaR95@10", "SaR80@10"),
     paper: pd.DataFrame | None = None,
 ) -> plt.Figure:
-    """``long`` from :func:`safediff_core.benchmark.benchmark_table`; ``paper`` (optional) adds the
+    """``long`` from :func:`safediff_core.experiments.table1.benchmark_table`; ``paper`` (optional) adds the
     paper's value of each (method, split) as a black tick, labelled as the paper's."""
     splits = sorted(long["split"].unique())
     methods = list(dict.fromkeys(long["method"]))
@@ -117,7 +117,7 @@ def plot_ours_vs_paper(
 
 
 def plot_shift_ablation(long: pd.DataFrame, home: dict[str, dict[str, float]], labels: dict[str, str]) -> plt.Figure:
-    """The per-shift ablation (``safediff_core.sim_to_real.shift_ablation``): per model (column) and
+    """The per-shift ablation (``safediff_core.experiments.table2.shift_ablation``): per model (column) and
     metric (row), each condition's value with its 95% interval; the dashed line is the same model on
     the main simulator's ``test_seen`` (``home[recipe][metric]``)."""
     recipes = list(dict.fromkeys(long["recipe"]))

@@ -8,8 +8,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from safediff_core.arc import DoorArc
-from safediff_core.provenance import write_provenance
+from safediff_core.sim.arc import DoorArc
+from safediff_core.utils.provenance import write_provenance
 
 HARMFUL_COLOUR = "#d1242f"
 EFFECTIVE_COLOUR = "#2da44e"

@@ -7,9 +7,9 @@ import dataclasses
 import matplotlib.pyplot as plt
 import numpy as np
 
-from safediff_core.doors import CATALOGUE
-from safediff_core.env import CameraConfig, DoorOpeningEnv, EnvConfig
-from safediff_core.randomization import EpisodeParams
+from safediff_core.sim.doors import CATALOGUE
+from safediff_core.sim.env import CameraConfig, DoorOpeningEnv, EnvConfig
+from safediff_core.sim.randomization import EpisodeParams
 
 
 def render_catalogue(size: int = 96, scale: float = 0.9) -> dict[int, np.ndarray]:

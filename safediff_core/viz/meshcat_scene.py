@@ -15,7 +15,7 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
-from safediff_core.transforms import quat_to_matrix
+from safediff_core.sim.transforms import quat_to_matrix
 
 _HTML = """<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{title}</title>
@@ -82,18 +82,19 @@ class SceneRecorder:
     tangents: list[np.ndarray] = field(default_factory=list)
 
     def capture(self, env) -> None:
-        """Record the current state of ``env`` (a :class:`~safediff_core.env.DoorOpeningEnv`)."""
-        c = env._client
-        poses = [_matrix(*p.getBasePositionAndOrientation(env._robot, physicsClientId=c))]
+        """Record the current state of ``env`` (a :class:`~safediff_core.sim.env.DoorOpeningEnv`)."""
+        h = env.handles
+        c = h.client
+        poses = [_matrix(*p.getBasePositionAndOrientation(h.robot, physicsClientId=c))]
         for link in range(7):
-            state = p.getLinkState(env._robot, link, computeForwardKinematics=1, physicsClientId=c)
+            state = p.getLinkState(h.robot, link, computeForwardKinematics=1, physicsClientId=c)
             poses.append(_matrix(state[4], state[5]))
         self.link_poses.append(poses)
-        panel = p.getLinkState(env._door, 0, computeForwardKinematics=1, physicsClientId=c)
+        panel = p.getLinkState(h.door, 0, computeForwardKinematics=1, physicsClientId=c)
         self.door_pose.append(_matrix(panel[4], panel[5]))
-        angle = float(p.getJointState(env._door, 0, physicsClientId=c)[0])
+        angle = float(p.getJointState(h.door, 0, physicsClientId=c)[0])
         self.handle_point.append(env.arc.position(angle))
-        self.forces.append(np.asarray(env._force, dtype=float))
+        self.forces.append(env.true_force)
         self.tangents.append(env.arc.tangent(angle))
 
 
@@ -176,7 +177,7 @@ def save_episode_scene(
     import meshcat.geometry as g
     from meshcat.animation import Animation
 
-    spec = env._spec
+    spec = env.door_spec
     scale = env.params.scale
     vis = meshcat.Visualizer(window=RecordingWindow())
     mesh_dir = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "meshes"

@@ -1,0 +1,126 @@
+"""Table 1 of our benchmark: every method on the same scenarios, with bootstrap intervals and claims.
+
+Notebook 04 calls these; they only aggregate saved traces (``evaluate`` produced them), so a table
+is always recomputable from ``artifacts/<profile>/eval``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from safediff_core.experiments.methods import METHOD_LABELS
+from safediff_core.task.metrics import MetricsConfig, metrics_from_episodes, summarize_episodes
+
+TABLE_COLUMNS = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@5", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15")
+"""The paper's Table 1 columns, plus SaR at 15 N (the text names that threshold once)."""
+
+
+def bootstrap_intervals(
+    traces: pd.DataFrame, resamples: int = 1000, seed: int = 0, config: MetricsConfig | None = None
+) -> pd.DataFrame:
+    """95% percentile intervals of every metric, resampling scenarios (episodes) with replacement.
+
+    Returns one row per metric with ``value`` (on all episodes), ``low`` and ``high``. A SaR that is
+    undefined in a resample (no success in it) is left out of that metric's interval.
+    """
+    config = config or MetricsConfig()
+    episodes = summarize_episodes(traces, config).reset_index(drop=True)
+    point = metrics_from_episodes(episodes, config)
+    rng = np.random.default_rng(seed)
+    draws = [
+        metrics_from_episodes(episodes.iloc[rng.integers(0, len(episodes), len(episodes))], config)
+        for _ in range(resamples)
+    ]
+    rows = []
+    for key in TABLE_COLUMNS:
+        values = np.array([d[key] for d in draws], dtype=float)
+        values = values[~np.isnan(values)]
+        low, high = np.percentile(values, [2.5, 97.5]) if len(values) else (np.nan, np.nan)
+        rows.append({"metric": key, "value": float(point[key]), "low": float(low), "high": float(high)})
+    return pd.DataFrame(rows)
+
+
+def benchmark_table(
+    traces: dict[tuple[str, str], pd.DataFrame],
+    resamples: int = 1000,
+    seed: int = 0,
+    names: tuple[str, str] = ("method", "split"),
+    metrics: tuple[str, ...] | None = None,
+) -> pd.DataFrame:
+    """Long table: one row per (key, metric) with value and 95% interval; ``names`` are the columns of
+    the two parts of each key (Table 1: method and split; Table 2: recipe and cell), ``metrics`` the
+    metrics kept (all when ``None``)."""
+    parts = []
+    for (first, second), trace in traces.items():
+        part = bootstrap_intervals(trace, resamples, seed)
+        if metrics is not None:
+            part = part[part["metric"].isin(metrics)]
+        part.insert(0, names[1], second)
+        part.insert(0, names[0], first)
+        parts.append(part)
+    return pd.concat(parts, ignore_index=True)
+
+
+def wide_with_intervals(long: pd.DataFrame, digits: int = 2) -> pd.DataFrame:
+    """``value [low, high]`` strings, one row per (method, split), for a readable markdown table."""
+    text = long.assign(
+        cell=[
+            f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]" if np.isfinite(v) else "n/a"
+            for v, lo, hi in zip(long["value"], long["low"], long["high"], strict=True)
+        ]
+    )
+    wide = text.pivot_table(index=["split", "method"], columns="metric", values="cell", aggfunc="first")
+    return wide[[c for c in TABLE_COLUMNS if c in wide.columns]].reset_index()
+
+
+def compare_methods(long: pd.DataFrame, a: str, b: str, split: str, metric: str, lower_is_better: bool) -> dict:
+    """One claim "``a`` is better than ``b`` on ``metric``" checked on a long table (with intervals);
+    "clearly" = the two 95% intervals do not overlap."""
+    value = long.set_index(["method", "split", "metric"])
+    ra, rb = value.loc[(a, split, metric)], value.loc[(b, split, metric)]
+    better = ra["value"] < rb["value"] if lower_is_better else ra["value"] > rb["value"]
+    separated = ra["high"] < rb["low"] if lower_is_better else ra["low"] > rb["high"]
+    return {
+        "split": split,
+        "claim": f"{METHOD_LABELS.get(a, a)} {'lower' if lower_is_better else 'higher'} {metric} than "
+        f"{METHOD_LABELS.get(b, b)}",
+        "holds": bool(better),
+        "clearly (95% CIs apart)": bool(better and separated),
+        "ours": f"{ra['value']:.2f} vs {rb['value']:.2f}",
+    }
+
+
+def claims_table(long: pd.DataFrame, learned_baselines: tuple[str, ...]) -> pd.DataFrame:
+    """The paper's Table 1 claims, checked on our numbers; "clearly" = the 95% intervals do not overlap."""
+    rows = []
+    for split in sorted(long["split"].unique()):
+        for other in ("safediff_v", *learned_baselines):
+            rows.append(compare_methods(long, "safediff", other, split, "AHF", lower_is_better=True))
+            rows.append(compare_methods(long, "safediff", other, split, "SuR", lower_is_better=False))
+    return pd.DataFrame(rows)
+
+
+def recovery_times(trace: pd.DataFrame, onsets: np.ndarray, threshold_n: float = 5.0) -> pd.DataFrame:
+    """Per episode and impulse: seconds from the impulse's onset until the harmful force is back
+    under ``threshold_n`` after having exceeded it (0 if it never exceeded it).
+
+    ``recovery_s`` is NaN when the force is still above the threshold at the next impulse or at the
+    end of the episode (never recovered in time); impulses after the episode ended are skipped.
+    """
+    rows = []
+    ends = [*onsets[1:], np.inf]
+    for episode, steps in trace.groupby("episode", sort=True):
+        t, harmful = steps["t"].to_numpy(), steps["harmful_force"].to_numpy()
+        for onset, end in zip(onsets, ends, strict=True):
+            window = (t > onset) & (t <= end)
+            if not window.any():
+                continue
+            above = harmful[window] > threshold_n
+            if not above.any():
+                recovery = 0.0
+            else:
+                below_after = np.where(~above & (np.arange(above.size) > np.argmax(above)))[0]
+                recovery = float(t[window][below_after[0]] - onset) if below_after.size else np.nan
+            rows.append({"episode": episode, "onset_s": float(onset), "recovery_s": recovery})
+    return pd.DataFrame(rows, columns=["episode", "onset_s", "recovery_s"])

@@ -1,0 +1,79 @@
+"""Optimisation recipes of the learned planners, one per profile.
+
+Two recipes (:func:`train_config_for_profile`):
+
+* ``paper``: the paper's AdamW at lr 1e-4, x 0.985 per epoch, batch 256, 500 epochs.
+* ``cpu`` (profiles smoke / quick / full): the same AdamW and EMA, but batch 64 and lr 1e-3 with a
+  linear warm-up and a cosine decay to zero. The paper's recipe assumes ~10^5 optimiser steps; a
+  2-core CPU gives a few thousand in a ``make reproduce`` budget. Measured on the quick dataset
+  with 4 minutes of training each: lr 1e-4 / batch 256 (314 steps) left the EMA model at a
+  validation loss of 0.53 and plans 125 mm off; lr 1e-3 / batch 64 (~1000 steps) reached 0.02
+  and 5 mm. Cosine rather than exponential decay because a run of a few epochs should end at a
+  small learning rate whatever its length.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from safediff_core.errors import ConfigError
+from safediff_core.task.profiles import get_profile
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Optimisation settings; the defaults are the paper's (see the module docstring for ``cpu``)."""
+
+    epochs: int = 50
+    batch_size: int = 256
+    lr: float = 1e-4
+    lr_schedule: str = "exponential"
+    """``"exponential"``: x ``lr_decay`` after every epoch (the paper); ``"cosine"``: to zero at the end."""
+    lr_decay: float = 0.985
+    warmup_steps: int = 0
+    """Linear learning-rate warm-up (optimiser steps)."""
+    ema_decay: float = 0.995
+    weight_decay: float = 1e-6
+    val_fraction: float = 0.1
+    rollout_episodes: int = 4
+    """Closed-loop ``val`` episodes per epoch for checkpoint selection (0: select by validation loss)."""
+    rollout_every: int = 1
+    """Roll out every this many epochs (and always after the last one); ``best/`` is chosen among
+    the epochs that were rolled out (Diffusion Policy's ``rollout_every``)."""
+    seed: int = 0
+    threads: int = 2
+    """Torch intra-op threads on the CPU."""
+
+    def __post_init__(self) -> None:
+        for name in ("epochs", "batch_size", "threads", "rollout_every"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"TrainConfig.{name} must be > 0, got {getattr(self, name)}")
+        if self.lr_schedule not in ("exponential", "cosine"):
+            raise ConfigError(f"TrainConfig.lr_schedule must be 'exponential' or 'cosine', got {self.lr_schedule!r}")
+        if not 0 < self.lr_decay <= 1 or not 0 < self.ema_decay < 1:
+            raise ConfigError("TrainConfig.lr_decay must lie in (0, 1] and ema_decay in (0, 1)")
+        if self.warmup_steps < 0 or self.rollout_episodes < 0:
+            raise ConfigError("TrainConfig.warmup_steps and rollout_episodes must be >= 0")
+
+
+CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}
+ROLLOUT_EPISODES = {"smoke": 1, "quick": 8, "full": 16, "paper": 32}
+"""Closed-loop validation episodes per epoch. Four at ``quick`` picked the wrong checkpoint: their
+ranking of V+T's first and last epochs was the reverse of the 40-scenario test set's."""
+
+
+def train_config_for_profile(profile_name: str, proxy: bool = False, **overrides) -> TrainConfig:
+    """The recipe of a profile: the paper's at ``paper``, the CPU recipe below it; ``overrides`` win.
+
+    ``proxy``: the recipe of the real-proxy trainings (Table 2 analogue): ``profile.proxy_epochs``
+    epochs over the ~10x smaller data, rolled out every fifth epoch so the rollouts (whose cost does
+    not shrink with the data) stay a fraction of the run.
+    """
+    profile = get_profile(profile_name)
+    values = {"epochs": profile.train_epochs, "rollout_episodes": ROLLOUT_EPISODES.get(profile.name, 4)}
+    if proxy:
+        values.update(epochs=profile.proxy_epochs, rollout_every=min(5, profile.proxy_epochs))
+    if profile.name != "paper":
+        values.update(CPU_RECIPE)
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    return TrainConfig(**values)

@@ -1,0 +1,55 @@
+"""Run folders of the notebooks and ``make reproduce``: what a run trains on, where its folder is (named
+by a fingerprint of everything that shapes the result) and training it once per profile."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from pathlib import Path
+
+from safediff_core.models.checkpoint import resolve_checkpoint_dir
+from safediff_core.models.registry import default_config
+from safediff_core.training.loop import TrainingData, train_planner
+from safediff_core.training.recipes import train_config_for_profile
+
+
+def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingData | Path, seed: int = 0) -> Path:
+    """Where the notebooks keep a profile's run of ``method``: ``artifacts/<profile>/runs/<method>-<fingerprint>``.
+
+    The fingerprint covers the dataset folder, split, fraction and initial checkpoint, the model and
+    the training recipe, so notebooks 02 and 03 (and the benchmark) share one run, and a changed
+    recipe never resumes an old one.
+    """
+    data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
+    config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
+    model_config = default_config(method)
+    init = resolve_checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
+    key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), dataclasses.asdict(config)]
+    if data != TrainingData(data.dataset_dir):
+        key += [data.split, data.fraction, init]
+    if data.add:
+        key += [f"{Path(f).parent.name}/{Path(f).name}" for f in data.add]
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
+    return Path(artifacts_dir) / profile / "runs" / f"{method}-{digest}"
+
+
+def train_for_profile(
+    data: TrainingData | Path, artifacts_dir: Path, profile: str, method: str, seed: int = 0, progress: bool = True
+) -> Path:
+    """Train ``method`` with the profile's recipe unless its run is complete; returns the run folder."""
+    data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
+    run_dir = run_dir_for(artifacts_dir, profile, method, data, seed)
+    config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
+    if (run_dir / "best").exists() and len(read_train_log(run_dir)) >= config.epochs:
+        return run_dir
+    train_planner(data, run_dir, method, train_config=config, progress=progress)
+    return run_dir
+
+
+def read_train_log(run_dir: Path):
+    """``train_log.csv`` of a run as a DataFrame (empty when the run has not finished an epoch)."""
+    import pandas as pd
+
+    path = Path(run_dir) / "train_log.csv"
+    return pd.read_csv(path) if path.exists() else pd.DataFrame()

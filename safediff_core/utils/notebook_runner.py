@@ -1,0 +1,70 @@
+"""Run the course notebooks with papermill, in order, at a profile.
+
+``make reproduce`` calls this at ``quick``: executed copies go to ``artifacts/<profile>/executed/``
+and figures to ``figures/``. The tests call :func:`run_notebook` at ``smoke`` with a temporary
+figures directory, so a test run never overwrites the committed figures.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+NOTEBOOK_DIR = REPO_ROOT / "notebooks"
+
+
+def notebook_paths() -> list[Path]:
+    """The sequenced notebooks (``NN_name.ipynb``), in order."""
+    return sorted(p for p in NOTEBOOK_DIR.glob("[0-9][0-9]_*.ipynb"))
+
+
+def run_notebook(
+    path: Path,
+    *,
+    profile: str,
+    seed: int,
+    figures_dir: Path,
+    artifacts_dir: Path,
+    executed_dir: Path,
+    progress: bool = True,
+) -> Path:
+    """Execute one notebook with papermill and return the path of the executed copy."""
+    import papermill as pm
+
+    executed_dir.mkdir(parents=True, exist_ok=True)
+    out = executed_dir / path.name
+    pm.execute_notebook(
+        str(path),
+        str(out),
+        parameters={
+            "profile": profile,
+            "seed": seed,
+            "figures_dir": str(figures_dir),
+            "artifacts_dir": str(artifacts_dir),
+        },
+        cwd=str(path.parent),
+        kernel_name="python3",
+        progress_bar=progress,
+    )
+    return out
+
+
+def run_all(profile: str, seed: int = 0, figures_dir: Path | None = None) -> list[tuple[str, float]]:
+    """Run every notebook in order; returns (name, seconds) per notebook."""
+    artifacts = REPO_ROOT / "artifacts"
+    figures = figures_dir or REPO_ROOT / "figures"
+    timings = []
+    for path in notebook_paths():
+        start = time.perf_counter()
+        run_notebook(
+            path,
+            profile=profile,
+            seed=seed,
+            figures_dir=figures,
+            artifacts_dir=artifacts,
+            executed_dir=artifacts / profile / "executed",
+        )
+        timings.append((path.name, time.perf_counter() - start))
+        print(f"{path.name}: {timings[-1][1]:.1f} s")
+    return timings

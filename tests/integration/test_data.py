@@ -1,0 +1,162 @@
+"""Dataset generation: determinism, resumption after a crash, corruption handling, Dask, windows."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from safediff_core.data.generate import GenerateConfig, generate
+from safediff_core.data.index import dataset_digest, load_index
+from safediff_core.data.storage import DatasetError, read_shard
+from safediff_core.data.windows import WindowDataset, split_episodes
+from safediff_core.models.normalizer import Normalizer
+from safediff_core.utils.atomic import write_json_atomic
+
+SMALL = {"split": "train", "profile": "smoke", "episodes": 8, "episodes_per_shard": 2}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """8 training episodes in 4 shards, generated once by one worker."""
+    out = tmp_path_factory.mktemp("reference")
+    generate(GenerateConfig(out=out, workers=1, **SMALL), progress=False)
+    return out
+
+
+def test_same_seed_gives_identical_data_with_one_or_two_workers(reference, tmp_path):
+    generate(GenerateConfig(out=tmp_path, workers=2, **SMALL), progress=False)
+    assert dataset_digest(tmp_path / "train") == dataset_digest(reference / "train")
+
+
+def test_index_card_and_records(reference):
+    index = load_index(reference, "train")
+    assert sorted(index["index"]) == list(range(8)) and index["shard"].nunique() == 4
+    assert {
+        "door_id",
+        "scale",
+        "hinge_friction",
+        "ee_stiffness",
+        "light",
+        "perturbation_cycles",
+        "success",
+        "peak_harmful",
+        "peak_effective",
+    } <= set(index.columns)
+    assert index["seen"].all()
+    card = (reference / "DATASET.md").read_text()
+    assert "| train | 8 |" in card and "python -m safediff_core generate" in card
+
+
+def test_forces_carry_the_state_error(reference):
+    shard = read_shard(reference / "train" / "shard_00000.zarr")
+    error = np.linalg.norm(shard["offsets"], axis=1)
+    perturbed = error > 0.002
+    correlation = np.corrcoef(error[perturbed], shard["harmful"][perturbed])[0, 1]
+    assert correlation > 0.9
+    assert shard["labels"].shape[1:] == (16, 7) and shard["images"].dtype == np.uint8
+
+
+def test_resume_after_sigkill_gives_the_uninterrupted_dataset(reference, tmp_path):
+    command = [
+        sys.executable,
+        "-m",
+        "safediff_core",
+        "generate",
+        "--profile",
+        "smoke",
+        "--split",
+        "train",
+        "--out",
+        str(tmp_path),
+        "--episodes",
+        "8",
+        "--episodes-per-shard",
+        "2",
+        "--workers",
+        "2",
+    ]
+    process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list((tmp_path / "train").glob("shard_*.zarr")):
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    complete = list((tmp_path / "train").glob("shard_*.zarr"))
+    assert 1 <= len(complete) < 4, "the kill should land mid-way"
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "already complete" in result.stdout
+    assert dataset_digest(tmp_path / "train") == dataset_digest(reference / "train")
+    assert sorted(load_index(tmp_path, "train")["index"]) == list(range(8))
+    assert not list((tmp_path / "train").glob(".shard_*")), "temporary shards are cleaned up"
+
+
+def test_corrupt_and_truncated_shards_are_named(reference, tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(reference, copy)
+    shard = copy / "train" / "shard_00001.zarr"
+    chunk = next(p for p in (shard / "states").rglob("*") if p.is_file() and p.name != "zarr.json")
+    chunk.write_bytes(chunk.read_bytes()[:10])
+    with pytest.raises(DatasetError, match=r"corrupt shard .*shard_00001\.zarr"):
+        read_shard(shard)
+    shutil.rmtree(copy / "train" / "shard_00002.zarr" / "labels")
+    with pytest.raises(DatasetError, match=r"shard_00002\.zarr: array 'labels' is missing"):
+        read_shard(copy / "train" / "shard_00002.zarr")
+
+
+def test_shard_from_another_config_is_refused(reference, tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(reference, copy)
+    with pytest.raises(DatasetError, match="another configuration"):
+        generate(GenerateConfig(out=copy, workers=1, seed=1, **SMALL), progress=False)
+
+
+def test_dask_local_cluster_gives_the_same_dataset(reference, tmp_path):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        generate(GenerateConfig(out=tmp_path, scheduler=cluster.scheduler_address, **SMALL), progress=False)
+    assert dataset_digest(tmp_path / "train") == dataset_digest(reference / "train")
+
+
+def test_window_dataset_and_normaliser(reference, tmp_path):
+    index = load_index(reference, "train")
+    train_ids, val_ids = split_episodes(index, val_fraction=0.25, seed=0)
+    assert len(val_ids) == 2 and not set(train_ids) & set(val_ids)
+    train = WindowDataset(reference, "train", train_ids)
+    val = WindowDataset(reference, "train", val_ids, normalizer=train.normalizer)
+    assert set(train.episode) == set(train_ids) and set(val.episode) == set(val_ids)
+    item = train[0]
+    assert item["image"].shape == (3, 64, 64) and item["state"].shape == (27,)
+    assert item["force_history"].shape == (8, 3) and item["label"].shape == (16, 7)
+    states = np.stack([train.normalizer.normalize_state(s) for s in train.states])
+    assert states.min() >= -1.0 - 1e-5 and states.max() <= 1.0 + 1e-5
+    n = train.normalizer
+    restored = n.unnormalize_label(n.normalize_label(train.labels[:5], train.states[:5]), train.states[:5])
+    assert np.allclose(restored, train.labels[:5], atol=1e-5)
+    labels = np.stack([n.normalize_label(lab, s) for lab, s in zip(train.labels, train.states, strict=True)])
+    assert labels.min() >= -1.0 - 1e-5 and labels.max() <= 1.0 + 1e-5
+    span = np.asarray(n.label_max)[:, :3] - np.asarray(n.label_min)[:, :3]  # (L, 3), per planned step
+    assert n.label_frame == "tool" and span.max() < 0.4, "tool-frame offsets are centimetres"
+    assert span[0].max() < span[-1].max() / 3, "the first planned step varies far less than the last"
+    write_json_atomic(tmp_path / "normalizer.json", dataclasses.asdict(train.normalizer))  # as checkpoints store it
+    assert Normalizer.load(tmp_path / "normalizer.json") == train.normalizer
+
+
+def test_generate_cli_refuses_bad_input(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "safediff_core", "generate", "--split", "attic", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 2 and "unknown split 'attic'" in result.stderr

@@ -1,0 +1,200 @@
+"""Train and evaluate SafeDiff through the CLI at tiny size; the planner inside the shared loop."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from safediff_core.data.generate import GenerateConfig, generate
+from safediff_core.experiments.methods import LEARNED_METHODS
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "safediff_core", *args], capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("data")
+    generate(GenerateConfig(split="train", out=out, profile="smoke", episodes=6, episodes_per_shard=3), progress=False)
+    return out
+
+
+@pytest.mark.parametrize("method", LEARNED_METHODS)
+def test_train_then_evaluate_through_the_cli(dataset, tmp_path, method):
+    run = tmp_path / method
+    result = run_cli(
+        "train", "--method", method, "--profile", "smoke", "--data", str(dataset), "--out", str(run), "--epochs", "1"
+    )
+    assert result.returncode == 0, result.stderr
+    assert (run / "best" / "model.safetensors").exists() and (run / "train_log.csv").exists()
+    stored = json.loads((run / "best" / "config.json").read_text())
+    assert stored["method"] == method
+    if method.startswith("safediff"):
+        assert stored["model_config"]["tactile"] == (method == "safediff")
+    out = tmp_path / "eval"
+    result = run_cli(
+        "evaluate",
+        "--method",
+        method,
+        "--checkpoint",
+        str(run / "best"),
+        "--split",
+        "test_unseen",
+        "--episodes",
+        "1",
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+    )
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["method"] == method and metrics["episodes"] == 1
+
+
+def test_wrong_checkpoint_is_refused(dataset, tmp_path):
+    run = tmp_path / "v"
+    assert (
+        run_cli(
+            "train",
+            "--method",
+            "safediff_v",
+            "--profile",
+            "smoke",
+            "--data",
+            str(dataset),
+            "--out",
+            str(run),
+            "--epochs",
+            "1",
+        ).returncode
+        == 0
+    )
+    result = run_cli(
+        "evaluate",
+        "--method",
+        "safediff",
+        "--checkpoint",
+        str(run / "best"),
+        "--split",
+        "test_seen",
+        "--episodes",
+        "1",
+        "--out",
+        str(tmp_path / "e"),
+    )
+    assert result.returncode == 2 and "holds a 'safediff_v' model, not 'safediff'" in result.stderr
+
+
+def test_untrainable_method_is_refused(dataset, tmp_path):
+    result = run_cli("train", "--method", "oracle", "--data", str(dataset), "--out", str(tmp_path / "x"))
+    assert result.returncode == 2 and "needs no training" in result.stderr
+
+
+def test_training_on_a_split_without_demonstrations_is_refused(dataset, tmp_path):
+    result = run_cli(
+        "train", "--method", "safediff", "--split", "test_seen", "--data", str(dataset), "--out", str(tmp_path / "x")
+    )
+    assert result.returncode == 2 and "holds no demonstrations" in result.stderr
+    missing = run_cli(
+        "train", "--method", "safediff", "--split", "proxy_train", "--data", str(dataset), "--out", str(tmp_path / "y")
+    )
+    assert missing.returncode == 2 and "generate the split first" in missing.stderr
+
+
+def test_planner_returns_unit_quaternions(dataset, tmp_path):
+    from safediff_core.policies import PlannerContext
+    from safediff_core.policies.learned import LearnedPlanner
+    from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
+    from safediff_core.training import TrainConfig, train_planner
+
+    train_planner(
+        dataset, tmp_path / "run", "safediff", train_config=TrainConfig(epochs=1, rollout_episodes=0), progress=False
+    )
+    planner = LearnedPlanner.from_checkpoint(tmp_path / "run" / "best")
+    env = DoorOpeningEnv(EnvConfig())
+    obs, _ = env.reset(seed=0, options={"door_id": 3})
+    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+    plan = planner.plan(obs)
+    env.close()
+    assert plan.shape == (16, 7)
+    assert np.allclose(np.linalg.norm(plan[:, 3:], axis=1), 1.0)
+
+
+@pytest.mark.parametrize("method", ["safediff", "haptic_act"])
+def test_a_batched_plan_is_each_planners_own_plan(dataset, tmp_path, method):
+    """``plan_batch`` stacks episodes into one model call; each plan is what its planner alone returns
+    (own noise, own ensemble history), up to batched rounding."""
+    from safediff_core.models.baselines.haptic_act import HapticACTConfig
+    from safediff_core.models.safediff import SafeDiffConfig
+    from safediff_core.policies import PlannerContext
+    from safediff_core.policies.learned import LearnedPlanner, plan_batch
+    from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
+    from safediff_core.training import TrainConfig, train_planner
+
+    tiny = {
+        "safediff": SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16),
+        "haptic_act": HapticACTConfig(model_dim=32, heads=2, encoder_layers=1, decoder_layers=1, cvae_layers=1),
+    }[method]
+    train_planner(
+        dataset,
+        tmp_path / "run",
+        method,
+        model_config=tiny,
+        train_config=TrainConfig(epochs=1, batch_size=32, rollout_episodes=0),
+        progress=False,
+    )
+    env = DoorOpeningEnv(EnvConfig())
+    observations, contexts = [], []
+    for seed, door in ((1, 3), (2, 50), (3, 10)):
+        obs, _ = env.reset(seed=seed, options={"door_id": door})
+        observations.append(obs)
+        contexts.append(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(seed)))
+    env.close()
+    first = LearnedPlanner.from_checkpoint(tmp_path / "run" / "best")
+    together = [first, first.replica(), first.replica()]
+    alone = [LearnedPlanner.from_checkpoint(tmp_path / "run" / "best") for _ in range(3)]
+    for planners in (together, alone):
+        for planner, context in zip(planners, contexts, strict=True):
+            planner.reset(PlannerContext(context.arc, context.goal_angle, np.random.default_rng(7)))
+    for _ in range(2):  # twice: the second call exercises ACT's ensemble history
+        batched = plan_batch(together, observations)
+        single = [planner.plan(obs) for planner, obs in zip(alone, observations, strict=True)]
+        for a, b in zip(batched, single, strict=True):
+            assert np.allclose(a, b, atol=1e-5)
+    if method == "haptic_act":  # and through evaluate: 3 scenarios on 2 lockstep environments
+        from safediff_core.experiments.evaluate import evaluate
+        from safediff_core.experiments.methods import EvalConfig
+
+        checkpoint = str(tmp_path / "run" / "best")
+        config = EvalConfig(method=method, split="test_seen", episodes=3, checkpoint=checkpoint, batch=2)
+        metrics, traces = evaluate(config, progress=False)
+        assert metrics["episodes"] == 3 and "errors" not in metrics and traces["episode"].nunique() == 3
+
+
+def test_lockstep_episodes_are_the_single_episodes(tmp_path):
+    """The lockstep runner (5 scenarios on 3 environments, slots reused) gives exactly the episodes
+    ``run_episode`` gives one at a time."""
+    from safediff_core.policies import GeometricPlanner, run_episode
+    from safediff_core.policies.rollout import run_episodes_lockstep
+    from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
+    from safediff_core.task.scenarios import scenario_set
+
+    scenarios = scenario_set("test_unseen", 5)
+    envs = [DoorOpeningEnv(EnvConfig(camera=None)) for _ in range(3)]
+    try:
+        lockstep = run_episodes_lockstep(envs, [GeometricPlanner(0.03) for _ in envs], scenarios)
+        single = [
+            run_episode(envs[0], GeometricPlanner(0.03), seed=s.seed, door_id=s.door_id, episode=s.index)
+            for s in scenarios
+        ]
+    finally:
+        for env in envs:
+            env.close()
+    for a, b in zip(lockstep, single, strict=True):
+        assert a.trace.equals(b.trace)

@@ -1,0 +1,168 @@
+"""SafeDiff network: shapes, the tactile bypass, determinism, a tiny overfit, checkpoints."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from safediff_core.models.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from safediff_core.models.diffusion import ConditionalDiffusion
+from safediff_core.models.normalizer import Normalizer
+from safediff_core.models.safediff import SafeDiffConfig
+
+TINY = {"dims": (8, 16), "image_size": 32, "image_embed_dim": 16, "step_embed_dim": 16, "force_token_dim": 16}
+
+
+def batch(b: int = 3, k: int = 8, seed: int = 0) -> dict[str, torch.Tensor]:
+    g = torch.Generator().manual_seed(seed)
+    return {
+        "image": torch.rand(b, 3, 32, 32, generator=g),
+        "state": torch.randn(b, 27, generator=g),
+        "force_history": torch.randn(b, k, 3, generator=g),
+        "label": torch.rand(b, 16, 7, generator=g) * 2 - 1,
+    }
+
+
+def fit(model, data: dict[str, torch.Tensor], steps: int, lr: float) -> list[float]:
+    """``steps`` AdamW steps on one batch; the loss of each step."""
+    optimizer = torch.optim.AdamW(model.parameters(), lr=lr)
+    losses = []
+    for _ in range(steps):
+        loss = model.compute_loss(data)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        losses.append(loss.item())
+    return losses
+
+
+def normalizer() -> Normalizer:
+    return Normalizer([0.0] * 27, [1.0] * 27, [0.0] * 7, [1.0] * 7, [10.0] * 3)
+
+
+@pytest.mark.parametrize("tactile", [True, False])
+def test_shapes_through_the_network(tactile):
+    model = ConditionalDiffusion(SafeDiffConfig(tactile=tactile, **TINY))
+    data = batch()
+    conditions = model.net.encode_conditions(data["image"], data["state"], data["force_history"])
+    assert conditions.global_cond.shape == (3, 16 + 27)
+    assert (conditions.force_tokens is None) == (not tactile)
+    out = model.net(data["label"], torch.tensor([0, 50, 99]), conditions)
+    assert out.shape == (3, 16, 7)
+    model.eval()
+    assert model.sample(data["image"], data["state"], data["force_history"]).shape == (3, 16, 7)
+
+
+def test_horizon_must_fit_the_levels():
+    with pytest.raises(ValueError, match="multiple of 16"):
+        SafeDiffConfig(horizon=20)
+
+
+def test_v_only_ignores_force_and_vt_does_not():
+    torch.manual_seed(0)
+    data = batch()
+    other_force = {**data, "force_history": data["force_history"] * 5 + 3}
+    for tactile in (False, True):
+        model = ConditionalDiffusion(SafeDiffConfig(tactile=tactile, **TINY)).eval()
+        if tactile:  # zero-initialised cross-attention starts as a no-op; give it weights to test the path
+            for module in model.net.decoder:
+                torch.nn.init.normal_(module.cross.out.weight, std=0.1)
+        outputs = []
+        for d in (data, other_force):
+            outputs.append(
+                model.sample(d["image"], d["state"], d["force_history"], generator=torch.Generator().manual_seed(3))
+            )
+        same = torch.allclose(outputs[0], outputs[1])
+        assert same == (not tactile)
+
+
+def test_sampling_is_deterministic_for_a_seed():
+    model = ConditionalDiffusion(SafeDiffConfig(**TINY)).eval()
+    data = batch(1)
+    draws = [
+        model.sample(data["image"], data["state"], data["force_history"], generator=torch.Generator().manual_seed(s))
+        for s in (7, 7, 8)
+    ]
+    assert torch.equal(draws[0], draws[1]) and not torch.equal(draws[0], draws[2])
+
+
+def test_a_fixed_starting_noise_makes_sampling_a_function_of_the_observation():
+    model = ConditionalDiffusion(SafeDiffConfig(**TINY)).eval()
+    data = batch(1)
+    noise = torch.randn(1, 16, 7, generator=torch.Generator().manual_seed(3))
+    a = model.sample(
+        data["image"],
+        data["state"],
+        data["force_history"],
+        initial_noise=noise,
+        generator=torch.Generator().manual_seed(1),
+    )
+    b = model.sample(
+        data["image"],
+        data["state"],
+        data["force_history"],
+        initial_noise=noise,
+        generator=torch.Generator().manual_seed(2),
+    )
+    assert torch.equal(a, b)  # DDIM with eta = 0 uses no noise after its start
+    with pytest.raises(ValueError, match="initial_noise has shape"):
+        model.sample(data["image"], data["state"], data["force_history"], initial_noise=noise[:, :8])
+
+
+def test_tiny_model_overfits_a_tiny_batch():
+    torch.manual_seed(0)
+    model = ConditionalDiffusion(SafeDiffConfig(**{**TINY, "dims": (16, 32)}))
+    data = batch(2)
+
+    def sample_error() -> float:
+        model.eval()
+        plan = model.sample(
+            data["image"], data["state"], data["force_history"], generator=torch.Generator().manual_seed(0)
+        )
+        model.train()
+        return float(((plan - data["label"]) ** 2).mean())
+
+    before = sample_error()
+    losses = fit(model, data, steps=300, lr=1e-2)
+    assert sum(losses[-30:]) / 30 < 0.5 * sum(losses[:30]) / 30
+    assert sample_error() < 0.5 * before
+
+
+def test_checkpoint_round_trip_and_refusals(tmp_path):
+    model = ConditionalDiffusion(SafeDiffConfig(**TINY)).eval()
+    save_checkpoint(tmp_path / "run", model, "safediff", normalizer())
+    loaded, norm, meta = load_checkpoint(tmp_path / "run", expected_method="safediff")
+    assert norm == normalizer() and meta["method"] == "safediff"
+    for key, value in model.state_dict().items():
+        assert torch.equal(value, loaded.state_dict()[key])
+    with pytest.raises(CheckpointError, match="not 'safediff_v'"):
+        load_checkpoint(tmp_path / "run", expected_method="safediff_v")
+    with pytest.raises(CheckpointError, match="trained with"):
+        load_checkpoint(tmp_path / "run", expected_config=SafeDiffConfig(tactile=False, **TINY))
+    config = json.loads((tmp_path / "run" / "config.json").read_text())
+    config["model_config"]["tactile"] = False  # a V config under the V+T method name
+    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    with pytest.raises(CheckpointError, match="contradicts method 'safediff'"):
+        load_checkpoint(tmp_path / "run")
+    config["model_config"]["tactile"], config["model_config"]["force_token_dim"] = True, 32  # other widths
+    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    with pytest.raises(CheckpointError, match="weights do not match"):
+        load_checkpoint(tmp_path / "run")
+    with pytest.raises(CheckpointError, match="not a safediff checkpoint"):
+        load_checkpoint(tmp_path)
+
+
+def test_temporal_conv_matches_torch_conv1d():
+    from torch import nn
+
+    from safediff_core.models.blocks import TemporalConv1d
+
+    torch.manual_seed(0)
+    for c_in, c_out, length, batch_size in ((7, 32, 16, 3), (64, 128, 4, 5), (256, 256, 1, 2)):
+        fast = TemporalConv1d(c_in, c_out, 5)
+        reference = nn.Conv1d(c_in, c_out, 5, padding=2)
+        reference.load_state_dict(fast.state_dict())
+        x = torch.randn(batch_size, c_in, length)
+        assert torch.allclose(fast(x), reference(x), atol=1e-5)

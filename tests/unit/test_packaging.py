@@ -1,0 +1,33 @@
+"""requirements.txt and environment.yml name the same exact versions."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _pins(lines: list[str]) -> dict[str, str]:
+    pins = {}
+    for line in lines:
+        match = re.fullmatch(r"\s*(?:-\s+)?([A-Za-z0-9_.\-]+)==([A-Za-z0-9_.+\-]+)\s*", line)
+        if match:
+            pins[match.group(1).lower()] = match.group(2)
+    return pins
+
+
+def test_requirements_are_exact_pins():
+    lines = [ln for ln in (ROOT / "requirements.txt").read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    pins = _pins(lines)
+    assert len(pins) == len(lines), "every requirement must be an exact == pin"
+    assert pins["torch"] == "2.13.0"
+    assert pins["pybullet"] == "3.2.7"
+
+
+def test_environment_yml_matches_requirements():
+    req = _pins((ROOT / "requirements.txt").read_text().splitlines())
+    env_lines = (ROOT / "environment.yml").read_text().splitlines()
+    env = _pins(env_lines)
+    assert env == req
+    assert any(re.fullmatch(r"\s*-\s+python=3\.11\s*", ln) for ln in env_lines)
