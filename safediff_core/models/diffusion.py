@@ -16,9 +16,6 @@ from torch.nn import functional as F  # noqa: N812
 from safediff_core.errors import ConfigError
 from safediff_core.models.common import PlanIOConfig
 
-BATCH_KEYS = ("image", "state", "force_history", "label")
-"""Keys of a training batch (see :class:`safediff_core.data.windows.WindowDataset`)."""
-
 
 @dataclass(frozen=True)
 class DiffusionConfig:
