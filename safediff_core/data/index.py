@@ -6,14 +6,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard
-from safediff_core.utils.atomic import write_text_atomic
+from safediff_core.utils.atomic import atomic_path, write_text_atomic
 
 
 def build_index(split_dir: Path, fingerprint: str | None = None) -> pd.DataFrame:
@@ -28,9 +27,8 @@ def build_index(split_dir: Path, fingerprint: str | None = None) -> pd.DataFrame
     index = pd.DataFrame(rows).sort_values("index").reset_index(drop=True)
     if index["index"].duplicated().any():
         raise DatasetError(f"{split_dir}: episode indices appear in more than one shard")
-    tmp = Path(split_dir) / ".episodes.parquet.tmp"
-    index.to_parquet(tmp, index=False)
-    os.replace(tmp, Path(split_dir) / "episodes.parquet")
+    with atomic_path(Path(split_dir) / "episodes.parquet") as tmp:
+        index.to_parquet(tmp, index=False)
     return index
 
 

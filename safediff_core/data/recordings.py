@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,7 +47,7 @@ import numpy as np
 from safediff_core.data.demonstrator import Demonstration
 from safediff_core.data.storage import DatasetError, read_shard, shard_name, write_shard
 from safediff_core.sim.randomization import EpisodeParams
-from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.atomic import atomic_path, write_json_atomic
 
 SCHEMA_VERSION = 1
 REQUIRED = {"image": 4, "ee_pose": 2, "ee_twist": 2, "joint_pos": 2, "joint_vel": 2, "force": 2}
@@ -251,9 +250,8 @@ def export_recordings(dataset_dir: Path, split: str, out_dir: Path, door: str = 
                 "door_angle": shard["door_angles"][start:end],
                 "harmful_force": shard["harmful"][start:end],
             }
-            tmp = out_dir / f".episode_{record['index']:05d}.tmp.npz"
-            np.savez_compressed(tmp, **arrays)
-            os.replace(tmp, out_dir / f"episode_{record['index']:05d}.npz")
+            with atomic_path(out_dir / f"episode_{record['index']:05d}.npz") as tmp:
+                np.savez_compressed(tmp, **arrays)
             count += 1
     write_json_atomic(
         out_dir / "recording.json",

@@ -9,14 +9,13 @@ the fingerprint of the generating config and one metadata record per episode.
 
 from __future__ import annotations
 
-import os
-import shutil
 from pathlib import Path
 
 import numpy as np
 
 from safediff_core.data.demonstrator import Demonstration
 from safediff_core.errors import SafeDiffError
+from safediff_core.utils.atomic import atomic_path
 
 FORMAT_VERSION = 2
 """Bumped whenever what a shard holds changes; older shards are refused, never misread."""
@@ -51,20 +50,16 @@ def write_shard(path: Path, demos: list[Demonstration], records: list[dict], fin
     import zarr
     from zarr.codecs import BloscCodec
 
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    group = zarr.open_group(str(tmp), mode="w")
     lengths = np.array([d.length for d in demos], dtype=np.int64)
     chunk = int(max(1, lengths.max()))
     compressor = BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
-    for name, dtype in STEP_ARRAYS.items():
-        data = np.concatenate([getattr(d, name) for d in demos]).astype(dtype)
-        group.create_array(name, data=data, chunks=(chunk, *data.shape[1:]), compressors=compressor)
-    group.create_array("episode_ends", data=np.cumsum(lengths))
-    group.attrs.update({"format_version": FORMAT_VERSION, "fingerprint": fingerprint, "episodes": records})
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        group = zarr.open_group(str(tmp), mode="w")
+        for name, dtype in STEP_ARRAYS.items():
+            data = np.concatenate([getattr(d, name) for d in demos]).astype(dtype)
+            group.create_array(name, data=data, chunks=(chunk, *data.shape[1:]), compressors=compressor)
+        group.create_array("episode_ends", data=np.cumsum(lengths))
+        group.attrs.update({"format_version": FORMAT_VERSION, "fingerprint": fingerprint, "episodes": records})
 
 
 def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ...] | None = None) -> dict:

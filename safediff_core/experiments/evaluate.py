@@ -27,6 +27,7 @@ from safediff_core.sim.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
 from safediff_core.task.metrics import compute_metrics
 from safediff_core.task.scenarios import Scenario, scenario_set
 from safediff_core.task.splits import get_split
+from safediff_core.utils.atomic import atomic_path, write_json_atomic
 from safediff_core.utils.parallel import map_resilient
 
 
@@ -149,12 +150,9 @@ def write_results(out_dir: Path, metrics: dict, traces: pd.DataFrame) -> None:
     """Write ``metrics.json`` and ``traces.parquet`` atomically (temp name, then rename)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    tmp_traces = out_dir / ".traces.parquet.tmp"
-    traces.to_parquet(tmp_traces, index=False)
-    os.replace(tmp_traces, out_dir / "traces.parquet")
-    tmp_metrics = out_dir / ".metrics.json.tmp"
-    tmp_metrics.write_text(json.dumps(_json_safe(metrics), indent=2))
-    os.replace(tmp_metrics, out_dir / "metrics.json")
+    with atomic_path(out_dir / "traces.parquet") as tmp:
+        traces.to_parquet(tmp, index=False)
+    write_json_atomic(out_dir / "metrics.json", _json_safe(metrics))
 
 
 def evaluate_once(config: EvalConfig, out_dir: Path, progress: bool = True) -> tuple[dict, pd.DataFrame]:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 from pathlib import Path
 
 from torch import nn
@@ -20,7 +19,7 @@ from safediff_core.errors import SafeDiffError
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
-from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.atomic import atomic_path, write_json_atomic
 
 CHECKPOINT_FORMAT = 1
 
@@ -43,9 +42,8 @@ def save_checkpoint(
 
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    tmp = run_dir / ".model.safetensors.tmp"
-    save_file({k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}, str(tmp))
-    os.replace(tmp, run_dir / "model.safetensors")
+    with atomic_path(run_dir / "model.safetensors") as tmp:
+        save_file({k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}, str(tmp))
     config = {
         "format": CHECKPOINT_FORMAT,
         "method": method,

@@ -30,6 +30,7 @@ from typing import Literal
 import numpy as np
 
 from safediff_core.errors import ConfigError
+from safediff_core.utils.atomic import atomic_path, write_text_atomic
 
 HingeSide = Literal["left", "right"]
 HandleType = Literal["bar", "lever", "knob", "pull"]
@@ -340,9 +341,7 @@ def write_urdf(spec: DoorSpec, cache_dir: Path | None = None) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{spec.name}_{_spec_hash(spec)}.urdf"
     if not path.exists():
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(door_urdf(spec))
-        os.replace(tmp, path)
+        write_text_atomic(path, door_urdf(spec))
     return path
 
 
@@ -376,7 +375,6 @@ def write_texture(spec: DoorSpec, cache_dir: Path | None = None) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{spec.name}_{_spec_hash(spec)}.png"
     if not path.exists():
-        tmp = path.with_name(f"tmp{os.getpid()}_{path.name}")
-        Image.fromarray(texture_image(spec)).save(tmp, format="PNG")
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            Image.fromarray(texture_image(spec)).save(tmp, format="PNG")
     return path

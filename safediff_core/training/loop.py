@@ -24,7 +24,6 @@ import csv
 import dataclasses
 import json
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +41,7 @@ from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.registry import build_model, default_config
 from safediff_core.task.splits import get_split
 from safediff_core.training.recipes import TrainConfig
+from safediff_core.utils.atomic import atomic_path
 
 TRAIN_STATE_FILE = "training_state.pt"
 
@@ -372,28 +372,23 @@ def _rule(scorer: _RolloutScorer | None) -> str:
 
 def _save_state(path: Path, model, ema, optimizer, generator, settings, log_rows, best) -> None:
     """Everything a resumed run needs, written atomically (a kill mid-write keeps the previous epoch's)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(
-        {
-            "model": model.state_dict(),
-            "ema": ema.state_dict(),
-            "optimizer": optimizer.state_dict(),
-            "generator": generator.get_state(),
-            "torch_rng": torch.get_rng_state(),
-            "settings": json.dumps(settings),
-            "log": json.dumps(log_rows),
-            "best": json.dumps(best),
-        },
-        tmp,
-    )
-    os.replace(tmp, path)
+    state = {
+        "model": model.state_dict(),
+        "ema": ema.state_dict(),
+        "optimizer": optimizer.state_dict(),
+        "generator": generator.get_state(),
+        "torch_rng": torch.get_rng_state(),
+        "settings": json.dumps(settings),
+        "log": json.dumps(log_rows),
+        "best": json.dumps(best),
+    }
+    with atomic_path(path) as tmp:
+        torch.save(state, tmp)
 
 
 def _write_log(path: Path, rows: list[dict]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w", newline="") as f:
+    with atomic_path(path) as tmp, tmp.open("w", newline="") as f:
         # Rows without a rollout lack its columns (``rollout_every`` > 1): the header is the union.
         writer = csv.DictWriter(f, fieldnames=list(dict.fromkeys(key for row in rows for key in row)))
         writer.writeheader()
         writer.writerows(rows)
-    tmp.replace(path)

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from safediff_core.sim.arc import DoorArc
+from safediff_core.utils.atomic import atomic_path
 from safediff_core.utils.provenance import write_provenance
 
 HARMFUL_COLOUR = "#d1242f"
@@ -98,9 +99,8 @@ def save_figure(
     """Save ``fig`` as PNG with a provenance JSON beside it (same stem)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=120)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     write_provenance(
         path.with_suffix(".json"),
         profile=profile,

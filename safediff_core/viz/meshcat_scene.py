@@ -7,7 +7,6 @@ Never call ``vis.wait()`` or ``vis.get_image()`` here: they wait for a browser t
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,6 +15,7 @@ import pybullet as p
 import pybullet_data
 
 from safediff_core.sim.transforms import quat_to_matrix
+from safediff_core.utils.atomic import write_text_atomic
 
 _HTML = """<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{title}</title>
@@ -153,10 +153,7 @@ def _write_scene(vis, path: Path, title: str) -> Path:
     """Write the recorded scene as self-contained HTML, atomically (temp name, then rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(vis.window.get_scene(title))
-    os.replace(tmp, path)
-    return path
+    return write_text_atomic(path, vis.window.get_scene(title))
 
 
 def save_episode_scene(
