@@ -37,7 +37,7 @@ STEP_ARRAYS: dict[str, str] = {
 class DatasetError(SafeDiffError):
     """A shard or dataset folder that cannot be used; the message names the file and the problem.
 
-    A ``ValueError``: like any bad input, the CLI reports it in one line with exit status 2.
+    A :class:`~safediff_core.errors.SafeDiffError`: the CLI reports it in one line with exit status 2.
     """
 
 

@@ -43,7 +43,7 @@ def _timed(fn, repeats: int) -> list[float]:
 
 def _api_calls(env: DoorOpeningEnv):
     """The PyBullet calls one 500 Hz step makes besides ``stepSimulation``, made the same way (state
-    reads, Jacobian, inverse dynamics, torque commands, force readout), on the current state."""
+    reads, Jacobian, inverse dynamics, torque commands, the grasp's force), on the current state."""
     from safediff_core.sim.env import ARM_JOINTS, EE_LINK
 
     handles = env.handles
@@ -53,6 +53,9 @@ def _api_calls(env: DoorOpeningEnv):
     q, qd = [s[0] for s in states], [s[1] for s in states]
     zeros = [0.0] * 7
 
+    compliant = handles.grasp is None
+    zero3 = (0.0, 0.0, 0.0)
+
     def calls():
         p.getJointStates(robot, ARM_JOINTS, physicsClientId=c)
         p.getLinkState(robot, EE_LINK, physicsClientId=c)
@@ -60,7 +63,11 @@ def _api_calls(env: DoorOpeningEnv):
         p.calculateInverseDynamics(robot, q, qd, zeros, physicsClientId=c)
         p.setJointMotorControlArray(robot, ARM_JOINTS, p.TORQUE_CONTROL, forces=zeros, physicsClientId=c)
         p.setJointMotorControl2(door, 0, p.TORQUE_CONTROL, force=0.0, physicsClientId=c)
-        p.getConstraintState(handles.grasp, physicsClientId=c)
+        if compliant:  # the grasp spring's force on handle and tool (zero: the state is left as it is)
+            p.applyExternalForce(door, 1, zero3, zero3, p.WORLD_FRAME, physicsClientId=c)
+            p.applyExternalForce(robot, EE_LINK, zero3, zero3, p.WORLD_FRAME, physicsClientId=c)
+        else:
+            p.getConstraintState(handles.grasp, physicsClientId=c)
         p.getJointState(door, 0, physicsClientId=c)
 
     return calls

@@ -33,6 +33,7 @@ from safediff_core.errors import ConfigError
 from safediff_core.sim.arc import DoorArc, decompose_force
 from safediff_core.sim.doors import SEEN_DOOR_IDS, DoorSpec, get_door, write_texture, write_urdf
 from safediff_core.sim.force_sensor import ForceSensor, ForceSensorConfig
+from safediff_core.sim.grasp import grasp_spring
 from safediff_core.sim.impedance import ImpedanceController, ImpedanceGains
 from safediff_core.sim.randomization import EpisodeParams, RandomizationConfig, draw_episode_params
 from safediff_core.sim.transforms import (
@@ -153,7 +154,14 @@ class EnvConfig:
     max_force_n: float = 1000.0
     """A handle force above this ends the episode as a physics failure."""
     max_grasp_error_m: float = 0.02
-    """A constraint violation above this ends the episode as a physics failure."""
+    """A tool-to-handle distance above this ends the episode as a physics failure (the grasp slipped)."""
+    grasp_stiffness: float | None = 20000.0
+    """Stiffness of the compliant grasp (N/m, :mod:`safediff_core.sim.grasp`): a gripper's fingers and
+    pads give about 1 mm per 20 N. ``None``: a rigid point constraint that keeps the tool exactly on the
+    handle, under which the force history says nothing the robot state does not (the learning issue's
+    diagnosis, ``safediff_core.experiments.diagnosis``)."""
+    grasp_damping: float = 50.0
+    """Damping of the compliant grasp (N s/m)."""
     handle_ft_sensor: bool = False
     """Enable the force/torque sensor on the handle's fixed joint (a cross-check; costs time)."""
     force_sensor: ForceSensorConfig | None = None
@@ -169,6 +177,11 @@ class EnvConfig:
             raise ConfigError(f"EnvConfig.goal_angle_deg must lie in (0, 90), got {self.goal_angle_deg}")
         if self.force_history < 1:
             raise ConfigError(f"EnvConfig.force_history must be >= 1, got {self.force_history}")
+        if self.grasp_stiffness is not None and (self.grasp_stiffness <= 0 or self.grasp_damping < 0):
+            raise ConfigError(
+                f"EnvConfig.grasp_stiffness must be > 0 and grasp_damping >= 0, got {self.grasp_stiffness}, "
+                f"{self.grasp_damping}"
+            )
         for door_id in self.door_ids:
             get_door(door_id)
 
@@ -346,6 +359,8 @@ class DoorOpeningEnv(gym.Env):
         self._tick = 0
         self._time = 0.0
         self._failure: str | None = None
+        self._door_speed = 0.0
+        self._spring_args = self._grasp_spring_args()
         self._force = self._read_force()
         self._measured = self._force
         if self._sensor is not None:  # drawn last, so the episode's other draws never depend on it
@@ -455,18 +470,19 @@ class DoorOpeningEnv(gym.Env):
         handle = p.getLinkState(self._door, 1, computeForwardKinematics=1, physicsClientId=c)
         inv_pos, inv_quat = p.invertTransform(handle[0], handle[1])
         child_local, _ = p.multiplyTransforms(inv_pos, inv_quat, pos.tolist(), [0, 0, 0, 1])
-        self._grasp = p.createConstraint(
-            self._robot,
-            EE_LINK,
-            self._door,
-            1,
-            p.JOINT_POINT2POINT,
-            [0, 0, 0],
-            self._tool_in_com.tolist(),
-            list(child_local),
-            physicsClientId=c,
-        )
-        p.changeConstraint(self._grasp, maxForce=1e6, physicsClientId=c)
+        if self.config.grasp_stiffness is None:
+            self._grasp = p.createConstraint(
+                self._robot,
+                EE_LINK,
+                self._door,
+                1,
+                p.JOINT_POINT2POINT,
+                [0, 0, 0],
+                self._tool_in_com.tolist(),
+                list(child_local),
+                physicsClientId=c,
+            )
+            p.changeConstraint(self._grasp, maxForce=1e6, physicsClientId=c)
         self._handle_local = np.asarray(child_local)
         spec = self._spec
         self.arc = DoorArc(
@@ -476,6 +492,22 @@ class DoorOpeningEnv(gym.Env):
             orientation0=quat,
         )
         self._quat_ref = quat
+
+    def _grasp_spring_args(self) -> tuple | None:
+        """The episode's constant arguments of :func:`~safediff_core.sim.grasp.grasp_spring` (tool offset
+        first, then the arc and the gains), or ``None`` for the rigid grasp."""
+        k = self.config.grasp_stiffness
+        if k is None:
+            return None
+        arc = self.arc
+        return (
+            float(self._tool_in_link[2]),
+            tuple(float(v) for v in arc.hinge),
+            tuple(float(v) for v in arc.grasp_offset),
+            float(arc.axis_sign),
+            float(k),
+            float(self.config.grasp_damping),
+        )
 
     def _grasp_orientation(self) -> np.ndarray:
         roll = quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), GRASP_ANGULAR_OFFSET_RAD)
@@ -547,7 +579,8 @@ class DoorOpeningEnv(gym.Env):
         harmful_peak = 0.0
         max_force_sq = self.config.max_force_n**2
         tangent_xy = self.arc.tangent_xy
-        door_q = self._door_angle
+        door_q, door_qd = self._door_angle, self._door_speed
+        spring = self._spring_args
         for target in self._substep_targets(action[:3], target_quat, dt):
             states = p.getJointStates(robot, ARM_JOINTS, physicsClientId=c)
             q = tuple([s[0] for s in states])
@@ -563,17 +596,24 @@ class DoorOpeningEnv(gym.Env):
                 break
             p.setJointMotorControlArray(robot, ARM_JOINTS, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c)
             p.setJointMotorControl2(door, 0, p.TORQUE_CONTROL, force=-stiffness * door_q, physicsClientId=c)
+            if spring is not None:  # the compliant grasp: equal and opposite forces on handle and tool
+                force, tool, handle = grasp_spring(link[4], link[5], *spring[:1], lin, qd, *spring[1:], door_q, door_qd)
+                p.applyExternalForce(door, 1, force, handle, p.WORLD_FRAME, physicsClientId=c)
+                reaction = (-force[0], -force[1], -force[2])
+                p.applyExternalForce(robot, EE_LINK, reaction, tool, p.WORLD_FRAME, physicsClientId=c)
             p.stepSimulation(physicsClientId=c)
             self._time += dt
-            force = p.getConstraintState(self._grasp, physicsClientId=c)
-            door_q = p.getJointState(door, 0, physicsClientId=c)[0]
+            if spring is None:
+                force = p.getConstraintState(self._grasp, physicsClientId=c)
+            door_state = p.getJointState(door, 0, physicsClientId=c)
+            door_q, door_qd = door_state[0], door_state[1]
             force_sq = force[0] * force[0] + force[1] * force[1] + force[2] * force[2]
             if not force_sq <= max_force_sq:  # also catches NaN
                 self._failure = "physics: handle force above limit"
                 break
             _, harmful = decompose_force(force, (*tangent_xy(door_q), 0.0))
             harmful_peak = max(harmful_peak, harmful)
-        self._door_angle = door_q
+        self._door_angle, self._door_speed = door_q, door_qd
         self._force = self._read_force()
         self._target = np.concatenate([action[:3], target_quat])
         self._tick += 1
@@ -590,7 +630,20 @@ class DoorOpeningEnv(gym.Env):
         return obs, reward, terminated, truncated, info
 
     def _read_force(self) -> np.ndarray:
-        return np.asarray(p.getConstraintState(self._grasp, physicsClientId=self._client), dtype=float)
+        """The force on the handle now (world, N): the point constraint's, or the compliant grasp's spring."""
+        c = self._client
+        if self._spring_args is None:
+            return np.asarray(p.getConstraintState(self._grasp, physicsClientId=c), dtype=float)
+        states = p.getJointStates(self._robot, ARM_JOINTS, physicsClientId=c)
+        q, qd = tuple([s[0] for s in states]), tuple([s[1] for s in states])
+        link = p.getLinkState(self._robot, EE_LINK, physicsClientId=c)
+        lin, _ = p.calculateJacobian(
+            self._robot, EE_LINK, self._tool_in_link_list, q, qd, self._zeros7, physicsClientId=c
+        )
+        door_q, door_qd = p.getJointState(self._door, 0, physicsClientId=c)[:2]
+        spring = self._spring_args
+        force, _, _ = grasp_spring(link[4], link[5], *spring[:1], lin, qd, *spring[1:], door_q, door_qd)
+        return np.asarray(force, dtype=float)
 
     def _grasp_error(self) -> float:
         tool, _ = self._tool_pose()

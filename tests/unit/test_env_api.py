@@ -86,7 +86,8 @@ def test_disturbance_displaces_the_target():
         assert (flagged and near) or (not flagged and not clearly_inside), f"t = {t}"
     assert rough.disturbed.any()
     pushed = rough[rough.disturbed]
-    assert pushed.harmful_force.min() > 50.0, "the push itself: about K x 3 cm"
+    # the push itself, about K x 3 cm (a state sampled at an impulse's very onset has barely felt it)
+    assert pushed.harmful_force.median() > 50.0
     assert rough[~rough.disturbed].harmful_force.max() < 20.0, "the oracle is back on the arc between impulses"
     assert bool(rough.success.iloc[0]), "so it succeeds with the impulses exempt from the peak criterion"
     calm_env.close()

@@ -37,7 +37,10 @@ def test_harmful_force_independent_of_friction_effective_force_not(env):
     assert high.effective_force.mean() > low.effective_force.mean() + 5.0
 
 
-def test_constraint_force_matches_handle_force_torque_sensor(env):
+def test_grasp_force_matches_handle_force_torque_sensor(env):
+    """The compliant grasp's spring force (the default) against the handle's F/T sensor, after the first
+    tick (the handle link's own acceleration from rest shows in the sensor); the rigid constraint's
+    force is checked in ``test_grasp.py``."""
     obs, _ = env.reset(seed=0, options={"params": nominal_params()})
     planner = OraclePlanner()
     planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
@@ -47,7 +50,7 @@ def test_constraint_force_matches_handle_force_torque_sensor(env):
         gaps.append(np.linalg.norm(info["force"] - env.handle_sensor_force()))
         if terminated or truncated:
             break
-    assert max(gaps) < 0.2
+    assert max(gaps[1:]) < 0.3
 
 
 def test_same_seed_gives_identical_trace(env):
