@@ -25,7 +25,14 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from safediff_core.data.index import build_index, write_dataset_card
-from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard, shard_name, write_shard
+from safediff_core.data.storage import (
+    FORMAT_VERSION,
+    CorruptShardError,
+    DatasetError,
+    read_shard,
+    shard_name,
+    write_shard,
+)
 from safediff_core.errors import ConfigError
 from safediff_core.policies.planners import ArcFollowerConfig
 from safediff_core.sim.doors import get_door
@@ -199,7 +206,8 @@ def _plan(config: GenerateConfig) -> list[ShardTask]:
 
 
 def _pending(config: GenerateConfig, tasks: list[ShardTask]) -> list[ShardTask]:
-    """Tasks whose shard is missing; complete shards are checked, leftovers of a crash removed."""
+    """Tasks whose shard is missing or corrupt (a corrupt one is deleted, to be generated again); complete
+    shards are checked, leftovers of a crash removed."""
     for leftover in config.split_dir.glob(".shard_*.tmp-*"):
         shutil.rmtree(leftover, ignore_errors=True)
     pending = []
@@ -208,7 +216,13 @@ def _pending(config: GenerateConfig, tasks: list[ShardTask]) -> list[ShardTask]:
         if not path.exists():
             pending.append(task)
             continue
-        shard = read_shard(path, config.fingerprint(), arrays=("episode_ends",))
+        try:
+            shard = read_shard(path, config.fingerprint(), arrays=("episode_ends",))
+        except CorruptShardError as err:
+            tqdm.write(f"{err}: generating it again")
+            shutil.rmtree(path)
+            pending.append(task)
+            continue
         if [r["index"] for r in shard["episodes"]] != [s.index for s in task.scenarios]:
             raise DatasetError(f"shard {path} holds other episodes than this run plans: generate into another folder")
     return pending

@@ -41,6 +41,11 @@ class DatasetError(SafeDiffError):
     """
 
 
+class CorruptShardError(DatasetError):
+    """A shard of the right configuration whose content is incomplete or unreadable: ``generate``
+    deletes and re-creates it, everything else refuses it."""
+
+
 def shard_name(index: int) -> str:
     return f"shard_{index:05d}.zarr"
 
@@ -65,8 +70,10 @@ def write_shard(path: Path, demos: list[Demonstration], records: list[dict], fin
 def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ...] | None = None) -> dict:
     """Read and validate a shard; returns ``{"episodes": records, "episode_ends": ..., name: array}``.
 
-    Raises :class:`DatasetError` naming the shard when it is truncated, corrupt, of another format
-    version or (when ``fingerprint`` is given) written by another configuration.
+    Raises :class:`CorruptShardError` naming the shard when an array or any chunk of one is missing,
+    truncated or unreadable (zarr reads a missing chunk as zeros, so presence is checked first), and
+    :class:`DatasetError` when it is of another format version or (when ``fingerprint`` is given)
+    written by another configuration.
     """
     import zarr
 
@@ -75,7 +82,7 @@ def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ..
         group = zarr.open_group(str(path), mode="r")
         attrs = dict(group.attrs)
     except Exception as err:  # noqa: BLE001 - any failure to open means the shard is unusable
-        raise DatasetError(f"corrupt shard {path}: cannot open it ({err})") from err
+        raise CorruptShardError(f"corrupt shard {path}: cannot open it ({err})") from err
     version = attrs.get("format_version")
     if version != FORMAT_VERSION:
         raise DatasetError(
@@ -89,9 +96,16 @@ def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ..
         )
     out: dict = {"episodes": attrs.get("episodes", [])}
     try:
-        for name in STEP_ARRAYS:  # cheap metadata check that every array is present with the right length
+        for name in (*STEP_ARRAYS, "episode_ends"):  # every array present, with every chunk of it
             if name not in group:
-                raise DatasetError(f"corrupt shard {path}: array {name!r} is missing")
+                raise CorruptShardError(f"corrupt shard {path}: array {name!r} is missing")
+            stored = group[name]
+            if stored.nchunks_initialized != stored.nchunks:
+                missing = stored.nchunks - stored.nchunks_initialized
+                raise CorruptShardError(
+                    f"corrupt shard {path}: array {name!r} lacks {missing} of its {stored.nchunks} chunks "
+                    "(a missing chunk would read as zeros)"
+                )
         ends = np.asarray(group["episode_ends"][:])
         out["episode_ends"] = ends
         for name in arrays if arrays is not None else tuple(STEP_ARRAYS):
@@ -99,12 +113,14 @@ def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ..
                 continue
             data = np.asarray(group[name][:])
             if len(data) != (int(ends[-1]) if len(ends) else 0):
-                raise DatasetError(f"corrupt shard {path}: array {name!r} has {len(data)} steps, expected {ends[-1]}")
+                raise CorruptShardError(
+                    f"corrupt shard {path}: array {name!r} has {len(data)} steps, expected {ends[-1]}"
+                )
             out[name] = data
     except DatasetError:
         raise
     except Exception as err:  # noqa: BLE001 - truncated chunks surface as codec or key errors
-        raise DatasetError(f"corrupt shard {path}: {type(err).__name__}: {err}") from err
+        raise CorruptShardError(f"corrupt shard {path}: {type(err).__name__}: {err}") from err
     if len(out["episodes"]) != len(ends):
-        raise DatasetError(f"corrupt shard {path}: {len(ends)} episodes stored but {len(out['episodes'])} records")
+        raise CorruptShardError(f"corrupt shard {path}: {len(ends)} episodes stored but {len(out['episodes'])} records")
     return out

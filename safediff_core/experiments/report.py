@@ -84,6 +84,10 @@ CATALOGUE: dict[str, FigureEntry] = {
     "06_shift_ablation.csv": FigureEntry("zero-shot models under one real-proxy shift group at a time", "-"),
     "06_shift_ablation.png": FigureEntry("the same with intervals, the main-simulator result as a line", "-"),
     "07_bc_training.png": FigureEntry("validation loss vs validation-rollout AHF of the behaviour-cloned runs", "-"),
+    "07_force_probe.csv": FigureEntry(
+        "linear probe: what the state and the force explain of the first safe state's offset, rigid vs compliant grasp",
+        "-",
+    ),
     "07_onpolicy_data.csv": FigureEntry("the on-policy (DAgger) episodes: executor, size, its closed-loop record", "-"),
     "07_target_deviation.png": FigureEntry("executed target minus the oracle's: demonstrations vs closed loop", "-"),
     "07_onpolicy_long.csv": FigureEntry("V+T and V with and without DAgger, references, with intervals", "Table 1, Q1"),

@@ -151,3 +151,17 @@ def metrics_from_episodes(episodes: pd.DataFrame, config: MetricsConfig | None =
             safe = episodes[f"safe_fraction@{f:g}"].to_numpy() >= p / 100.0
             out[key] = 100.0 * float((safe & success).sum()) / n_success
     return out
+
+
+def selection_cost(traces: pd.DataFrame, config: MetricsConfig | None = None) -> float:
+    """The checkpoint-selection cost of a set of validation rollouts (lower is better):
+
+        cost = AHF + max_force_n * (fraction of episodes whose door stayed at or below the success angle),
+
+    the mean harmful force, with a door that did not open charged the success rule's force limit. One
+    continuous scale for force and success, so that one lucky success in a handful of rollouts cannot
+    outweigh a halved force, and a planner that barely moves the door (little force) is not preferred."""
+    config = config or MetricsConfig()
+    episodes = summarize_episodes(traces, config)
+    unopened = float((episodes["max_angle_deg"] <= config.success_angle_deg).mean())
+    return metrics_from_episodes(episodes, config)["AHF"] + config.max_force_n * unopened

@@ -12,8 +12,17 @@ plain 0.995 average would still hold 20% of the random initial weights after 300
 
 Every epoch logs the training loss, the EMA model's validation loss and a closed-loop **rollout
 score** on the ``val`` scenarios (seen doors, seeds of their own) to ``train_log.csv``, and writes
-``last/``; ``best/`` keeps the epoch with the best rollout (highest SuR, then lowest AHF), as
-Diffusion Policy recommends: the denoising loss barely tracks task success. The full training state
+``last/``; ``best/`` keeps the epoch with the lowest **rollout cost**
+(:func:`~safediff_core.task.metrics.selection_cost`), as Diffusion Policy recommends (the denoising
+loss barely tracks task success):
+
+    cost = AHF + F_max * (fraction of validation doors left below the success angle),
+
+the validation rollouts' mean harmful force, with a door that did not open charged the success
+rule's force limit (20 N). It weighs force and success on one continuous scale: the earlier rule
+(highest SuR, then lowest AHF, on 8 rollouts) let one lucky success outweigh a halved force (a
+Haptic-ACT run picked an epoch with 13.8 N over one with 7.55 N, and scored 35% / 18.7 N on the test
+set against the last epoch's 67.5% / 9.37 N). The full training state
 is saved after each epoch, so an interrupted run resumes where it stopped. Device: CUDA when
 present, else CPU.
 """
@@ -44,6 +53,8 @@ from safediff_core.training.recipes import TrainConfig
 from safediff_core.utils.atomic import atomic_path
 
 TRAIN_STATE_FILE = "training_state.pt"
+ROLLOUT_BATCH = 20
+"""Environments the validation rollouts run in lockstep (their plans are one model batch)."""
 
 
 def _device() -> torch.device:
@@ -76,7 +87,9 @@ def _validation_loss(model: torch.nn.Module, tensors: dict, batch_size: int, dev
 
 
 class _RolloutScorer:
-    """Closed-loop episodes of the current EMA model on validation scenarios (the same ones every epoch)."""
+    """Closed-loop episodes of the current EMA model on validation scenarios (the same ones every epoch),
+    run in lockstep on up to :data:`ROLLOUT_BATCH` environments and planned in one model batch, as
+    ``evaluate --batch`` does."""
 
     def __init__(self, episodes: int, seed: int, split: str = "val") -> None:
         from safediff_core.sim.env import DoorOpeningEnv
@@ -84,25 +97,31 @@ class _RolloutScorer:
         from safediff_core.task.splits import get_split
 
         self.scenarios = scenario_set(split, episodes, seed)
-        self.env = DoorOpeningEnv(get_split(split).env_config())
+        config = get_split(split).env_config()
+        self.envs = [DoorOpeningEnv(config) for _ in range(min(episodes, ROLLOUT_BATCH))]
 
     def score(self, model: torch.nn.Module, normalizer) -> dict[str, float]:
         import pandas as pd
 
-        from safediff_core.policies import run_episode
-        from safediff_core.policies.learned import LearnedPlanner
-        from safediff_core.task.metrics import compute_metrics
+        from safediff_core.policies.learned import LearnedPlanner, plan_batch
+        from safediff_core.policies.rollout import run_episodes_lockstep
+        from safediff_core.task.metrics import compute_metrics, selection_cost
 
         planner = LearnedPlanner.for_model(model, normalizer)
-        traces = [
-            run_episode(self.env, planner, seed=s.seed, door_id=s.door_id, episode=s.index).trace
-            for s in self.scenarios
-        ]
-        metrics = compute_metrics(pd.concat(traces, ignore_index=True))
-        return {"rollout_SuR": metrics["SuR"], "rollout_AHF": metrics["AHF"], "rollout_MHF": metrics["MHF"]}
+        planners = [planner] + [planner.replica() for _ in self.envs[1:]]
+        results = run_episodes_lockstep(self.envs, planners, self.scenarios, plan_many=plan_batch)
+        traces = pd.concat([r.trace for r in results], ignore_index=True)
+        metrics = compute_metrics(traces)
+        return {
+            "rollout_SuR": metrics["SuR"],
+            "rollout_AHF": metrics["AHF"],
+            "rollout_MHF": metrics["MHF"],
+            "rollout_cost": selection_cost(traces),
+        }
 
     def close(self) -> None:
-        self.env.close()
+        for env in self.envs:
+            env.close()
 
 
 def _episode_subset(index, fraction: float):
@@ -125,7 +144,7 @@ def _is_better(row: dict, best: dict | None, by_rollout: bool) -> bool:
     if best is None:
         return True
     if by_rollout:
-        return (row["rollout_SuR"], -row["rollout_AHF"]) > (best["rollout_SuR"], -best["rollout_AHF"])
+        return row["rollout_cost"] < best["rollout_cost"]
     return row["val_loss"] < best["val_loss"] or math.isnan(best["val_loss"])
 
 
@@ -367,7 +386,10 @@ def _resume(
 
 
 def _rule(scorer: _RolloutScorer | None) -> str:
-    return "rollout (SuR, then AHF) on val scenarios" if scorer is not None else "validation loss"
+    if scorer is None:
+        return "validation loss"
+    n = len(scorer.scenarios)
+    return f"lowest rollout cost (AHF + 20 N x fraction of doors left below 30 deg) on {n} val scenarios"
 
 
 def _save_state(path: Path, model, ema, optimizer, generator, settings, log_rows, best) -> None:

@@ -57,9 +57,10 @@ class TrainConfig:
 
 
 CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}
-ROLLOUT_EPISODES = {"smoke": 1, "quick": 8, "full": 16, "paper": 32}
-"""Closed-loop validation episodes per epoch. Four at ``quick`` picked the wrong checkpoint: their
-ranking of V+T's first and last epochs was the reverse of the 40-scenario test set's."""
+ROLLOUT_EPISODES = {"smoke": 2, "quick": 40, "full": 60, "paper": 100}
+"""Closed-loop validation episodes per epoch (run in lockstep, planned in one batch). Four, then eight
+at ``quick`` picked the wrong checkpoint: their ranking of epochs was the reverse of the 40-scenario
+test set's, and a success more or less (12.5 points of SuR) decided it."""
 
 
 def train_config_for_profile(profile_name: str, proxy: bool = False, **overrides) -> TrainConfig:

@@ -113,6 +113,22 @@ def test_corrupt_and_truncated_shards_are_named(reference, tmp_path):
         read_shard(copy / "train" / "shard_00002.zarr")
 
 
+def test_a_missing_chunk_is_named_and_generate_recreates_only_that_shard(reference, tmp_path):
+    """zarr reads a missing chunk as zeros: the shard must be refused, and ``generate`` must redo it."""
+    copy = tmp_path / "copy"
+    shutil.copytree(reference, copy)
+    shard = copy / "train" / "shard_00002.zarr"
+    chunk = next(p for p in (shard / "labels").rglob("*") if p.is_file() and p.name != "zarr.json")
+    chunk.unlink()
+    with pytest.raises(DatasetError, match=r"shard_00002\.zarr: array 'labels' lacks 1 of its"):
+        read_shard(shard)
+    untouched = (copy / "train" / "shard_00001.zarr").stat().st_mtime_ns
+    report = generate(GenerateConfig(out=copy, workers=1, **SMALL), progress=False)
+    assert report.generated_shards == 1
+    assert (copy / "train" / "shard_00001.zarr").stat().st_mtime_ns == untouched
+    assert dataset_digest(copy / "train") == dataset_digest(reference / "train")
+
+
 def test_shard_from_another_config_is_refused(reference, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(reference, copy)

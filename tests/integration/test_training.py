@@ -155,20 +155,20 @@ def test_validation_rollouts_plan_as_evaluation_does(monkeypatch):
     ensembling (the rollouts once ran it without)."""
     import numpy as np
 
-    from safediff_core import policies
     from safediff_core.models.normalizer import Normalizer
     from safediff_core.models.registry import build_model
+    from safediff_core.policies import rollout
 
     class Captured(Exception):
         pass
 
     planners = []
 
-    def capture(env, planner, **kwargs):
-        planners.append(planner)
+    def capture(envs, batch_planners, scenarios, **kwargs):
+        planners.append(batch_planners[0])
         raise Captured
 
-    monkeypatch.setattr(policies, "run_episode", capture)
+    monkeypatch.setattr(rollout, "run_episodes_lockstep", capture)
     rng = np.random.default_rng(0)
     normalizer = Normalizer.fit(rng.normal(size=(8, 27)), rng.normal(size=(8, 16, 7)), rng.normal(size=(8, 8, 3)))
     scorer = training_loop._RolloutScorer(episodes=1, seed=0)

@@ -92,3 +92,28 @@ def test_custom_thresholds():
     assert m["SaR50@2"] == 100.0
     summary = summarize_episodes(make_trace(0, [1.0, 3.0], 40.0), config)
     assert summary["safe_fraction@2"].iloc[0] == 0.5
+
+
+def test_selection_cost_weighs_force_and_opening_on_one_scale():
+    """A much lower force beats one more success (the old rule, SuR first, picked the other), a door left
+    closed costs the force limit, and the cost is the AHF when every door opens."""
+    from safediff_core.task.metrics import selection_cost
+
+    def rollouts(episodes):
+        """Each episode: (harmful force per tick, final angle); the door is halfway at the first tick."""
+        rows = []
+        for episode, (forces, final) in enumerate(episodes):
+            angles = [final / 2] * (len(forces) - 1) + [final]
+            rows += [
+                {"episode": episode, "door_angle_deg": a, "harmful_force": f}
+                for f, a in zip(forces, angles, strict=True)
+            ]
+        return pd.DataFrame(rows)
+
+    lucky = rollouts([((13.8, 13.8), 40.0)] * 4)  # SuR 100 %, AHF 13.8 N
+    calm = rollouts([((2.0, 13.0), 40.0)] * 3 + [((2.0, 25.0), 40.0)])  # SuR 75 %, AHF 9.0 N
+    stuck = rollouts([((0.5, 0.5), 40.0)] * 2 + [((0.5, 0.5), 10.0)] * 2)
+    assert compute_metrics(lucky)["SuR"] > compute_metrics(calm)["SuR"]
+    assert selection_cost(calm) == pytest.approx(9.0)
+    assert selection_cost(calm) < selection_cost(lucky)
+    assert selection_cost(stuck) == pytest.approx(0.5 + 20.0 * 0.5)
