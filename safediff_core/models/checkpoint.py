@@ -10,18 +10,20 @@ half-loading.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 from pathlib import Path
 
 from torch import nn
 
-from safediff_core.errors import SafeDiffError
+from safediff_core.errors import ConfigError, SafeDiffError
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
 from safediff_core.utils.atomic import atomic_path, write_json_atomic
 
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_FORMAT = 2
+"""2: ``config.json`` records the SHA-256 of ``model.safetensors`` (``weights_sha256``), checked on load."""
 
 
 class CheckpointError(SafeDiffError):
@@ -44,9 +46,11 @@ def save_checkpoint(
     run_dir.mkdir(parents=True, exist_ok=True)
     with atomic_path(run_dir / "model.safetensors") as tmp:
         save_file({k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}, str(tmp))
+        digest = _sha256(tmp)
     config = {
         "format": CHECKPOINT_FORMAT,
         "method": method,
+        "weights_sha256": digest,
         "model_config": dataclasses.asdict(model.model_config),
         **({"diffusion_config": dataclasses.asdict(model.diffusion_config)} if model.stochastic else {}),
         **(extra or {}),
@@ -56,11 +60,31 @@ def save_checkpoint(
     return run_dir
 
 
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _read_json(path: Path) -> dict:
+    """A checkpoint's JSON file as a dict, or a :class:`CheckpointError` naming the file."""
+    if not path.exists():
+        raise CheckpointError(f"{path} is missing: the checkpoint folder is incomplete")
+    try:
+        data = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise CheckpointError(f"{path} is not valid JSON ({err}): the checkpoint is corrupt") from err
+    if not isinstance(data, dict):
+        raise CheckpointError(f"{path} holds a {type(data).__name__}, not a JSON object: the checkpoint is corrupt")
+    return data
+
+
 def _build_config(cls, data: dict, where: Path):
     fields = {f.name for f in dataclasses.fields(cls)}
     unknown = set(data) - fields
     if unknown:
-        raise CheckpointError(f"{where}: {cls.__name__} has no field(s) {sorted(unknown)}: written by another version")
+        raise CheckpointError(
+            f"{where}: {cls.__name__} has no field(s) {sorted(unknown)}: the stored config belongs to another "
+            "method or another safediff version"
+        )
     values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
     return cls(**values)
 
@@ -78,7 +102,7 @@ def load_checkpoint(
     config_path = run_dir / "config.json"
     if not config_path.exists():
         raise CheckpointError(f"{run_dir} is not a safediff checkpoint (no config.json)")
-    meta = json.loads(config_path.read_text())
+    meta = _read_json(config_path)
     if meta.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(
             f"{run_dir}: checkpoint format {meta.get('format')}, this safediff reads {CHECKPOINT_FORMAT}"
@@ -97,9 +121,24 @@ def load_checkpoint(
         raise CheckpointError(f"{run_dir} was trained with {model_config}, expected {expected_config}")
     diffusion = meta.get("diffusion_config")
     model = build_model(method, model_config, _build_config(DiffusionConfig, diffusion, run_dir) if diffusion else None)
+    weights = run_dir / "model.safetensors"
+    if not weights.exists():
+        raise CheckpointError(f"{weights} is missing: the checkpoint folder is incomplete")
+    if _sha256(weights) != meta.get("weights_sha256"):
+        raise CheckpointError(
+            f"{weights}: its SHA-256 is not the one config.json records: the file is corrupt or was replaced"
+        )
     try:
-        model.load_state_dict(load_file(str(run_dir / "model.safetensors")), strict=True)
-    except (RuntimeError, OSError) as err:
+        state = load_file(str(weights))
+    except Exception as err:  # noqa: BLE001 - safetensors raises its own error type for a bad file
+        raise CheckpointError(f"{weights} cannot be read ({type(err).__name__}: {err})") from err
+    try:
+        model.load_state_dict(state, strict=True)
+    except RuntimeError as err:
         raise CheckpointError(f"{run_dir}: weights do not match the stored config: {err}") from err
     model.eval()
-    return model, Normalizer.load(run_dir / "normalizer.json"), meta
+    try:
+        normalizer = Normalizer.load(run_dir / "normalizer.json")
+    except ConfigError as err:
+        raise CheckpointError(f"checkpoint {run_dir}: {err}") from err
+    return model, normalizer, meta

@@ -95,8 +95,12 @@ class Normalizer:
 
     @classmethod
     def load(cls, path: Path) -> Normalizer:
-        data = json.loads(Path(path).read_text())
+        """Read a normaliser saved as JSON; a missing, unreadable or foreign file raises a
+        :class:`~safediff_core.errors.ConfigError` naming it."""
+        path = Path(path)
         try:
-            return cls(**data)
-        except TypeError as err:
+            return cls(**json.loads(path.read_text()))
+        except FileNotFoundError as err:
+            raise ConfigError(f"{path} is missing") from err
+        except (json.JSONDecodeError, UnicodeDecodeError, TypeError) as err:
             raise ConfigError(f"{path} is not a safediff normaliser: {err}") from err

@@ -154,6 +154,48 @@ def test_checkpoint_round_trip_and_refusals(tmp_path):
         load_checkpoint(tmp_path)
 
 
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        ("flip", "SHA-256 is not the one config.json records"),
+        ("truncate", "SHA-256 is not the one config.json records"),
+        ("weights_gone", r"model\.safetensors is missing"),
+        ("normalizer_gone", r"normalizer\.json is missing"),
+        ("normalizer_garbage", "is not a safediff normaliser"),
+        ("config_garbage", r"config\.json is not valid JSON"),
+        ("config_list", r"config\.json holds a list"),
+    ],
+)
+def test_a_damaged_checkpoint_is_refused_naming_the_file(tmp_path, damage, message):
+    """Flipped bytes, truncation, missing files and garbage JSON: one CheckpointError naming the file."""
+    save_checkpoint(tmp_path / "run", ConditionalDiffusion(SafeDiffConfig(**TINY)), "safediff", normalizer())
+    weights, config = tmp_path / "run" / "model.safetensors", tmp_path / "run" / "config.json"
+    data = bytearray(weights.read_bytes())
+    if damage == "flip":
+        data[len(data) // 2] ^= 0xFF  # inside the tensor data: safetensors itself would load it
+        weights.write_bytes(bytes(data))
+    elif damage == "truncate":
+        weights.write_bytes(bytes(data[: len(data) // 2]))
+    elif damage == "weights_gone":
+        weights.unlink()
+    elif damage == "normalizer_gone":
+        (tmp_path / "run" / "normalizer.json").unlink()
+    elif damage == "normalizer_garbage":
+        (tmp_path / "run" / "normalizer.json").write_text("{not json")
+    elif damage == "config_garbage":
+        config.write_text("{not json")
+    elif damage == "config_list":
+        config.write_text("[1, 2]")
+    with pytest.raises(CheckpointError, match=message):
+        load_checkpoint(tmp_path / "run")
+
+
+def test_checkpoint_files_have_ordinary_permissions(tmp_path):
+    save_checkpoint(tmp_path / "run", ConditionalDiffusion(SafeDiffConfig(**TINY)), "safediff", normalizer())
+    modes = {p.name: p.stat().st_mode & 0o777 for p in (tmp_path / "run").iterdir()}
+    assert len(set(modes.values())) == 1, modes
+
+
 def test_temporal_conv_matches_torch_conv1d():
     from torch import nn
 
