@@ -42,6 +42,7 @@ from safediff_core.task.profiles import get_profile
 from safediff_core.task.scenarios import Scenario, scenario_set
 from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.locks import folder_lock
 
 
 @dataclass(frozen=True)
@@ -255,39 +256,30 @@ def _run_dask(tasks: list[ShardTask], scheduler: str) -> Iterator[tuple[int, int
 
 
 def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
-    """Generate (or finish generating) ``config.split`` under ``config.out``."""
+    """Generate (or finish generating) ``config.split`` under ``config.out``, holding the split folder's
+    lock (:func:`~safediff_core.utils.locks.folder_lock`); ``generation.json`` and the dataset card are
+    written only once the split is complete."""
     start = time.perf_counter()
-    config.split_dir.mkdir(parents=True, exist_ok=True)
-    tasks = _plan(config)
-    pending = _pending(config, tasks)
-    done_episodes = sum(len(t.scenarios) for t in tasks) - sum(len(t.scenarios) for t in pending)
-    bar = tqdm(
-        total=config.n_episodes, initial=done_episodes, desc=f"generate {config.split}", unit="ep", disable=not progress
-    )
-    runner = _run_dask(pending, config.scheduler) if config.scheduler else _run_local(pending, config.workers)
-    for _, n in runner:
-        bar.update(n)
-    bar.close()
-    index = build_index(config.split_dir, config.fingerprint())
-    write_json_atomic(
-        config.split_dir / "generation.json",
-        {
-            "split": config.split,
-            "profile": config.profile,
-            "episodes": config.n_episodes,
-            "seed": config.seed,
-            "episodes_per_shard": config.episodes_per_shard,
-            "horizon": config.horizon,
-            "image_size": config.image_size,
-            "executor": str(config.executor) if config.executor is not None else None,
-            "fingerprint": config.fingerprint(),
-            "format_version": FORMAT_VERSION,
-            "command": generate_command(config),
-        },
-    )
-    write_dataset_card(Path(config.out))
-    if len(index) != config.n_episodes:
-        raise DatasetError(f"{config.split_dir} holds {len(index)} episodes, expected {config.n_episodes}")
+    with folder_lock(config.split_dir, f"generate {config.split}"):
+        tasks = _plan(config)
+        pending = _pending(config, tasks)
+        done_episodes = sum(len(t.scenarios) for t in tasks) - sum(len(t.scenarios) for t in pending)
+        bar = tqdm(
+            total=config.n_episodes,
+            initial=done_episodes,
+            desc=f"generate {config.split}",
+            unit="ep",
+            disable=not progress,
+        )
+        runner = _run_dask(pending, config.scheduler) if config.scheduler else _run_local(pending, config.workers)
+        for _, n in runner:
+            bar.update(n)
+        bar.close()
+        index = build_index(config.split_dir, config.fingerprint())
+        if len(index) != config.n_episodes:
+            raise DatasetError(f"{config.split_dir} holds {len(index)} episodes, expected {config.n_episodes}")
+        write_json_atomic(config.split_dir / "generation.json", _generation_record(config))
+        write_dataset_card(Path(config.out))
     return GenerateReport(
         config.split,
         config.n_episodes,
@@ -297,6 +289,23 @@ def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
         sum(len(t.scenarios) for t in pending),
         time.perf_counter() - start,
     )
+
+
+def _generation_record(config: GenerateConfig) -> dict:
+    """What ``generation.json`` says of a completed split."""
+    return {
+        "split": config.split,
+        "profile": config.profile,
+        "episodes": config.n_episodes,
+        "seed": config.seed,
+        "episodes_per_shard": config.episodes_per_shard,
+        "horizon": config.horizon,
+        "image_size": config.image_size,
+        "executor": str(config.executor) if config.executor is not None else None,
+        "fingerprint": config.fingerprint(),
+        "format_version": FORMAT_VERSION,
+        "command": generate_command(config),
+    }
 
 
 def default_dataset_dir(artifacts_dir: Path, profile: str, seed: int = 0, split: str = "train") -> Path:

@@ -51,6 +51,7 @@ from safediff_core.models.registry import build_model, default_config
 from safediff_core.task.splits import get_split
 from safediff_core.training.recipes import TrainConfig
 from safediff_core.utils.atomic import atomic_path
+from safediff_core.utils.locks import folder_lock
 
 TRAIN_STATE_FILE = "training_state.pt"
 ROLLOUT_BATCH = 20
@@ -259,8 +260,22 @@ def train_planner(
     training split's validation split (``proxy_val`` for ``proxy_train``).
 
     If ``out_dir`` holds the training state of an interrupted run with the same settings, training
-    resumes after its last finished epoch; a run directory of other settings is refused.
+    resumes after its last finished epoch; a run directory of other settings is refused, and so is one
+    another live training holds (:func:`~safediff_core.utils.locks.folder_lock`).
     """
+    with folder_lock(Path(out_dir), f"train {method}"):
+        return _train(data, Path(out_dir), method, model_config, train_config, diffusion_config, progress)
+
+
+def _train(
+    data: TrainingData | Path,
+    out_dir: Path,
+    method: str,
+    model_config: PlanIOConfig | None,
+    train_config: TrainConfig | None,
+    diffusion_config: DiffusionConfig | None,
+    progress: bool,
+) -> dict:
     from diffusers.training_utils import EMAModel
 
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
@@ -277,7 +292,6 @@ def train_planner(
     ema_model = build_model(method, model_config, diffusion_config).to(device)
     ema = EMAModel(model.parameters(), decay=train_config.ema_decay)
     optimizer = torch.optim.AdamW(model.parameters(), lr=train_config.lr, weight_decay=train_config.weight_decay)
-    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     trained_on = data.record()
     train_record = dataclasses.asdict(train_config)

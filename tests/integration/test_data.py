@@ -176,3 +176,25 @@ def test_generate_cli_refuses_bad_input(tmp_path):
         timeout=60,
     )
     assert result.returncode == 2 and "unknown split 'attic'" in result.stderr
+
+
+def test_a_second_generate_on_a_busy_split_stops_in_one_line(tmp_path):
+    """Two writers of one split would interleave (and the second would delete the first's temporary
+    shards): the second gets one line and exit 2, and writes nothing."""
+    import socket
+
+    from safediff_core.utils.locks import LOCK_NAME
+
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        (tmp_path / "train").mkdir()
+        (tmp_path / "train" / LOCK_NAME).write_text(f"{socket.gethostname()} {holder.pid}")
+        command = [sys.executable, "-m", "safediff_core", "generate", "--profile", "smoke", "--split", "train"]
+        result = subprocess.run([*command, "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert result.returncode == 2, result.stderr
+    ours = [line for line in result.stderr.splitlines() if not line.startswith("pybullet build time")]
+    assert len(ours) == 1 and f"in use by process {holder.pid}" in ours[0]
+    assert sorted(p.name for p in (tmp_path / "train").iterdir()) == [LOCK_NAME]
