@@ -40,6 +40,13 @@ def load_index(dataset_dir: Path, split: str) -> pd.DataFrame:
     return pd.read_parquet(path)
 
 
+def index_digest(index: pd.DataFrame) -> str:
+    """SHA-256 of an episode index's content (which episodes, from which shards, with which seeds and
+    parameters): cheap, and it changes whenever episodes are added, removed or regenerated differently."""
+    rows = pd.util.hash_pandas_object(index.reset_index(drop=True), index=False).to_numpy()
+    return hashlib.sha256(rows.tobytes() + ",".join(index.columns).encode()).hexdigest()
+
+
 def dataset_digest(split_dir: Path) -> str:
     """SHA-256 over every shard's decoded arrays, in order: equal digests mean identical data."""
     digest = hashlib.sha256()

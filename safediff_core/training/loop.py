@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
 import json
 import math
 import time
@@ -40,7 +41,8 @@ from pathlib import Path
 import torch
 from tqdm.auto import tqdm
 
-from safediff_core.data.index import load_index
+from safediff_core.data.index import index_digest, load_index
+from safediff_core.data.storage import DatasetError
 from safediff_core.data.windows import WindowDataset, split_episodes
 from safediff_core.errors import ConfigError
 from safediff_core.models.checkpoint import resolve_checkpoint_dir, save_checkpoint
@@ -199,21 +201,27 @@ class _Windows:
     normalizer: Normalizer
     train_episodes: int
     val_episodes: int
+    data_digest: str
+    """Of the split's whole episode index and every added folder's: what a resumed run must find again."""
 
 
 def _load_windows(data: TrainingData, config: TrainConfig, init: tuple | None) -> _Windows:
     """Training windows (the split's training episodes plus every added folder) and validation windows,
     split by episode, normalised with the initial checkpoint's normaliser or one fitted here."""
-    episodes = _episode_subset(load_index(data.dataset_dir, data.split), data.fraction)
+    index = load_index(data.dataset_dir, data.split)
+    digests = [index_digest(index)]
+    episodes = _episode_subset(index, data.fraction)
     train_ids, val_ids = split_episodes(episodes, config.val_fraction, config.seed)
     train_set = WindowDataset(data.dataset_dir, data.split, train_ids, normalizer=init[1] if init else None)
     normalizer = train_set.normalizer
     train = train_set.tensors()
     for folder in map(Path, data.add):
+        digests.append(index_digest(load_index(folder.parent, folder.name)))
         added = WindowDataset(folder.parent, folder.name, normalizer=normalizer).tensors()
         train = {k: torch.cat([train[k], added[k]]) for k in train}
     val = WindowDataset(data.dataset_dir, data.split, val_ids, normalizer=normalizer).tensors() if val_ids else None
-    return _Windows(train, val, normalizer, len(train_ids), len(val_ids))
+    digest = hashlib.sha256(" ".join(digests).encode()).hexdigest()
+    return _Windows(train, val, normalizer, len(train_ids), len(val_ids), digest)
 
 
 def _train_epoch(
@@ -302,6 +310,7 @@ def _train(
         "train_config": train_record,
         "dataset": str(Path(data.dataset_dir).resolve()),
         **trained_on,
+        "data_digest": windows.data_digest,
     }
     """What a resumed run must share with the stored one."""
     extra = {
@@ -384,8 +393,19 @@ def _resume(
     returns its log rows and best row, or nothing when there is no state to resume."""
     if not state_path.exists():
         return [], None
-    state = torch.load(state_path, weights_only=True)  # tensors and plain data only, never code
-    stored = json.loads(state["settings"])
+    try:
+        state = torch.load(state_path, weights_only=True)  # tensors and plain data only, never code
+        stored = json.loads(state["settings"])
+    except Exception as err:  # noqa: BLE001 - a truncated or foreign file fails inside torch's unpickler
+        raise ConfigError(
+            f"{state_path} cannot be read ({type(err).__name__}): delete it to start the run afresh"
+        ) from err
+    if stored.get("data_digest") != settings["data_digest"]:
+        raise DatasetError(
+            f"{out_dir}: the dataset changed since this run started (episode index "
+            f"{str(stored.get('data_digest'))[:12]} -> {settings['data_digest'][:12]}): resuming would refit the "
+            "normaliser and redraw the validation episodes; train into another --out or restore the dataset"
+        )
     if stored != json.loads(json.dumps(settings)):
         raise ConfigError(
             f"{out_dir} holds a training run with other settings; choose another --out or delete it "

@@ -30,11 +30,12 @@ def test_rollout_score_is_logged_and_selects_the_checkpoint(dataset, tmp_path):
     with (tmp_path / "run" / "train_log.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 2
-    assert {"val_loss", "rollout_SuR", "rollout_AHF", "steps"} <= set(rows[0])
+    assert {"val_loss", "rollout_SuR", "rollout_AHF", "rollout_cost", "steps"} <= set(rows[0])
     assert all(float(r["rollout_AHF"]) > 0 for r in rows)
     best = json.loads((tmp_path / "run" / "best" / "config.json").read_text())
-    assert best["selected_by"].startswith("rollout")
+    assert best["selected_by"].startswith("lowest rollout cost")
     assert best["epoch"] == report["best"]["epoch"]
+    assert float(rows[best["epoch"]]["rollout_cost"]) == min(float(r["rollout_cost"]) for r in rows)
 
 
 def test_an_interrupted_run_resumes_to_the_same_weights(dataset, tmp_path, monkeypatch):
@@ -58,6 +59,30 @@ def test_an_interrupted_run_resumes_to_the_same_weights(dataset, tmp_path, monke
     whole = load_file(str(tmp_path / "whole" / "last" / "model.safetensors"))
     cut = load_file(str(tmp_path / "cut" / "last" / "model.safetensors"))
     assert all(torch.equal(whole[k], cut[k]) for k in whole)
+
+
+def test_a_resumed_run_refuses_a_dataset_that_changed(dataset, tmp_path, monkeypatch):
+    """Episodes added between a kill and the rerun would refit the normaliser and reshuffle the
+    train/validation split under a half-trained model: the rerun refuses, naming both digests."""
+    import shutil
+
+    from safediff_core.errors import SafeDiffError
+
+    data = tmp_path / "data"
+    shutil.copytree(dataset, data)
+    config = TrainConfig(epochs=2, batch_size=32, lr=1e-3, rollout_episodes=0)
+
+    def die(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    real_save = training_loop._save_state
+    monkeypatch.setattr(training_loop, "_save_state", lambda *a, **k: (real_save(*a, **k), die()))
+    with pytest.raises(KeyboardInterrupt):
+        train_planner(data, tmp_path / "run", model_config=TINY, train_config=config, progress=False)
+    monkeypatch.setattr(training_loop, "_save_state", real_save)
+    generate(GenerateConfig(split="train", out=data, profile="smoke", episodes=6, episodes_per_shard=2), progress=False)
+    with pytest.raises(SafeDiffError, match=r"dataset changed since this run started .* -> "):
+        train_planner(data, tmp_path / "run", model_config=TINY, train_config=config, progress=False)
 
 
 def test_a_run_directory_of_other_settings_is_refused(dataset, tmp_path):
