@@ -19,14 +19,10 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
-
-from safediff_core.data.index import load_index
-from safediff_core.data.storage import read_shard
 
 if TYPE_CHECKING:
     from safediff_core.sim.env import EnvConfig
@@ -77,23 +73,6 @@ def demonstration_offsets(env_config: EnvConfig, episodes: int, seed: int = 0) -
             parts["ep"].append(np.full(demo.length, scenario.index))
     finally:
         env.close()
-    return _offsets(parts["states"], parts["force_histories"], parts["labels"], parts["offsets"], parts["ep"])
-
-
-def first_state_offsets(dataset_dir: Path, split: str = "train") -> Offsets:
-    """Every tick of ``split``: what the planner saw and how far the first safe state lay from the tool."""
-    index = load_index(dataset_dir, split)
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("states", "force_histories", "labels", "offsets", "ep")}
-    for shard_id in sorted(index["shard"].unique()):
-        shard = read_shard(
-            Path(dataset_dir) / split / f"shard_{shard_id:05d}.zarr",
-            arrays=("states", "force_histories", "labels", "offsets"),
-        )
-        starts = np.concatenate([[0], shard["episode_ends"][:-1]])
-        for record, start, end in zip(shard["episodes"], starts, shard["episode_ends"], strict=True):
-            for key in ("states", "force_histories", "labels", "offsets"):
-                parts[key].append(shard[key][start:end])
-            parts["ep"].append(np.full(end - start, record["index"]))
     return _offsets(parts["states"], parts["force_histories"], parts["labels"], parts["offsets"], parts["ep"])
 
 

@@ -45,20 +45,6 @@ def test_the_tool_gives_way_by_force_over_stiffness(compliant):
     assert checked >= 5
 
 
-def test_the_spring_force_matches_the_handles_force_torque_sensor(compliant):
-    env = compliant
-    obs, _ = env.reset(seed=5, options={"door_id": MID_DOOR})
-    planner = GeometricPlanner(hinge_error_m=0.02)
-    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
-    gaps = []
-    for _ in range(30):
-        obs, _, terminated, truncated, info = env.step(planner.plan(obs)[0])
-        gaps.append(np.linalg.norm(info["force"] - env.handle_sensor_force()))
-        if terminated or truncated:
-            break
-    assert max(gaps[1:]) < 0.5  # after the first tick, as in test_physics
-
-
 def test_the_oracle_opens_softly_and_a_hinge_error_still_strains(compliant):
     oracle = run_episode(compliant, OraclePlanner(), seed=1, door_id=MID_DOOR).trace
     wrong = run_episode(compliant, GeometricPlanner(hinge_error_m=0.03), seed=1, door_id=MID_DOOR).trace

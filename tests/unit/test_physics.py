@@ -37,12 +37,13 @@ def test_harmful_force_independent_of_friction_effective_force_not(env):
     assert high.effective_force.mean() > low.effective_force.mean() + 5.0
 
 
-def test_grasp_force_matches_handle_force_torque_sensor(env):
-    """The compliant grasp's spring force (the default) against the handle's F/T sensor, after the first
-    tick (the handle link's own acceleration from rest shows in the sensor); the rigid constraint's
-    force is checked in ``test_grasp.py``."""
+@pytest.mark.parametrize(("hinge_error_m", "tolerance_n"), [(None, 0.3), (0.02, 0.5)])
+def test_grasp_force_matches_handle_force_torque_sensor(env, hinge_error_m, tolerance_n):
+    """The compliant grasp's spring force (the default) against the handle's F/T sensor, on the exact arc
+    and pressing with a 2 cm hinge error, after the first tick (the handle link's own acceleration from
+    rest shows in the sensor); the rigid constraint's force is checked in ``test_grasp.py``."""
     obs, _ = env.reset(seed=0, options={"params": nominal_params()})
-    planner = OraclePlanner()
+    planner = OraclePlanner() if hinge_error_m is None else GeometricPlanner(hinge_error_m=hinge_error_m)
     planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
     gaps = []
     for _ in range(30):
@@ -50,7 +51,7 @@ def test_grasp_force_matches_handle_force_torque_sensor(env):
         gaps.append(np.linalg.norm(info["force"] - env.handle_sensor_force()))
         if terminated or truncated:
             break
-    assert max(gaps[1:]) < 0.3
+    assert max(gaps[1:]) < tolerance_n
 
 
 def test_same_seed_gives_identical_trace(env):
