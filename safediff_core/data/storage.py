@@ -17,8 +17,9 @@ from safediff_core.data.demonstrator import Demonstration
 from safediff_core.errors import SafeDiffError
 from safediff_core.utils.atomic import atomic_path
 
-FORMAT_VERSION = 2
-"""Bumped whenever what a shard holds changes; older shards are refused, never misread."""
+FORMAT_VERSION = 3
+"""Bumped whenever what a shard holds changes; older shards are refused, never misread. 3: every chunk
+is stored (:data:`EVERY_CHUNK`), so a missing one is detected."""
 
 STEP_ARRAYS: dict[str, str] = {
     "images": "uint8",
@@ -32,6 +33,12 @@ STEP_ARRAYS: dict[str, str] = {
     "effective": "float32",
 }
 """Per-step arrays of a shard and their dtypes (shapes in :class:`~safediff_core.data.demonstrator.Demonstration`)."""
+
+
+EVERY_CHUNK = {"write_empty_chunks": True}
+"""zarr leaves out a chunk that holds only the fill value (an episode without perturbation has all-zero
+offsets) and reads it back as zeros; storing every chunk is what lets :func:`read_shard` tell a
+deleted chunk from an empty one."""
 
 
 class DatasetError(SafeDiffError):
@@ -62,8 +69,10 @@ def write_shard(path: Path, demos: list[Demonstration], records: list[dict], fin
         group = zarr.open_group(str(tmp), mode="w")
         for name, dtype in STEP_ARRAYS.items():
             data = np.concatenate([getattr(d, name) for d in demos]).astype(dtype)
-            group.create_array(name, data=data, chunks=(chunk, *data.shape[1:]), compressors=compressor)
-        group.create_array("episode_ends", data=np.cumsum(lengths))
+            group.create_array(
+                name, data=data, chunks=(chunk, *data.shape[1:]), compressors=compressor, config=EVERY_CHUNK
+            )
+        group.create_array("episode_ends", data=np.cumsum(lengths), config=EVERY_CHUNK)
         group.attrs.update({"format_version": FORMAT_VERSION, "fingerprint": fingerprint, "episodes": records})
 
 
