@@ -18,6 +18,7 @@ from safediff_core.errors import ConfigError, SafeDiffError
 from safediff_core.experiments.methods import LEARNED_METHODS, METHODS, EvalConfig, get_method
 from safediff_core.task.profiles import PROFILES, get_profile
 from safediff_core.task.splits import SPLITS, splits_with_role
+from safediff_core.utils.atomic import ensure_output_folder
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -94,6 +95,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         checkpoint=args.checkpoint,
         batch=args.batch,
     )
+    ensure_output_folder(args.out)
     from safediff_core.experiments.evaluate import evaluate, write_results  # loads the simulator
 
     start = time.perf_counter()
@@ -103,7 +105,15 @@ def _evaluate(args: argparse.Namespace) -> int:
     summary = ", ".join(
         f"{k} {metrics[k]:.2f}" for k in ("SuR", "AHF", "MHF", "SaR95@5", "SaR95@10") if metrics[k] == metrics[k]
     )
-    print(f"{config.method} on {config.split} ({metrics['episodes']} episodes): {summary} -> {args.out}")
+    failed = len(metrics.get("errors", {}))
+    ran = f"{metrics['episodes']} episodes" + (f", {failed} of {config.episodes} failed" if failed else "")
+    print(f"{config.method} on {config.split} ({ran}): {summary} -> {args.out}")
+    if failed:
+        print(
+            f"error: {failed} of {config.episodes} episodes failed; their errors are in {args.out}/metrics.json",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 
@@ -132,6 +142,7 @@ def _train(args: argparse.Namespace) -> int:
         seed=args.seed,
         rollout_episodes=args.rollouts,
     )
+    ensure_output_folder(args.out)
     report = train_planner(data, args.out, args.method, train_config=config)
     best = report["best"] or {}
     chosen = ", ".join(f"{k} {best[k]:.4g}" for k in ("val_loss", "rollout_SuR", "rollout_AHF") if k in best)
@@ -157,6 +168,7 @@ def _generate(args: argparse.Namespace) -> int:
         episodes_per_shard=args.episodes_per_shard,
         executor=args.executor,
     )
+    ensure_output_folder(args.out)
     report = generate(config)
     print(
         f"{report.split}: {report.episodes} episodes in {report.shards} shards ({report.skipped_shards} already "
@@ -179,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "import":
             from safediff_core.data.recordings import import_recordings
 
-            report = import_recordings(args.recordings, args.out, args.split)
+            report = import_recordings(args.recordings, ensure_output_folder(args.out), args.split)
             print(f"imported {report.episodes} episodes ({report.steps} ticks) -> {report.split_dir}")
             return 0
         if args.command == "bench":

@@ -29,6 +29,7 @@ from safediff_core.policies.planners import ArcFollowerConfig, Planner
 from safediff_core.sim.arc import Z_AXIS, DoorArc
 from safediff_core.sim.env import DoorOpeningEnv
 from safediff_core.sim.randomization import EpisodeParams
+from safediff_core.sim.transforms import quat_from_axis_angle, quat_multiply
 
 
 def perturbation_offset(params: EpisodeParams, arc: DoorArc, angle: float, t: float) -> np.ndarray:
@@ -52,6 +53,27 @@ def perturbation_offset(params: EpisodeParams, arc: DoorArc, angle: float, t: fl
         if t >= t0:
             offset += a * np.exp(-k * (t - t0)) * (np.cos(phi) * radial + np.sin(phi) * Z_AXIS)
     return offset
+
+
+def perturbation_rotation(params: EpisodeParams, t: float) -> np.ndarray:
+    """Sum of the active cycles' orientation offsets at time ``t`` (rotation vector, rad; world frame)."""
+    rotation = np.zeros(3)
+    for vector, k, t0 in zip(
+        params.perturbation_rotations, params.perturbation_decays, params.perturbation_starts, strict=False
+    ):
+        if t >= t0:
+            rotation += np.exp(-k * (t - t0)) * np.asarray(vector)
+    return rotation
+
+
+def perturbed_action(label_state: np.ndarray, offset: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """The executed target: the safe state moved by ``offset`` and turned by ``rotation`` (world frame)."""
+    action = np.array(label_state, dtype=np.float64, copy=True)
+    action[:3] += offset
+    angle = float(np.linalg.norm(rotation))
+    if angle > 0.0:
+        action[3:] = quat_multiply(quat_from_axis_angle(rotation / angle, angle), action[3:])
+    return action
 
 
 @dataclass
@@ -123,8 +145,7 @@ def record_demonstration(
         if executor is None:
             t_next = (env.tick + 1) / env.config.control_hz
             offset = perturbation_offset(env.params, env.arc, float(obs["door_angle"]), t_next)
-            action = label[0].copy()
-            action[:3] += offset
+            action = perturbed_action(label[0], offset, perturbation_rotation(env.params, t_next))
         else:
             action = np.asarray(executor.plan(obs)[0], dtype=np.float64)
             offset = action[:3] - label[0, :3]

@@ -10,6 +10,7 @@ not depend on the number of workers or on which worker ran which shard.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -80,6 +81,10 @@ class GenerateConfig:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.episodes is not None and self.episodes <= 0:
             raise ConfigError(f"--episodes must be > 0, got {self.episodes}")
+        if self.executor is not None:
+            from safediff_core.models.checkpoint import load_checkpoint
+
+            load_checkpoint(Path(self.executor))  # a missing or damaged model: one line now, not in a worker
 
     @property
     def n_episodes(self) -> int:
@@ -260,6 +265,30 @@ def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
     lock (:func:`~safediff_core.utils.locks.folder_lock`); ``generation.json`` and the dataset card are
     written only once the split is complete."""
     start = time.perf_counter()
+    new_folder = not config.split_dir.exists()
+    try:
+        tasks, pending = _generate_locked(config, progress)
+    except BaseException:
+        if new_folder:  # a run that failed before writing a shard leaves no empty split behind
+            _remove_if_empty(config.split_dir)
+        raise
+    return GenerateReport(
+        config.split,
+        config.n_episodes,
+        len(tasks),
+        len(pending),
+        len(tasks) - len(pending),
+        sum(len(t.scenarios) for t in pending),
+        time.perf_counter() - start,
+    )
+
+
+def _remove_if_empty(folder: Path) -> None:
+    with contextlib.suppress(OSError):
+        folder.rmdir()
+
+
+def _generate_locked(config: GenerateConfig, progress: bool) -> tuple[list[ShardTask], list[ShardTask]]:
     with folder_lock(config.split_dir, f"generate {config.split}"):
         tasks = _plan(config)
         pending = _pending(config, tasks)
@@ -280,15 +309,7 @@ def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
             raise DatasetError(f"{config.split_dir} holds {len(index)} episodes, expected {config.n_episodes}")
         write_json_atomic(config.split_dir / "generation.json", _generation_record(config))
         write_dataset_card(Path(config.out))
-    return GenerateReport(
-        config.split,
-        config.n_episodes,
-        len(tasks),
-        len(pending),
-        len(tasks) - len(pending),
-        sum(len(t.scenarios) for t in pending),
-        time.perf_counter() - start,
-    )
+    return tasks, pending
 
 
 def _generation_record(config: GenerateConfig) -> dict:

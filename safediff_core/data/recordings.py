@@ -83,16 +83,44 @@ def _continuous_quaternions(poses: np.ndarray, reference: np.ndarray) -> np.ndar
     return out
 
 
-def _check(name: str, array: np.ndarray, where: Path, steps: int | None) -> None:
+def _check(name: str, array: np.ndarray, where: Path, steps: int | None, finite: bool = True) -> None:
     if array.ndim != REQUIRED.get(name, array.ndim):
         raise DatasetError(f"{where}: {name!r} has shape {array.shape}, expected {REQUIRED[name]} dimensions")
     if name in WIDTHS and array.shape[-1] != WIDTHS[name]:
         raise DatasetError(f"{where}: {name!r} has shape {array.shape}, expected (T, {WIDTHS[name]})")
     if steps is not None and len(array) != steps:
         raise DatasetError(f"{where}: {name!r} has {len(array)} rows, 'image' has {steps}")
-    if name != "image" and not np.all(np.isfinite(array)):
+    if not np.issubdtype(array.dtype, np.number):
+        raise DatasetError(f"{where}: {name!r} has dtype {array.dtype}, expected numbers")
+    if finite and name != "image" and not np.all(np.isfinite(array)):
         row = int(np.argwhere(~np.isfinite(array))[0][0])
         raise DatasetError(f"{where}: {name!r} holds NaN or infinite values (first at row {row})")
+
+
+def _check_quaternions(name: str, poses: np.ndarray, where: Path) -> None:
+    """Poses (..., 7) must carry unit quaternions in 3:7 (1e-3 of slack for float32 logs)."""
+    norms = np.linalg.norm(poses[..., 3:7], axis=-1)
+    if np.abs(norms - 1.0).max() > 1e-3:
+        raise DatasetError(
+            f"{where}: {name!r} quaternions must be unit length (norms {norms.min():.3f}..{norms.max():.3f})"
+        )
+
+
+def _check_optional(arrays: dict[str, np.ndarray], where: Path, steps: int, horizon: int) -> None:
+    """The optional arrays, when present, as strictly as the required ones: one bad row in
+    ``door_angle`` would otherwise shift every later episode's angles in the shard."""
+    shapes = {"label": (steps, horizon, 7), "action": (steps, 7), "door_angle": (steps,), "harmful_force": (steps,)}
+    for name, shape in shapes.items():
+        if name not in arrays:
+            continue
+        if arrays[name].shape != shape:
+            raise DatasetError(f"{where}: {name!r} has shape {arrays[name].shape}, expected {shape}")
+        # NaN marks an unknown reading in the two scalar logs (the schema's default); never in a pose.
+        _check(name, arrays[name], where, steps, finite=name in ("label", "action"))
+        if name in ("label", "action"):
+            _check_quaternions(name, arrays[name], where)
+    if "harmful_force" in arrays and (arrays["harmful_force"] < 0).any():
+        raise DatasetError(f"{where}: 'harmful_force' is a magnitude and cannot be negative")
 
 
 def read_recording(path: Path, horizon: int, force_history: int, image_size: int) -> Demonstration:
@@ -117,19 +145,12 @@ def read_recording(path: Path, horizon: int, force_history: int, image_size: int
         raise DatasetError(f"{path}: an episode needs at least 2 ticks, got {steps}")
     for name in ("ee_pose", "ee_twist", "joint_pos", "joint_vel", "force"):
         _check(name, arrays[name], path, steps)
-    norms = np.linalg.norm(arrays["ee_pose"][:, 3:7], axis=1)
-    if np.abs(norms - 1.0).max() > 1e-3:
-        raise DatasetError(
-            f"{path}: 'ee_pose' quaternions must be unit length (norms {norms.min():.3f}..{norms.max():.3f})"
-        )
+    _check_quaternions("ee_pose", arrays["ee_pose"], path)
+    _check_optional(arrays, path, steps, horizon)
     reference = arrays["ee_pose"][0, 3:7].astype(np.float64)
     pose = _continuous_quaternions(arrays["ee_pose"].astype(np.float32), reference)
     if "label" in arrays:
-        label = arrays["label"]
-        if label.shape != (steps, horizon, 7):
-            raise DatasetError(f"{path}: 'label' has shape {label.shape}, expected ({steps}, {horizon}, 7)")
-        _check("label", label, path, steps)
-        label = _continuous_quaternions(label.astype(np.float32), reference)
+        label = _continuous_quaternions(arrays["label"].astype(np.float32), reference)
     else:
         label = labels_from_poses(pose, horizon)
     action = arrays.get("action", label[:, 0]).astype(np.float32)
@@ -173,33 +194,66 @@ def import_recordings(
     meta_path = recordings_dir / "recording.json"
     if not meta_path.exists():
         raise DatasetError(f"{recordings_dir}: no recording.json (see the schema in safediff_core/data/recordings.py)")
-    meta = json.loads(meta_path.read_text())
-    if meta.get("schema") != SCHEMA_VERSION:
-        raise DatasetError(f"{meta_path}: schema {meta.get('schema')}, this safediff reads schema {SCHEMA_VERSION}")
-    if meta.get("control_hz", 10) != 10:
-        raise DatasetError(f"{meta_path}: control_hz {meta['control_hz']}, the models plan at 10 Hz: resample first")
-    horizon = int(meta.get("label_horizon", 16))
+    meta = read_recording_meta(meta_path)
+    horizon = meta["label_horizon"]
     files = sorted(recordings_dir.glob("episode_*.npz"))
     if not files:
         raise DatasetError(f"{recordings_dir}: no episode_*.npz files")
     split_dir = Path(dataset_dir) / split
-    if split_dir.exists() and any(split_dir.glob("shard_*.zarr")):
-        raise DatasetError(f"{split_dir} already holds shards: import into an empty split folder")
-    split_dir.mkdir(parents=True, exist_ok=True)
+    if split_dir.exists() and any(split_dir.iterdir()):
+        raise DatasetError(f"{split_dir} is not empty: import into a new or empty split folder")
     fingerprint = "import-" + hashlib.sha1(meta_path.read_bytes()).hexdigest()[:12]
     steps, shards = 0, 0
-    for shard, start in enumerate(range(0, len(files), episodes_per_shard)):
-        demos, records = [], []
-        for index, path in enumerate(files[start : start + episodes_per_shard], start=start):
-            demo = read_recording(path, horizon, force_history, image_size)
-            demos.append(demo)
-            records.append(_import_record(index, path, demo, split, shard, meta))
-            steps += demo.length
-        write_shard(split_dir / shard_name(shard), demos, records, fingerprint)
-        shards += 1
-    build_index(split_dir, fingerprint)
-    write_json_atomic(split_dir / "generation.json", {"split": split, "imported_from": str(recordings_dir), **meta})
+    # All or nothing: the shards go into a temporary split folder renamed into place at the end, so a
+    # bad 19th file of 20 leaves nothing behind and the corrected folder imports at once.
+    with atomic_path(split_dir) as tmp_dir:
+        tmp_dir.mkdir(parents=True)
+        for shard, start in enumerate(range(0, len(files), episodes_per_shard)):
+            demos, records = [], []
+            for index, path in enumerate(files[start : start + episodes_per_shard], start=start):
+                demo = read_recording(path, horizon, force_history, image_size)
+                demos.append(demo)
+                records.append(_import_record(index, path, demo, split, shard, meta))
+                steps += demo.length
+            write_shard(tmp_dir / shard_name(shard), demos, records, fingerprint)
+            shards += 1
+        build_index(tmp_dir, fingerprint)
+        write_json_atomic(tmp_dir / "generation.json", {"split": split, "imported_from": str(recordings_dir), **meta})
+        if split_dir.exists():
+            split_dir.rmdir()  # empty (checked above): the rename needs the name free
     return ImportReport(episodes=len(files), steps=steps, shards=shards, split_dir=split_dir)
+
+
+META_FIELDS = {"schema": int, "control_hz": (int, float), "door": str, "seen": bool, "label_horizon": int}
+"""Fields of ``recording.json`` and their JSON types (every field but ``schema`` is optional)."""
+
+
+def read_recording_meta(meta_path: Path) -> dict:
+    """``recording.json``, validated field by field (errors name the file and the field), with the
+    defaults filled in: ``control_hz`` 10, ``door`` "unknown", ``seen`` true, ``label_horizon`` 16."""
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise DatasetError(f"{meta_path}: not readable JSON ({err})") from None
+    if not isinstance(meta, dict):
+        raise DatasetError(f"{meta_path}: expected a JSON object, got {type(meta).__name__}")
+    for name, kind in META_FIELDS.items():
+        value = meta.get(name)
+        # bool is an int in Python: a ``true`` horizon or rate is refused as well
+        if value is not None and (not isinstance(value, kind) or (kind is not bool and isinstance(value, bool))):
+            raise DatasetError(f"{meta_path}: {name!r} is {value!r}, expected a JSON {_json_kind(kind)}")
+    if meta.get("schema") != SCHEMA_VERSION:
+        raise DatasetError(f"{meta_path}: schema {meta.get('schema')}, this safediff reads schema {SCHEMA_VERSION}")
+    meta = {"control_hz": 10, "door": "unknown", "seen": True, "label_horizon": 16, **meta}
+    if meta["control_hz"] != 10:
+        raise DatasetError(f"{meta_path}: control_hz {meta['control_hz']}, the models plan at 10 Hz: resample first")
+    if meta["label_horizon"] < 1:
+        raise DatasetError(f"{meta_path}: label_horizon must be >= 1, got {meta['label_horizon']}")
+    return meta
+
+
+def _json_kind(kind) -> str:
+    return {int: "integer", str: "string", bool: "boolean"}.get(kind, "number")
 
 
 def _import_record(index: int, path: Path, demo: Demonstration, split: str, shard: int, meta: dict) -> dict:

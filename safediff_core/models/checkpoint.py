@@ -77,13 +77,27 @@ def _read_json(path: Path) -> dict:
     return data
 
 
+def _field_names(cls) -> set[str]:
+    return {f.name for f in dataclasses.fields(cls)}
+
+
 def _build_config(cls, data: dict, where: Path):
-    fields = {f.name for f in dataclasses.fields(cls)}
+    fields = _field_names(cls)
     unknown = set(data) - fields
     if unknown:
+        from safediff_core.models.registry import METHOD_SPECS
+
+        owners = sorted(
+            {s.config_class.__name__ for s in METHOD_SPECS.values() if set(data) <= _field_names(s.config_class)}
+        )
+        if owners:
+            raise CheckpointError(
+                f"{where}: its config.json names a method whose {cls.__name__} has no field(s) {sorted(unknown)}; "
+                f"the stored model config is a {' or '.join(owners)}: config.json's method was changed or mixed up"
+            )
         raise CheckpointError(
-            f"{where}: {cls.__name__} has no field(s) {sorted(unknown)}: the stored config belongs to another "
-            "method or another safediff version"
+            f"{where}: {cls.__name__} has no field(s) {sorted(unknown)}: the stored config was written by "
+            "another safediff version"
         )
     values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
     return cls(**values)

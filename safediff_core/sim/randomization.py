@@ -54,6 +54,9 @@ class RandomizationConfig:
     """Decay rate ``k`` (1/s) of each perturbation cycle, uniform."""
     perturbation_cycles: tuple[int, int] = (5, 6)
     """Number of perturbation cycles per episode, inclusive range."""
+    perturbation_rotation_range: tuple[float, float] = (0.05, 0.20)
+    """Initial angle (rad, 3-11 degrees) by which each cycle also turns the executed orientation, about a
+    random axis, uniform; it decays with the cycle's ``k``. ``(0, 0)``: position-only perturbations."""
     perturbation_window_s: float = 2.4
     """The cycles start at evenly spaced (jittered) times in [0.3 s, 0.3 s + window]: the smallest doors
     reach the goal angle after about 2 s, so a window spanning the whole time limit would leave most
@@ -86,6 +89,9 @@ class EpisodeParams:
     """Angle (rad) of each cycle's offset direction in the plane orthogonal to the arc tangent."""
     perturbation_starts: tuple[float, ...]
     """Start time (s) of each cycle within the episode."""
+    perturbation_rotations: tuple[tuple[float, float, float], ...] = ()
+    """Rotation vector (axis x initial angle, rad) of each cycle's orientation offset; empty when the
+    perturbations move the position only."""
 
     def as_flat_dict(self) -> dict[str, float | int]:
         """Scalar columns for a pandas index (tuples become ``name_i`` columns or counts)."""
@@ -130,6 +136,12 @@ def draw_episode_params(
     # Cycles start at evenly spaced times with a little jitter, the first after 0.3 s of travel.
     slot = min(duration_s, config.perturbation_window_s) / n_cycles
     starts = 0.3 + slot * np.arange(n_cycles) + rng.uniform(0.0, 0.3 * slot, size=n_cycles)
+    rotations: tuple[tuple[float, float, float], ...] = ()
+    if config.perturbation_rotation_range[1] > 0.0:  # drawn last and only when on: old seeds keep their episodes
+        axes = rng.normal(size=(n_cycles, 3))
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        angles = rng.uniform(*config.perturbation_rotation_range, size=n_cycles)
+        rotations = tuple(tuple(float(x) for x in v) for v in axes * angles[:, None])
     return EpisodeParams(
         door_id=int(door_id),
         scale=scale,
@@ -143,4 +155,5 @@ def draw_episode_params(
         perturbation_decays=tuple(float(x) for x in decays),
         perturbation_directions=tuple(float(x) for x in directions),
         perturbation_starts=tuple(float(x) for x in np.minimum(starts, duration_s)),
+        perturbation_rotations=rotations,
     )

@@ -294,12 +294,20 @@ def _train(
     device = _device()
     init = _load_init(data.init_from, method, model_config) if data.init_from is not None else None
     windows = _load_windows(data, train_config, init)
+    label_horizon = windows.train["label"].shape[1]
+    if label_horizon != model_config.horizon:
+        raise DatasetError(
+            f"{Path(data.dataset_dir) / data.split}: its labels hold {label_horizon} states, the "
+            f"{method} model plans {model_config.horizon} (the recording's label_horizon must match the model's)"
+        )
     model = build_model(method, model_config, diffusion_config).to(device)
     if init is not None:
         model.load_state_dict(init[0].state_dict())
     ema_model = build_model(method, model_config, diffusion_config).to(device)
-    ema = EMAModel(model.parameters(), decay=train_config.ema_decay)
-    optimizer = torch.optim.AdamW(model.parameters(), lr=train_config.lr, weight_decay=train_config.weight_decay)
+    ema = EMAModel(model.parameters(), decay=train_config.ema_decay, foreach=True)
+    optimizer = torch.optim.AdamW(
+        model.parameters(), lr=train_config.lr, weight_decay=train_config.weight_decay, fused=True
+    )
     out_dir.mkdir(parents=True, exist_ok=True)
     trained_on = data.record()
     train_record = dataclasses.asdict(train_config)

@@ -16,6 +16,8 @@ import shutil
 from collections.abc import Iterator
 from pathlib import Path
 
+from safediff_core.errors import SafeDiffError
+
 
 def temporary_name(path: Path) -> Path:
     """The temporary path :func:`atomic_path` writes ``path`` under."""
@@ -67,3 +69,23 @@ def write_text_atomic(path: Path, text: str) -> Path:
 def write_json_atomic(path: Path, data, **dumps_options) -> Path:
     """Write ``data`` as indented JSON to ``path`` atomically and return the path."""
     return write_text_atomic(path, json.dumps(data, indent=2, **dumps_options))
+
+
+class OutputFolderError(SafeDiffError):
+    """An output folder that cannot be written: found before any work starts."""
+
+
+def ensure_output_folder(folder: Path, option: str = "--out") -> Path:
+    """Create ``folder`` if needed and prove it writable (a probe file written and removed), so that a
+    long job never runs to its end only to fail at its first write; one line naming the problem."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise OutputFolderError(f"{option} {folder} is a file, not a folder: choose a folder path")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = temporary_name(folder / "write-probe")
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise OutputFolderError(f"{option} {folder} cannot be written: {err.strerror or err}") from None
+    return folder

@@ -9,6 +9,7 @@ gives its result or names it as the crasher, and the remaining tasks continue in
 
 from __future__ import annotations
 
+import logging
 import multiprocessing as mp
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -16,6 +17,8 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any
+
+LOG = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -71,10 +74,16 @@ def map_resilient(
                         finish(TaskOutcome(index, result))
             except BrokenProcessPool:
                 suspects = sorted(in_flight.values())
+        if suspects:
+            LOG.warning(
+                "a worker process died with tasks %s in flight; rerunning each alone to find the one that kills it",
+                suspects,
+            )
         for index in suspects:
             with pool(1) as alone:
                 try:
                     finish(TaskOutcome(index, alone.submit(fn, items[index]).result()))
+                    LOG.warning("task %d succeeded when rerun alone (its first worker was killed or crashed)", index)
                 except BrokenProcessPool:
                     finish(TaskOutcome(index, crashed="the worker process died (killed or crashed) running this task"))
     return [outcomes[i] for i in range(len(items))]

@@ -91,3 +91,55 @@ def test_bad_input_gives_one_error_line_and_exit_2(tmp_path, args, message):
     assert result.returncode == 2
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and message in lines[0], result.stderr
+
+
+def _error_lines(result: subprocess.CompletedProcess) -> list[str]:
+    return [line for line in result.stderr.splitlines() if line.strip() and not line.startswith("pybullet build")]
+
+
+def test_an_unwritable_out_is_refused_before_any_work(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    common = ["evaluate", "--method", "oracle", "--split", "test_seen", "--episodes", "1"]
+    result = run_cli(*common, "--out", str(blocker))
+    assert result.returncode == 2 and _error_lines(result) == [
+        f"error: --out {blocker} is a file, not a folder: choose a folder path"
+    ]
+    result = run_cli(*common, "--out", str(blocker / "run"))  # a folder inside a file: mkdir fails, even as root
+    assert result.returncode == 2 and "cannot be written" in _error_lines(result)[0], result.stderr
+
+
+def test_a_bad_executor_is_one_line_and_leaves_no_split_folder(tmp_path):
+    result = run_cli(
+        "generate",
+        "--profile",
+        "smoke",
+        "--split",
+        "onpolicy",
+        "--executor",
+        str(tmp_path / "nowhere"),
+        "--out",
+        str(tmp_path / "data"),
+    )
+    lines = _error_lines(result)
+    assert result.returncode == 2 and len(lines) == 1 and "is not a safediff checkpoint" in lines[0], result.stderr
+    assert not (tmp_path / "data" / "onpolicy").exists()
+
+
+def test_failed_episodes_make_the_evaluation_exit_nonzero_and_are_counted(tmp_path, monkeypatch, capsys):
+    import safediff_core.experiments.evaluate as evaluate_module
+    from safediff_core.cli import main
+
+    real = evaluate_module.evaluate
+
+    def one_fails(config, progress=True):
+        metrics, traces = real(config, progress)
+        metrics["errors"] = {"1": "RuntimeError: simulated failure"}
+        return metrics, traces
+
+    monkeypatch.setattr(evaluate_module, "evaluate", one_fails)
+    code = main(["evaluate", "--method", "oracle", "--split", "test_seen", "--episodes", "2", "--out", str(tmp_path)])
+    captured = capsys.readouterr()
+    assert code == 1
+    assert "1 of 2 failed" in captured.out and "1 of 2 episodes failed" in captured.err
+    assert json.loads((tmp_path / "metrics.json").read_text())["errors"] == {"1": "RuntimeError: simulated failure"}

@@ -74,6 +74,10 @@ def _good(steps=5):
         ({"joint_pos": np.zeros((4, 7))}, "'joint_pos' has 4 rows"),
         ({"image": np.zeros((5, 32, 32, 3), dtype=np.uint8)}, "'image' must be uint8"),
         ({"ee_pose": np.zeros((5, 7))}, "unit length"),
+        ({"door_angle": np.zeros(2)}, r"'door_angle' has shape \(2,\), expected \(5,\)"),
+        ({"label": np.full((5, 16, 7), 3.0 / 2.0)}, "'label' quaternions must be unit length"),
+        ({"action": np.full((5, 7), np.nan)}, "'action' holds NaN"),
+        ({"harmful_force": -np.ones(5)}, "cannot be negative"),
     ],
 )
 def test_bad_recordings_are_named(tmp_path, change, message):
@@ -88,9 +92,58 @@ def test_a_minimal_recording_imports_and_labels_come_from_poses(tmp_path):
     assert report.episodes == 1 and report.steps == 5
     windows = WindowDataset(tmp_path / "out", "proxy_train")
     assert len(windows) == 5
-    with pytest.raises(DatasetError, match="already holds shards"):
+    with pytest.raises(DatasetError, match="is not empty"):
         import_recordings(tmp_path / "rec", tmp_path / "out")
     missing = _good()
     del missing["force"]
     _write(tmp_path / "rec2", **missing)
     assert main(["import", "--recordings", str(tmp_path / "rec2"), "--out", str(tmp_path / "out2")]) == 2
+
+
+@pytest.mark.parametrize(
+    ("meta", "message"),
+    [
+        ({"schema": 1, "label_horizon": "16"}, "'label_horizon' is '16', expected a JSON integer"),
+        ({"schema": 1, "control_hz": [10]}, r"'control_hz' is \[10\], expected a JSON number"),
+        ({"schema": 1, "seen": "yes"}, "'seen' is 'yes', expected a JSON boolean"),
+        ({"schema": 1, "label_horizon": 0}, "label_horizon must be >= 1"),
+        ("not json", "not readable JSON"),
+    ],
+)
+def test_bad_recording_json_is_named(tmp_path, meta, message):
+    _write(tmp_path / "rec", **_good())
+    (tmp_path / "rec" / "recording.json").write_text(meta if isinstance(meta, str) else json.dumps(meta))
+    with pytest.raises(DatasetError, match=message) as err:
+        import_recordings(tmp_path / "rec", tmp_path / "out")
+    assert "recording.json" in str(err.value)
+
+
+def test_import_is_all_or_nothing(tmp_path):
+    """A bad last file leaves no split behind, and the corrected folder then imports."""
+    _write(tmp_path / "rec", **_good())
+    for i in range(1, 3):
+        np.savez(tmp_path / "rec" / f"episode_{i:05d}.npz", **_good())
+    np.savez(tmp_path / "rec" / "episode_00003.npz", **{**_good(), "door_angle": np.zeros(2)})
+    with pytest.raises(DatasetError, match="episode_00003"):
+        import_recordings(tmp_path / "rec", tmp_path / "out", episodes_per_shard=1)
+    assert not (tmp_path / "out" / "proxy_train").exists()
+    assert not any(p.name.startswith(".") for p in (tmp_path / "out").iterdir())
+    np.savez(tmp_path / "rec" / "episode_00003.npz", **_good())
+    assert import_recordings(tmp_path / "rec", tmp_path / "out", episodes_per_shard=1).episodes == 4
+
+
+def test_a_label_horizon_other_than_the_models_is_named_at_training(tmp_path):
+    from safediff_core.training import TrainConfig, TrainingData, train_planner
+
+    _write(tmp_path / "rec", **_good())
+    for i in range(1, 3):
+        np.savez(tmp_path / "rec" / f"episode_{i:05d}.npz", **_good())
+    (tmp_path / "rec" / "recording.json").write_text(json.dumps({"schema": 1, "label_horizon": 8}))
+    import_recordings(tmp_path / "rec", tmp_path / "out")
+    with pytest.raises(DatasetError, match="labels hold 8 states, the safediff model plans 16"):
+        train_planner(
+            TrainingData(tmp_path / "out", "proxy_train"),
+            tmp_path / "run",
+            train_config=TrainConfig(epochs=1, rollout_episodes=0),
+            progress=False,
+        )

@@ -150,6 +150,14 @@ def test_checkpoint_round_trip_and_refusals(tmp_path):
     (tmp_path / "run" / "config.json").write_text(json.dumps(config))
     with pytest.raises(CheckpointError, match="weights do not match"):
         load_checkpoint(tmp_path / "run")
+    config["method"] = "haptic_act"  # a SafeDiff model under an ACT name: named as a mix-up, not a version
+    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    with pytest.raises(CheckpointError, match="the stored model config is a SafeDiffConfig: config.json's method"):
+        load_checkpoint(tmp_path / "run")
+    config["model_config"]["from_the_future"] = 1
+    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    with pytest.raises(CheckpointError, match="written by another safediff version"):
+        load_checkpoint(tmp_path / "run")
     with pytest.raises(CheckpointError, match="not a safediff checkpoint"):
         load_checkpoint(tmp_path)
 

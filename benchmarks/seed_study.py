@@ -1,0 +1,47 @@
+"""Train learned methods from several training seeds at a profile and score each on the test scenarios.
+
+    python benchmarks/seed_study.py --runs safediff:0,1,2 safediff_v:0,1,2 --variant cpu
+
+Each run trains on the profile's dataset (``artifacts/<profile>/dataset-*``, generated if missing) and
+its selected and last checkpoints are evaluated on 40 ``test_unseen`` scenarios (base seed 0, Table
+1's). Rows accumulate in ``benchmarks/results/seed_study.json`` (a finished run is never redone);
+``seed_study.md`` is rewritten from them (see ``safediff_core.experiments.seed_study``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from safediff_core.data.generate import GenerateConfig, default_dataset_dir, generate
+from safediff_core.experiments.seed_study import StudyRun, run_study, study_markdown
+
+VARIANTS = {
+    "paper": {},
+    "cpu": {"dims": [32, 64, 128]},
+}
+"""Model-config changes by name: ``paper`` is the paper's U-Net (dims 32-64-128-256)."""
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--runs", nargs="+", required=True, help="METHOD:SEED[,SEED...]")
+    parser.add_argument("--variant", choices=sorted(VARIANTS), default="cpu")
+    parser.add_argument("--tag", default="", help="appended to the variant's name (a run folder of its own)")
+    parser.add_argument("--epochs", type=int, help="instead of the profile's")
+    parser.add_argument("--profile", default="quick")
+    parser.add_argument("--artifacts", type=Path, default=Path("artifacts"))
+    parser.add_argument("--results", type=Path, default=Path(__file__).parent / "results" / "seed_study.json")
+    args = parser.parse_args()
+    dataset = default_dataset_dir(args.artifacts, args.profile)
+    generate(GenerateConfig(split="train", out=dataset, profile=args.profile, workers=2))
+    name = f"{args.variant}-{args.tag}" if args.tag else args.variant
+    train = {"epochs": args.epochs} if args.epochs else {}
+    runs = [
+        StudyRun(method, int(seed), name, VARIANTS[args.variant], train)
+        for spec in args.runs
+        for method, seeds in [spec.split(":")]
+        for seed in seeds.split(",")
+    ]
+    rows = run_study(runs, args.results, dataset, args.artifacts / args.profile / "seed_study", profile=args.profile)
+    args.results.with_suffix(".md").write_text(study_markdown(json.loads(args.results.read_text())))

@@ -1,0 +1,167 @@
+"""Closed-loop probes of a trained planner: the same scenarios run with one part of the policy changed.
+
+Behaviour cloning can fit the demonstrations and still fail in closed loop. Which part of the policy
+carries the failure shows when one part at a time is replaced and the same scenarios are re-run:
+
+* ``as is``: the policy that is evaluated (one starting noise per episode, first state executed);
+* ``force zeroed``: the force history replaced by zeros: what the force input contributes;
+* ``zero start noise``: DDIM started from the noise's mean instead of one random draw per episode
+  (a fixed draw freezes its sampling error into an offset that lasts the whole episode);
+* ``oracle orientation``: the model's positions with the oracle's orientations: how much of the
+  harmful force comes from a heading that lags the door;
+* ``execute N``: N planned states executed per plan instead of one (Diffusion Policy executes
+  several), i.e. fewer replans.
+
+:func:`closed_loop_probe` runs every variant on the same scenarios (lockstep, batched plans) and
+returns one metrics row per variant, with the first planned state's error against the oracle's plan
+at the same observation (the on-policy label), in the arc's frame: its mean (a bias that persists
+becomes force) and its spread, in mm, and the orientation error in degrees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+
+from safediff_core.policies import OraclePlanner
+from safediff_core.policies.learned import LearnedPlanner, plan_batch
+from safediff_core.policies.planners import ArcFollowerConfig, PlannerContext
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One change to the evaluated policy."""
+
+    name: str
+    zero_force: bool = False
+    zero_noise: bool = False
+    oracle_orientation: bool = False
+    execute: int = 1
+
+
+VARIANTS = (
+    Variant("as is"),
+    Variant("force zeroed", zero_force=True),
+    Variant("zero start noise", zero_noise=True),
+    Variant("oracle orientation", oracle_orientation=True),
+    Variant("execute 2", execute=2),
+    Variant("execute 4", execute=4),
+)
+
+
+class ProbePlanner(LearnedPlanner):
+    """A :class:`LearnedPlanner` with one :class:`Variant`'s change (batched with :func:`plan_batch`) that
+    records, at every plan, its first state's error against the oracle's plan (``errors``: rows of
+    tangential, radial, vertical in m and the orientation error in rad)."""
+
+    def __init__(self, base: LearnedPlanner, variant: Variant) -> None:
+        super().__init__(base.model, base.normalizer, base.sample_steps, base.ensemble_decay)
+        self.variant = variant
+        self._oracle = OraclePlanner(ArcFollowerConfig(horizon=self.horizon))
+        self.errors: list[np.ndarray] = []
+
+    def replica(self) -> ProbePlanner:
+        return ProbePlanner(self, self.variant)
+
+    def reset(self, context: PlannerContext) -> None:
+        super().reset(context)
+        if self.variant.zero_noise and self._noise is not None:
+            self._noise = torch.zeros_like(self._noise)
+        self._oracle.reset(context)
+
+    def _tensors(self, obs):
+        image, state, force = super()._tensors(obs)
+        return image, state, torch.zeros_like(force) if self.variant.zero_force else force
+
+    def _finish(self, normalised: np.ndarray, obs) -> np.ndarray:
+        from safediff_core.experiments.diagnosis import in_arc_frame
+
+        plan = super()._finish(normalised, obs)
+        oracle = self._oracle.plan(obs)
+        if self.variant.oracle_orientation:
+            plan[:, 3:] = oracle[: len(plan), 3:]
+        position = in_arc_frame((plan[0, :3] - oracle[0, :3])[None], oracle[None])[0]
+        angle = 2.0 * np.arccos(min(1.0, abs(float(plan[0, 3:] @ oracle[0, 3:]))))
+        self.errors.append(np.append(position, angle))
+        return plan
+
+
+def error_summary(errors: np.ndarray) -> dict[str, float]:
+    """Mean and spread (mm) of the first state's error per arc axis, and the mean orientation error (deg)."""
+    out = {}
+    for i, axis in enumerate(("tangential", "radial", "vertical")):
+        out[f"{axis}_bias_mm"] = float(1e3 * errors[:, i].mean())
+        out[f"{axis}_sd_mm"] = float(1e3 * errors[:, i].std())
+    out["orientation_err_deg"] = float(np.degrees(errors[:, 3].mean()))
+    return out
+
+
+def closed_loop_probe(
+    checkpoint: Path,
+    split: str = "test_unseen",
+    episodes: int = 20,
+    seed: int = 0,
+    variants: tuple[Variant, ...] = VARIANTS,
+) -> pd.DataFrame:
+    """Every variant on the same ``episodes`` scenarios of ``split``; one metrics row per variant."""
+    from safediff_core.policies.rollout import run_episodes_lockstep
+    from safediff_core.sim.env import DoorOpeningEnv
+    from safediff_core.task.metrics import compute_metrics
+    from safediff_core.task.scenarios import scenario_set
+    from safediff_core.task.splits import get_split
+
+    base = LearnedPlanner.from_checkpoint(Path(checkpoint))
+    scenarios = scenario_set(split, episodes, seed)
+    envs = [DoorOpeningEnv(get_split(split).env_config()) for _ in range(min(episodes, 20))]
+    rows = []
+    try:
+        for variant in variants:
+            planners = [ProbePlanner(base, variant) for _ in envs]
+            results = run_episodes_lockstep(envs, planners, scenarios, plan_many=plan_batch, execute=variant.execute)
+            metrics = compute_metrics(pd.concat([r.trace for r in results], ignore_index=True))
+            errors = np.concatenate([np.asarray(p.errors) for p in planners if p.errors])
+            rows.append(
+                {
+                    "variant": variant.name,
+                    **{k: metrics[k] for k in ("SuR", "AHF", "MHF", "SaR95@5")},
+                    **error_summary(errors),
+                }
+            )
+    finally:
+        for env in envs:
+            env.close()
+    return pd.DataFrame(rows)
+
+
+@torch.no_grad()
+def open_loop_errors(
+    checkpoint: Path, dataset_dir: Path, split: str = "train", episodes: list[int] | None = None, seed: int = 0
+) -> dict[str, float]:
+    """The first planned state's error against the demonstration's label on recorded windows (one random
+    start noise per window, ``seed``), in the same terms as the closed-loop rows: what the fit looks
+    like where the validation loss measures it."""
+    from safediff_core.data.windows import WindowDataset
+    from safediff_core.experiments.diagnosis import in_arc_frame
+    from safediff_core.models.checkpoint import load_checkpoint
+    from safediff_core.training.loop import assemble_batch
+
+    model, normalizer, _ = load_checkpoint(Path(checkpoint))
+    windows = WindowDataset(dataset_dir, split, episodes, normalizer=normalizer)
+    tensors = windows.tensors()
+    generator = torch.Generator().manual_seed(seed)
+    plans = []
+    for start in range(0, len(windows), 256):
+        index = torch.arange(start, min(start + 256, len(windows)))
+        batch = assemble_batch(tensors, index, torch.device("cpu"))
+        normalised = model.sample(batch["image"], batch["state"], batch["force_history"], generator=generator)
+        plans.append(normalizer.unnormalize_label(normalised.numpy(), windows.states[index.numpy()]))
+    plan = np.concatenate(plans)[:, 0].astype(np.float64)
+    label = windows.labels.astype(np.float64)
+    position = in_arc_frame(plan[:, :3] - label[:, 0, :3], label)
+    quat = plan[:, 3:] / np.linalg.norm(plan[:, 3:], axis=1, keepdims=True)
+    angle = 2.0 * np.arccos(np.clip(np.abs((quat * label[:, 0, 3:]).sum(1)), 0.0, 1.0))
+    return {"windows": len(windows), **error_summary(np.column_stack([position, angle]))}

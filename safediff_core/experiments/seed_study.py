@@ -1,0 +1,190 @@
+"""Training-seed studies: train one learned method from several seeds and score each run on test scenarios.
+
+A closed-loop number of one training run says little about a method: two seeds of the same recipe
+can differ by tens of success points. :func:`train_and_score` trains one (method, variant, seed) and
+evaluates its selected and its last checkpoint on the same test scenarios; :func:`seed_summary`
+reports the mean and spread across seeds next to each run's scenario bootstrap interval. A study is a
+list of rows kept in a JSON file (:func:`run_study`), appended one finished run at a time, so an
+interrupted study resumes with the runs it lacks.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from safediff_core.experiments.evaluate import evaluate
+from safediff_core.experiments.methods import EvalConfig
+from safediff_core.experiments.table1 import bootstrap_intervals
+from safediff_core.models.common import PlanIOConfig
+from safediff_core.models.registry import default_config
+from safediff_core.training.loop import TrainingData, train_planner
+from safediff_core.training.recipes import train_config_for_profile
+from safediff_core.utils.atomic import atomic_path
+from safediff_core.utils.provenance import git_commit, machine_description
+
+SCORED_METRICS = ("SuR", "AHF", "MHF", "SaR95@5")
+
+
+@dataclass(frozen=True)
+class StudyRun:
+    """One training run of a study: ``variant`` names a model-config change (``model_overrides``)."""
+
+    method: str
+    seed: int
+    variant: str = "default"
+    model_overrides: dict = field(default_factory=dict)
+    train_overrides: dict = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return f"{self.method}-{self.variant}-s{self.seed}"
+
+    def model_config(self) -> PlanIOConfig:
+        base = default_config(self.method)
+        overrides = {k: tuple(v) if isinstance(v, list) else v for k, v in self.model_overrides.items()}
+        return default_config(self.method, type(base)(**{**asdict(base), **overrides}))
+
+
+def _score(checkpoint: Path, method: str, split: str, episodes: int, seed: int, workers: int) -> dict:
+    config = EvalConfig(method, split, episodes, seed=seed, workers=workers, checkpoint=str(checkpoint), batch=20)
+    metrics, traces = evaluate(config, progress=False)
+    intervals = bootstrap_intervals(traces).set_index("metric")
+    out = {"failed_episodes": len(metrics.get("errors", {}))}
+    for key in SCORED_METRICS:
+        out[key] = float(intervals.loc[key, "value"])
+        out[f"{key}_ci"] = [float(intervals.loc[key, "low"]), float(intervals.loc[key, "high"])]
+    return out
+
+
+def train_and_score(
+    run: StudyRun,
+    dataset_dir: Path,
+    runs_dir: Path,
+    profile: str = "quick",
+    split: str = "test_unseen",
+    episodes: int = 40,
+    scenario_seed: int = 0,
+    workers: int = 2,
+) -> dict:
+    """Train ``run`` at ``profile``'s recipe into ``runs_dir/<name>`` and score ``best/`` and ``last/``."""
+    config = train_config_for_profile(profile, seed=run.seed, **run.train_overrides)
+    model_config = run.model_config()
+    start = time.perf_counter()
+    report = train_planner(
+        TrainingData(Path(dataset_dir)),
+        Path(runs_dir) / run.name,
+        run.method,
+        model_config=model_config,
+        train_config=config,
+        progress=False,
+    )
+    train_s = time.perf_counter() - start
+    row = {
+        **asdict(run),
+        "name": run.name,
+        "profile": profile,
+        "train_seconds": round(report["seconds"], 1),
+        "steps": report["log"][-1]["steps"],
+        "windows": report["windows"],
+        "selected_epoch": report["best"]["epoch"],
+        "log": report["log"],
+        "scored_on": {"split": split, "episodes": episodes, "seed": scenario_seed},
+        "wall_s_this_call": round(train_s, 1),
+    }
+    for which in ("best", "last"):
+        row[which] = _score(Path(runs_dir) / run.name / which, run.method, split, episodes, scenario_seed, workers)
+    return row
+
+
+def run_study(runs: list[StudyRun], results: Path, dataset_dir: Path, runs_dir: Path, **kwargs) -> list[dict]:
+    """Train and score every run not yet in ``results`` (a JSON list), saving after each one."""
+    results = Path(results)
+    rows = json.loads(results.read_text()) if results.exists() else []
+    done = {row["name"] for row in rows}
+    for run in runs:
+        if run.name in done:
+            continue
+        row = train_and_score(run, dataset_dir, runs_dir, **kwargs)
+        row.update(commit=git_commit(), machine=machine_description())
+        rows.append(row)
+        with atomic_path(results) as tmp:
+            tmp.write_text(json.dumps(rows, indent=1))
+        print(
+            f"{run.name}: best {row['best']['SuR']:.0f}% / {row['best']['AHF']:.2f} N, "
+            f"last {row['last']['SuR']:.0f}% / {row['last']['AHF']:.2f} N, {row['train_seconds']:.0f} s",
+            flush=True,
+        )
+    return rows
+
+
+def seed_summary(rows: list[dict], which: str = "best") -> pd.DataFrame:
+    """Per (method, variant): the mean, min and max across training seeds of each scored metric."""
+    flat = pd.DataFrame(
+        [
+            {
+                "method": r["method"],
+                "variant": r["variant"],
+                "seed": r["seed"],
+                **{k: r[which][k] for k in SCORED_METRICS},
+                "train_seconds": r["train_seconds"],
+            }
+            for r in rows
+        ]
+    )
+    grouped = flat.groupby(["method", "variant"])
+    out = grouped[list(SCORED_METRICS) + ["train_seconds"]].agg(["mean", "min", "max"])
+    out.insert(0, ("seeds", ""), grouped.size())
+    return out
+
+
+def _cell(scores: dict, key: str) -> str:
+    low, high = scores[f"{key}_ci"]
+    if key == "SuR":
+        return f"{scores[key]:.0f}% [{low:.0f}, {high:.0f}]"  # SuR is in percent
+    return f"{scores[key]:.2f} [{low:.2f}, {high:.2f}]"
+
+
+def study_markdown(rows: list[dict]) -> str:
+    """The study as markdown: one line per run (selected and last checkpoint), then the seed spread."""
+    lines = [
+        "Training-seed study (`benchmarks/seed_study.py`): each run scored on "
+        + ", ".join(
+            sorted(
+                {
+                    f"{r['scored_on']['episodes']} {r['scored_on']['split']} scenarios (base seed "
+                    f"{r['scored_on']['seed']})"
+                    for r in rows
+                }
+            )
+        )
+        + "; brackets: 95% scenario-bootstrap intervals.",
+        "",
+        "| run | commit | train s | steps | selected epoch | best SuR | best AHF (N) | last SuR | last AHF (N) "
+        "| val-rollout AHF by epoch (N) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        curve = " ".join(f"{e['rollout_AHF']:.1f}" for e in r["log"] if "rollout_AHF" in e)
+        lines.append(
+            f"| {r['name']} | `{r['commit'][:12]}` | {r['train_seconds']:.0f} | {r['steps']} | {r['selected_epoch']} "
+            f"| {_cell(r['best'], 'SuR')} | {_cell(r['best'], 'AHF')} | {_cell(r['last'], 'SuR')} "
+            f"| {_cell(r['last'], 'AHF')} | {curve} |"
+        )
+    for which in ("best", "last"):
+        summary = seed_summary(rows, which)
+        lines += ["", f"Across training seeds, `{which}/` checkpoint (mean, min, max):", ""]
+        lines.append("| method | variant | seeds | SuR | AHF (N) | MHF (N) | train s |")
+        lines.append("|---|---|---|---|---|---|---|")
+        for (method, variant), s in summary.iterrows():
+            sur = f"{s[('SuR', 'mean')]:.0f}% ({s[('SuR', 'min')]:.0f}-{s[('SuR', 'max')]:.0f})"
+            cells = [f"{s[(k, 'mean')]:.2f} ({s[(k, 'min')]:.2f}-{s[(k, 'max')]:.2f})" for k in ("AHF", "MHF")]
+            lines.append(
+                f"| {method} | {variant} | {int(s[('seeds', '')])} | {sur} | {' | '.join(cells)} "
+                f"| {s[('train_seconds', 'mean')]:.0f} |"
+            )
+    return "\n".join(lines) + "\n"
