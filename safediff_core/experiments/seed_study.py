@@ -109,8 +109,9 @@ def run_study(runs: list[StudyRun], results: Path, dataset_dir: Path, runs_dir: 
     for run in runs:
         if run.name in done:
             continue
+        commit = git_commit()  # before the run: the code it ran, whatever is committed meanwhile
         row = train_and_score(run, dataset_dir, runs_dir, **kwargs)
-        row.update(commit=git_commit(), machine=machine_description())
+        row.update(commit=commit, machine=machine_description())
         rows.append(row)
         with atomic_path(results) as tmp:
             tmp.write_text(json.dumps(rows, indent=1))

@@ -9,8 +9,13 @@ Planned positions are expressed relative to the tool position at the time of the
 (``label_frame = "tool"``): the planner still outputs states, but the network learns offsets of a
 few centimetres instead of re-deriving the absolute workspace position from its input (in a first
 quick-profile run with absolute positions, 6 epochs left plans 9-14 cm off even on training data).
-Quaternions stay absolute. The checkpoint's normaliser carries the frame, so the planner decodes
-what the network was trained on.
+Orientations are relative to the tool's too (``label_frame = "tool_pose"``, the default): each planned
+quaternion is stored as ``q_rel = q_plan * q_tool^-1``, a turn of a few degrees. Absolute quaternions
+span every door orientation, so the min/max scaling left the network a resolution of degrees: a
+behaviour-cloned V+T planned orientations 3.7 degrees off on demonstration windows and 11.7 degrees
+off in closed loop, and with the oracle's orientation (its own positions) the same model went from
+25% / 15.9 N to 95% / 4.0 N on 20 unseen scenarios. The checkpoint's normaliser carries the frame, so
+the planner decodes what the network was trained on.
 """
 
 from __future__ import annotations
@@ -22,7 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from safediff_core.errors import ConfigError
+from safediff_core.sim.transforms import quat_conjugate, quat_multiply
 
+LABEL_FRAMES = ("tool_pose", "tool", "world")
 RANGE_FLOOR = 1e-3
 """Smallest min/max range treated as informative (state units: m, rad, m/s)."""
 FORCE_FLOOR_N = 1.0
@@ -40,24 +47,34 @@ class Normalizer:
     the last over ~20 cm, and one range for all would spend the network's precision on the far end."""
     label_max: list[list[float]]
     force_scale: list[float]
-    label_frame: str = "tool"
-    """``"tool"``: label positions relative to the current tool position; ``"world"``: absolute."""
+    label_frame: str = "tool_pose"
+    """``"tool_pose"``: label positions and orientations relative to the current tool pose; ``"tool"``:
+    positions relative, quaternions absolute; ``"world"``: both absolute."""
 
     def __post_init__(self) -> None:
-        if self.label_frame not in ("tool", "world"):
-            raise ConfigError(f"Normalizer.label_frame must be 'tool' or 'world', got {self.label_frame!r}")
+        if self.label_frame not in LABEL_FRAMES:
+            raise ConfigError(f"Normalizer.label_frame must be one of {LABEL_FRAMES}, got {self.label_frame!r}")
 
     @staticmethod
     def to_frame(labels: np.ndarray, states: np.ndarray, frame: str, sign: float) -> np.ndarray:
-        """Shift label positions by ``sign`` times the tool position (``frame == "tool"``)."""
+        """World-frame labels -> ``frame`` (``sign`` -1) or back (``sign`` +1): positions shifted by the
+        tool position, and for ``"tool_pose"`` quaternions turned by the tool's inverse orientation."""
         if frame == "world":
             return labels
+        states = np.asarray(states, dtype=np.float32)
         out = np.array(labels, dtype=np.float32, copy=True)
-        out[..., :3] += sign * np.asarray(states, dtype=np.float32)[..., None, :3]
+        out[..., :3] += sign * states[..., None, :3]
+        if frame == "tool_pose":
+            tool = states[..., None, 3:7]
+            out[..., 3:] = quat_multiply(out[..., 3:], tool if sign > 0 else quat_conjugate(tool))
+            if sign < 0:  # q and -q are one turn: keep the small one's hemisphere (w >= 0) so ranges stay tight
+                out[..., 3:] *= np.where(out[..., 6:7] < 0.0, -1.0, 1.0)
         return out
 
     @classmethod
-    def fit(cls, states: np.ndarray, labels: np.ndarray, forces: np.ndarray, label_frame: str = "tool") -> Normalizer:
+    def fit(
+        cls, states: np.ndarray, labels: np.ndarray, forces: np.ndarray, label_frame: str = "tool_pose"
+    ) -> Normalizer:
         """Fit on training arrays: states (N, 27), labels (N, L, 7), forces (N, K, 3)."""
         labels = cls.to_frame(labels, states, label_frame, -1.0)
         force_scale = np.maximum(np.abs(forces.reshape(-1, 3)).max(axis=0), FORCE_FLOOR_N)

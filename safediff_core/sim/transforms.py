@@ -13,22 +13,24 @@ import numpy as np
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product ``a * b`` of two ``(x, y, z, w)`` quaternions."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array(
+    """Hamilton product ``a * b`` of ``(x, y, z, w)`` quaternions; arrays (..., 4) broadcast."""
+    a, b = np.asarray(a), np.asarray(b)
+    ax, ay, az, aw = (a[..., i] for i in range(4))
+    bx, by, bz, bw = (b[..., i] for i in range(4))
+    return np.stack(
         [
             aw * bx + ax * bw + ay * bz - az * by,
             aw * by - ax * bz + ay * bw + az * bx,
             aw * bz + ax * by - ay * bx + az * bw,
             aw * bw - ax * bx - ay * by - az * bz,
-        ]
+        ],
+        axis=-1,
     )
 
 
 def quat_conjugate(q: np.ndarray) -> np.ndarray:
-    """Inverse of a unit quaternion."""
-    return np.array([-q[0], -q[1], -q[2], q[3]])
+    """Inverse of a unit quaternion (arrays (..., 4) too)."""
+    return np.asarray(q) * np.array([-1.0, -1.0, -1.0, 1.0])
 
 
 def quat_from_axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
