@@ -17,9 +17,10 @@ from safediff_core.data.demonstrator import Demonstration
 from safediff_core.errors import SafeDiffError
 from safediff_core.utils.atomic import atomic_path
 
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 """Bumped whenever what a shard holds changes; older shards are refused, never misread. 3: every chunk
-is stored (:data:`EVERY_CHUNK`), so a missing one is detected."""
+is stored (:data:`EVERY_CHUNK`), so a missing one is detected. 4: the demonstrations' perturbation
+cycles turn the orientation too."""
 
 STEP_ARRAYS: dict[str, str] = {
     "images": "uint8",

@@ -137,10 +137,13 @@ def draw_episode_params(
     slot = min(duration_s, config.perturbation_window_s) / n_cycles
     starts = 0.3 + slot * np.arange(n_cycles) + rng.uniform(0.0, 0.3 * slot, size=n_cycles)
     rotations: tuple[tuple[float, float, float], ...] = ()
-    if config.perturbation_rotation_range[1] > 0.0:  # drawn last and only when on: old seeds keep their episodes
-        axes = rng.normal(size=(n_cycles, 3))
+    if config.perturbation_rotation_range[1] > 0.0:
+        # From a child stream: the episode's own stream is not advanced, so everything drawn after the
+        # parameters (the disturbance impulses) stays what it was before orientation cycles existed.
+        (child,) = rng.spawn(1)
+        axes = child.normal(size=(n_cycles, 3))
         axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-        angles = rng.uniform(*config.perturbation_rotation_range, size=n_cycles)
+        angles = child.uniform(*config.perturbation_rotation_range, size=n_cycles)
         rotations = tuple(tuple(float(x) for x in v) for v in axes * angles[:, None])
     return EpisodeParams(
         door_id=int(door_id),
