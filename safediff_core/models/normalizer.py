@@ -9,13 +9,11 @@ Planned positions are expressed relative to the tool position at the time of the
 (``label_frame = "tool"``): the planner still outputs states, but the network learns offsets of a
 few centimetres instead of re-deriving the absolute workspace position from its input (in a first
 quick-profile run with absolute positions, 6 epochs left plans 9-14 cm off even on training data).
-Orientations are relative to the tool's too (``label_frame = "tool_pose"``, the default): each planned
-quaternion is stored as ``q_rel = q_plan * q_tool^-1``, a turn of a few degrees. Absolute quaternions
-span every door orientation, so the min/max scaling left the network a resolution of degrees: a
-behaviour-cloned V+T planned orientations 3.7 degrees off on demonstration windows and 11.7 degrees
-off in closed loop, and with the oracle's orientation (its own positions) the same model went from
-25% / 15.9 N to 95% / 4.0 N on 20 unseen scenarios. The checkpoint's normaliser carries the frame, so
-the planner decodes what the network was trained on.
+Quaternions stay absolute by default. ``label_frame = "tool_pose"`` makes them relative to the tool's
+too (``q_rel = q_plan * q_tool^-1``, a turn of a few degrees instead of any door orientation): with the
+same training budget (quick, 3 epochs, seed 0) it did worse in closed loop (validation rollouts 25% /
+16.0 N against 45% / 13.6 N with absolute quaternions), so it stays an option. The checkpoint's
+normaliser carries the frame, so the planner decodes what the network was trained on.
 """
 
 from __future__ import annotations
@@ -29,7 +27,7 @@ import numpy as np
 from safediff_core.errors import ConfigError
 from safediff_core.sim.transforms import quat_conjugate, quat_multiply
 
-LABEL_FRAMES = ("tool_pose", "tool", "world")
+LABEL_FRAMES = ("tool", "tool_pose", "world")
 RANGE_FLOOR = 1e-3
 """Smallest min/max range treated as informative (state units: m, rad, m/s)."""
 FORCE_FLOOR_N = 1.0
@@ -47,9 +45,9 @@ class Normalizer:
     the last over ~20 cm, and one range for all would spend the network's precision on the far end."""
     label_max: list[list[float]]
     force_scale: list[float]
-    label_frame: str = "tool_pose"
-    """``"tool_pose"``: label positions and orientations relative to the current tool pose; ``"tool"``:
-    positions relative, quaternions absolute; ``"world"``: both absolute."""
+    label_frame: str = "tool"
+    """``"tool"``: label positions relative to the current tool position, quaternions absolute;
+    ``"tool_pose"``: orientations relative to the tool's too; ``"world"``: both absolute."""
 
     def __post_init__(self) -> None:
         if self.label_frame not in LABEL_FRAMES:
@@ -72,9 +70,7 @@ class Normalizer:
         return out
 
     @classmethod
-    def fit(
-        cls, states: np.ndarray, labels: np.ndarray, forces: np.ndarray, label_frame: str = "tool_pose"
-    ) -> Normalizer:
+    def fit(cls, states: np.ndarray, labels: np.ndarray, forces: np.ndarray, label_frame: str = "tool") -> Normalizer:
         """Fit on training arrays: states (N, 27), labels (N, L, 7), forces (N, K, 3)."""
         labels = cls.to_frame(labels, states, label_frame, -1.0)
         force_scale = np.maximum(np.abs(forces.reshape(-1, 3)).max(axis=0), FORCE_FLOOR_N)

@@ -162,9 +162,15 @@ def test_window_dataset_and_normaliser(reference, tmp_path):
     labels = np.stack([n.normalize_label(lab, s) for lab, s in zip(train.labels, train.states, strict=True)])
     assert labels.min() >= -1.0 - 1e-5 and labels.max() <= 1.0 + 1e-5
     span = np.asarray(n.label_max)[:, :3] - np.asarray(n.label_min)[:, :3]  # (L, 3), per planned step
-    assert n.label_frame == "tool_pose" and span.max() < 0.4, "tool-frame offsets are centimetres"
-    turn = np.asarray(n.label_max)[0, 3:6] - np.asarray(n.label_min)[0, 3:6]
-    assert turn.max() < 0.3, "the first planned orientation is a turn of degrees from the tool's, not any pose"
+    assert n.label_frame == "tool" and span.max() < 0.4, "tool-frame offsets are centimetres"
+    relative = Normalizer.fit(train.states, train.labels, train.force_histories, label_frame="tool_pose")
+    assert np.allclose(
+        np.abs(relative.unnormalize_label(relative.normalize_label(train.labels, train.states), train.states)),
+        np.abs(train.labels),
+        atol=1e-5,
+    ), "the tool_pose frame decodes what it encodes (up to a quaternion's sign)"
+    turn = np.asarray(relative.label_max)[0, 3:6] - np.asarray(relative.label_min)[0, 3:6]
+    assert turn.max() < 0.3, "relative to the tool, the first orientation is a turn of degrees"
     assert span[0].max() < span[-1].max() / 3, "the first planned step varies far less than the last"
     write_json_atomic(tmp_path / "normalizer.json", dataclasses.asdict(train.normalizer))  # as checkpoints store it
     assert Normalizer.load(tmp_path / "normalizer.json") == train.normalizer
