@@ -30,6 +30,7 @@ import torch
 from safediff_core.policies import OraclePlanner
 from safediff_core.policies.learned import LearnedPlanner, plan_batch
 from safediff_core.policies.planners import ArcFollowerConfig, PlannerContext
+from safediff_core.sim.transforms import quat_conjugate, quat_multiply
 
 
 @dataclass(frozen=True)
@@ -85,9 +86,15 @@ class ProbePlanner(LearnedPlanner):
         if self.variant.oracle_orientation:
             plan[:, 3:] = oracle[: len(plan), 3:]
         position = in_arc_frame((plan[0, :3] - oracle[0, :3])[None], oracle[None])[0]
-        angle = 2.0 * np.arccos(min(1.0, abs(float(plan[0, 3:] @ oracle[0, 3:]))))
-        self.errors.append(np.append(position, angle))
+        self.errors.append(np.append(position, turn_angle(plan[0, 3:], oracle[0, 3:])))
         return plan
+
+
+def turn_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angle (rad) of the turn between unit quaternions ``a`` and ``b`` (arrays (..., 4)); from the
+    relative quaternion's vector part, exact near zero where ``arccos`` of the dot product is not."""
+    relative = quat_multiply(np.asarray(a, dtype=np.float64), quat_conjugate(np.asarray(b, dtype=np.float64)))
+    return 2.0 * np.arctan2(np.linalg.norm(relative[..., :3], axis=-1), np.abs(relative[..., 3]))
 
 
 def error_summary(errors: np.ndarray) -> dict[str, float]:
@@ -163,5 +170,5 @@ def open_loop_errors(
     label = windows.labels.astype(np.float64)
     position = in_arc_frame(plan[:, :3] - label[:, 0, :3], label)
     quat = plan[:, 3:] / np.linalg.norm(plan[:, 3:], axis=1, keepdims=True)
-    angle = 2.0 * np.arccos(np.clip(np.abs((quat * label[:, 0, 3:]).sum(1)), 0.0, 1.0))
+    angle = turn_angle(quat, label[:, 0, 3:])
     return {"windows": len(windows), **error_summary(np.column_stack([position, angle]))}

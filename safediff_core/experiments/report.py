@@ -88,6 +88,9 @@ CATALOGUE: dict[str, FigureEntry] = {
         "linear probe: what the state and the force explain of the first safe state's offset, rigid vs compliant grasp",
         "-",
     ),
+    "07_closed_loop_probe.csv": FigureEntry(
+        "behaviour-cloned V+T re-run with one part replaced (force zeroed, zero noise, oracle orientation, ...)", "-"
+    ),
     "07_onpolicy_data.csv": FigureEntry("the on-policy (DAgger) episodes: executor, size, its closed-loop record", "-"),
     "07_target_deviation.png": FigureEntry("executed target minus the oracle's: demonstrations vs closed loop", "-"),
     "07_onpolicy_long.csv": FigureEntry("V+T and V with and without DAgger, references, with intervals", "Table 1, Q1"),

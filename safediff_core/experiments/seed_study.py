@@ -143,6 +143,10 @@ def seed_summary(rows: list[dict], which: str = "best") -> pd.DataFrame:
     return out
 
 
+def _short(commit: str) -> str:
+    return commit[:12] + ("-dirty" if commit.endswith("-dirty") else "")
+
+
 def _cell(scores: dict, key: str) -> str:
     low, high = scores[f"{key}_ci"]
     if key == "SuR":
@@ -172,7 +176,8 @@ def study_markdown(rows: list[dict]) -> str:
     for r in rows:
         curve = " ".join(f"{e['rollout_AHF']:.1f}" for e in r["log"] if "rollout_AHF" in e)
         lines.append(
-            f"| {r['name']} | `{r['commit'][:12]}` | {r['train_seconds']:.0f} | {r['steps']} | {r['selected_epoch']} "
+            f"| {r['name']} | `{_short(r['commit'])}` | {r['train_seconds']:.0f} | {r['steps']} "
+            f"| {r['selected_epoch']} "
             f"| {_cell(r['best'], 'SuR')} | {_cell(r['best'], 'AHF')} | {_cell(r['last'], 'SuR')} "
             f"| {_cell(r['last'], 'AHF')} | {curve} |"
         )

@@ -9,8 +9,10 @@ the diffusion loss, backward, AdamW, the EMA update), in one run on the current 
 * the operators that take the time (``torch.profiler``);
 * the two speed-ups that keep the method but not the arithmetic, each with a check of whether the
   parameters after a few steps are bit-identical to the reference: PyTorch's fused CPU AdamW, and one
-  thread per process (two trainings side by side instead of one on two threads). Neither is used:
-  changing the last bits of training changes which checkpoints the rollouts select, i.e. the results.
+  thread per process (two trainings side by side instead of one on two threads). Training uses the
+  fused AdamW (its last bits differ, so results are regenerated and their spread across training
+  seeds is reported rather than bit identity across versions); the reference step here stays the
+  for-loop AdamW so the comparison is like for like.
 """
 
 from __future__ import annotations

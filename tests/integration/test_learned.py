@@ -198,3 +198,20 @@ def test_lockstep_episodes_are_the_single_episodes(tmp_path):
             env.close()
     for a, b in zip(lockstep, single, strict=True):
         assert a.trace.equals(b.trace)
+
+
+def test_closed_loop_probe_replaces_one_part_of_the_policy(dataset, tmp_path):
+    from safediff_core.experiments.closed_loop_probe import Variant, closed_loop_probe, open_loop_errors
+    from safediff_core.training import TrainConfig, train_planner
+
+    train_planner(dataset, tmp_path / "run", train_config=TrainConfig(epochs=1, rollout_episodes=0), progress=False)
+    variants = (
+        Variant("as is"),
+        Variant("oracle orientation", oracle_orientation=True),
+        Variant("execute 4", execute=4),
+    )
+    table = closed_loop_probe(tmp_path / "run", "test_unseen", episodes=1, variants=variants).set_index("variant")
+    assert list(table.index) == ["as is", "oracle orientation", "execute 4"]
+    assert table.loc["oracle orientation", "orientation_err_deg"] < 1e-6 < table.loc["as is", "orientation_err_deg"]
+    errors = open_loop_errors(tmp_path / "run" / "best", dataset, "train", episodes=[0])
+    assert errors["windows"] > 10 and errors["orientation_err_deg"] > 0.0
