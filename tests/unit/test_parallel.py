@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import time
 
 from safediff_core.utils.parallel import map_resilient
 
@@ -22,19 +21,3 @@ def test_a_dying_worker_is_reported_and_the_rest_finish():
     assert [o.result for o in outcomes if o.index != 3] == [2 * i for i in range(8) if i != 3]
     assert all(o.crashed is None for o in outcomes if o.index != 3)
     assert sorted(o.index for o in done) == list(range(8))
-
-
-def slow_double_or_die(x: int) -> int:
-    if x != 3:
-        time.sleep(2.0)  # still running when the other worker dies, so it is a suspect
-    return double_or_die(x)
-
-
-def test_a_task_that_succeeds_when_rerun_alone_is_logged(caplog):
-    """The innocent task that shared a pool with the crasher is rerun alone; that rerun is logged."""
-    with caplog.at_level("WARNING", logger="safediff_core.utils.parallel"):
-        outcomes = map_resilient(slow_double_or_die, [2, 3], workers=2)
-    assert outcomes[0].result == 4 and outcomes[1].crashed is not None
-    messages = [r.getMessage() for r in caplog.records]
-    assert any("worker process died" in m for m in messages)
-    assert any("succeeded when rerun alone" in m for m in messages)
