@@ -20,8 +20,10 @@ from safediff_core.experiments.seed_study import StudyRun, run_study, study_mark
 VARIANTS = {
     "paper": {},
     "cpu": {"dims": [32, 64, 128]},
+    "cpu-noori": {"dims": [32, 64, 128], "robot_state_parts": ["position", "twist", "qd"]},
 }
-"""Model-config changes by name: ``paper`` is the paper's U-Net (dims 32-64-128-256)."""
+"""Model-config changes by name: ``paper`` is the paper's U-Net (dims 32-64-128-256); ``cpu-noori``
+the CPU-sized one without the robot state's orientation and joint positions."""
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

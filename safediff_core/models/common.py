@@ -8,6 +8,15 @@ import torch
 
 from safediff_core.errors import ConfigError
 
+ROBOT_STATE_PARTS: dict[str, slice] = {
+    "position": slice(0, 3),
+    "orientation": slice(3, 7),
+    "twist": slice(7, 13),
+    "q": slice(13, 20),
+    "qd": slice(20, 27),
+}
+"""The parts of the 27-D robot state (the environment's ``state`` observation), by name."""
+
 
 @dataclass(frozen=True)
 class PlanIOConfig:
@@ -22,6 +31,11 @@ class PlanIOConfig:
     """D: tool position 3 + quaternion 4."""
     robot_state_dim: int = 27
     """EE pose 7 + EE twist 6 + joint positions 7 + joint velocities 7."""
+    robot_state_parts: tuple[str, ...] = tuple(ROBOT_STATE_PARTS)
+    """The parts of the robot state the network reads (:data:`ROBOT_STATE_PARTS`); the paper's model
+    reads all 27 values. Leaving out ``orientation`` and ``q`` (which fix the tool's orientation by
+    forward kinematics) removes the copycat channel through which a closed loop's heading error feeds
+    back into the next plan (see :mod:`safediff_core.experiments.closed_loop_probe`)."""
     force_history: int = 8
     """K: force readings per window (one token each for the methods that read force)."""
     image_size: int = 64
@@ -34,6 +48,22 @@ class PlanIOConfig:
     def __post_init__(self) -> None:
         if self.horizon < 1 or self.force_history < 1:
             raise ConfigError(f"horizon and force_history must be >= 1, got {self.horizon}, {self.force_history}")
+        unknown = sorted(set(self.robot_state_parts) - set(ROBOT_STATE_PARTS))
+        if unknown or not self.robot_state_parts:
+            raise ConfigError(
+                f"robot_state_parts must be a non-empty subset of {list(ROBOT_STATE_PARTS)}, "
+                f"got {list(self.robot_state_parts)}"
+            )
+
+    @property
+    def robot_state_columns(self) -> list[int]:
+        """Indices of the robot state's values the network reads, in the state's order."""
+        return [
+            i
+            for name, part in ROBOT_STATE_PARTS.items()
+            if name in self.robot_state_parts
+            for i in range(self.robot_state_dim)[part]
+        ]
 
 
 @dataclass

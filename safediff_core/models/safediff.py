@@ -49,8 +49,8 @@ class SafeDiffConfig(PlanIOConfig):
 
     @property
     def cond_dim(self) -> int:
-        """Width of the FiLM condition: image features and robot state."""
-        return self.image_embed_dim + self.robot_state_dim
+        """Width of the FiLM condition: image features and the robot state's parts it reads."""
+        return self.image_embed_dim + len(self.robot_state_columns)
 
     def build_net(self) -> SafeDiffNet:
         return SafeDiffNet(self)
@@ -109,6 +109,7 @@ class SafeDiffNet(nn.Module):
         self.step_embedding = nn.Sequential(SinusoidalEmbedding(e), nn.Linear(e, 4 * e), nn.Mish(), nn.Linear(4 * e, e))
         self.image_encoder = ImageEncoder(config.image_size, config.image_embed_dim, config.image_channels)
         self.force_tokenizer = ForceTokenizer(config.force_token_dim) if config.tactile else None
+        self.register_buffer("state_columns", torch.tensor(config.robot_state_columns), persistent=False)
         channels = (config.state_dim, *config.dims)
         self.encoder = nn.ModuleList(
             VisionMappingModule(c_in, c_out, config.cond_dim, e)
@@ -129,7 +130,8 @@ class SafeDiffNet(nn.Module):
         self, image: torch.Tensor, robot_state: torch.Tensor, force_history: torch.Tensor
     ) -> Conditions:
         """image (B, 3, H, W) in [0, 1], robot_state (B, 27), force_history (B, K, 3), all normalised."""
-        global_cond = torch.cat([self.image_encoder(image), robot_state], dim=-1)  # (B, cond_dim)
+        state = robot_state.index_select(-1, self.state_columns)
+        global_cond = torch.cat([self.image_encoder(image), state], dim=-1)  # (B, cond_dim)
         tokens = self.force_tokenizer(force_history) if self.force_tokenizer is not None else None
         return Conditions(global_cond, tokens)
 
