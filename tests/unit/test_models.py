@@ -78,6 +78,31 @@ def test_v_only_ignores_force_and_vt_does_not():
         assert same == (not tactile)
 
 
+def test_robot_state_parts_choose_what_the_network_reads():
+    """Left-out parts (here the tool's orientation and the joint positions) cannot move the plan;
+    the parts kept can, and an unknown part name is refused."""
+    config = SafeDiffConfig(robot_state_parts=("position", "twist", "qd"), **TINY)
+    assert config.robot_state_columns == [0, 1, 2, *range(7, 13), *range(20, 27)]
+    model = ConditionalDiffusion(config).eval()
+    data = batch()
+    assert model.net.encode_conditions(data["image"], data["state"], data["force_history"]).global_cond.shape == (
+        3,
+        16 + 16,
+    )
+    left_out, kept = data["state"].clone(), data["state"].clone()
+    left_out[:, 3:7] += 1.0
+    left_out[:, 13:20] -= 2.0
+    kept[:, 0:3] += 1.0
+
+    def plan(state):
+        return model.sample(data["image"], state, data["force_history"], generator=torch.Generator().manual_seed(3))
+
+    assert torch.equal(plan(data["state"]), plan(left_out))
+    assert not torch.allclose(plan(data["state"]), plan(kept))
+    with pytest.raises(ValueError, match="robot_state_parts"):
+        SafeDiffConfig(robot_state_parts=("position", "heading"))
+
+
 def test_sampling_is_deterministic_for_a_seed():
     model = ConditionalDiffusion(SafeDiffConfig(**TINY)).eval()
     data = batch(1)
