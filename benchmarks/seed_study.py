@@ -17,13 +17,16 @@ from pathlib import Path
 from safediff_core.data.generate import GenerateConfig, default_dataset_dir, generate
 from safediff_core.experiments.seed_study import StudyRun, run_study, study_markdown
 
+CPU_NET = {"dims": [32, 64, 128]}
 VARIANTS = {
     "paper": {},
-    "cpu": {"dims": [32, 64, 128]},
-    "cpu-noori": {"dims": [32, 64, 128], "robot_state_parts": ["position", "twist", "qd"]},
+    "cpu": {"model": CPU_NET},
+    "cpu-noori": {"model": {**CPU_NET, "robot_state_parts": ["position", "twist", "qd"]}},
+    "cpu-x0": {"model": CPU_NET, "diffusion": {"prediction_type": "sample"}},
 }
-"""Model-config changes by name: ``paper`` is the paper's U-Net (dims 32-64-128-256); ``cpu-noori``
-the CPU-sized one without the robot state's orientation and joint positions."""
+"""Model- and diffusion-config changes by name: ``paper`` is the paper's U-Net (dims 32-64-128-256),
+``cpu`` a CPU-sized one; ``cpu-noori`` reads the robot state without its orientation and joint
+positions; ``cpu-x0`` predicts the clean plan instead of the noise."""
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -40,7 +43,14 @@ if __name__ == "__main__":
     name = f"{args.variant}-{args.tag}" if args.tag else args.variant
     train = {"epochs": args.epochs} if args.epochs else {}
     runs = [
-        StudyRun(method, int(seed), name, VARIANTS[args.variant], train)
+        StudyRun(
+            method,
+            int(seed),
+            name,
+            VARIANTS[args.variant].get("model", {}),
+            train,
+            VARIANTS[args.variant].get("diffusion", {}),
+        )
         for spec in args.runs
         for method, seeds in [spec.split(":")]
         for seed in seeds.split(",")

@@ -21,6 +21,7 @@ from safediff_core.experiments.evaluate import evaluate
 from safediff_core.experiments.methods import EvalConfig
 from safediff_core.experiments.table1 import bootstrap_intervals
 from safediff_core.models.common import PlanIOConfig
+from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import default_config
 from safediff_core.training.loop import TrainingData, train_planner
 from safediff_core.training.recipes import train_config_for_profile
@@ -32,13 +33,15 @@ SCORED_METRICS = ("SuR", "AHF", "MHF", "SaR95@5")
 
 @dataclass(frozen=True)
 class StudyRun:
-    """One training run of a study: ``variant`` names a model-config change (``model_overrides``)."""
+    """One training run of a study: ``variant`` names a change of the model config (``model_overrides``)
+    and of the diffusion config (``diffusion_overrides``, diffusion methods only)."""
 
     method: str
     seed: int
     variant: str = "default"
     model_overrides: dict = field(default_factory=dict)
     train_overrides: dict = field(default_factory=dict)
+    diffusion_overrides: dict = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -48,6 +51,9 @@ class StudyRun:
         base = default_config(self.method)
         overrides = {k: tuple(v) if isinstance(v, list) else v for k, v in self.model_overrides.items()}
         return default_config(self.method, type(base)(**{**asdict(base), **overrides}))
+
+    def diffusion_config(self) -> DiffusionConfig | None:
+        return DiffusionConfig(**self.diffusion_overrides) if self.diffusion_overrides else None
 
 
 def _score(checkpoint: Path, method: str, split: str, episodes: int, seed: int, workers: int) -> dict:
@@ -81,6 +87,7 @@ def train_and_score(
         run.method,
         model_config=model_config,
         train_config=config,
+        diffusion_config=run.diffusion_config(),
         progress=False,
     )
     train_s = time.perf_counter() - start

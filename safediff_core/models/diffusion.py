@@ -2,6 +2,8 @@
 
 DDPM for training (``squaredcos_cap_v2``, epsilon prediction, 100 steps) and DDIM for sampling (10
 steps by default), the choice of Diffusion Policy and LeRobot; nothing here hand-writes a schedule.
+``prediction_type="sample"`` trains the network to predict the clean plan instead of the noise
+(``diffusers``' x0 parameterisation; Diffusion Policy's ``prediction_type`` option).
 Everything works in normalised units; the policy maps to and from metres and quaternions.
 """
 
@@ -25,10 +27,14 @@ class DiffusionConfig:
     beta_schedule: str = "squaredcos_cap_v2"
     sample_steps: int = 10
     """DDIM steps at planning time."""
+    prediction_type: str = "epsilon"
+    """What the network predicts: ``"epsilon"`` (the noise) or ``"sample"`` (the clean plan)."""
 
     def __post_init__(self) -> None:
         if not 0 < self.sample_steps <= self.train_steps:
             raise ConfigError(f"sample_steps must lie in 1..{self.train_steps}, got {self.sample_steps}")
+        if self.prediction_type not in ("epsilon", "sample"):
+            raise ConfigError(f"prediction_type must be 'epsilon' or 'sample', got {self.prediction_type!r}")
 
 
 class ConditionalDiffusion(nn.Module):
@@ -51,7 +57,7 @@ class ConditionalDiffusion(nn.Module):
         schedule = {
             "num_train_timesteps": self.diffusion_config.train_steps,
             "beta_schedule": self.diffusion_config.beta_schedule,
-            "prediction_type": "epsilon",
+            "prediction_type": self.diffusion_config.prediction_type,
             "clip_sample": True,
         }
         self.train_scheduler = DDPMScheduler(**schedule)
@@ -59,13 +65,14 @@ class ConditionalDiffusion(nn.Module):
         self.net = model_config.build_net()
 
     def compute_loss(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
-        """MSE between the true and the predicted noise, on a batch of normalised windows."""
+        """MSE between the true and the predicted noise (or clean plan), on a batch of normalised windows."""
         label = batch["label"]  # (B, L, D)
         noise = torch.randn_like(label)
         steps = torch.randint(0, self.diffusion_config.train_steps, (label.shape[0],), device=label.device)
         noisy = self.train_scheduler.add_noise(label, noise, steps)
         conditions = self.net.encode_conditions(batch["image"], batch["state"], batch["force_history"])
-        return F.mse_loss(self.net(noisy, steps, conditions), noise)
+        target = noise if self.diffusion_config.prediction_type == "epsilon" else label
+        return F.mse_loss(self.net(noisy, steps, conditions), target)
 
     @torch.no_grad()
     def sample(
@@ -95,7 +102,7 @@ class ConditionalDiffusion(nn.Module):
         scheduler.set_timesteps(steps or self.diffusion_config.sample_steps)
         intermediates = [x]
         for t in scheduler.timesteps:
-            eps = self.net(x, t.expand(b).to(image.device), conditions, keep_attention=keep_attention)
-            x = scheduler.step(eps, t, x, generator=generator).prev_sample
+            output = self.net(x, t.expand(b).to(image.device), conditions, keep_attention=keep_attention)
+            x = scheduler.step(output, t, x, generator=generator).prev_sample
             intermediates.append(x)
         return (x, intermediates) if return_intermediates else x

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from safediff_core.models.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from safediff_core.models.diffusion import ConditionalDiffusion
+from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.safediff import SafeDiffConfig
 
@@ -136,9 +136,12 @@ def test_a_fixed_starting_noise_makes_sampling_a_function_of_the_observation():
         model.sample(data["image"], data["state"], data["force_history"], initial_noise=noise[:, :8])
 
 
-def test_tiny_model_overfits_a_tiny_batch():
+@pytest.mark.parametrize("prediction", ["epsilon", "sample"])
+def test_tiny_model_overfits_a_tiny_batch(prediction):
     torch.manual_seed(0)
-    model = ConditionalDiffusion(SafeDiffConfig(**{**TINY, "dims": (16, 32)}))
+    model = ConditionalDiffusion(
+        SafeDiffConfig(**{**TINY, "dims": (16, 32)}), DiffusionConfig(prediction_type=prediction)
+    )
     data = batch(2)
 
     def sample_error() -> float:
