@@ -19,14 +19,19 @@ from safediff_core.experiments.seed_study import StudyRun, run_study, study_mark
 
 CPU_NET = {"dims": [32, 64, 128]}
 VARIANTS = {
-    "paper": {},
-    "cpu": {"model": CPU_NET},
-    "cpu-noori": {"model": {**CPU_NET, "robot_state_parts": ["position", "twist", "qd"]}},
+    "paper": {"diffusion": {"prediction_type": "epsilon"}},
+    "paper-x0": {"diffusion": {"prediction_type": "sample"}},
+    "cpu": {"model": CPU_NET, "diffusion": {"prediction_type": "epsilon"}},
+    "cpu-noori": {
+        "model": {**CPU_NET, "robot_state_parts": ["position", "twist", "qd"]},
+        "diffusion": {"prediction_type": "epsilon"},
+    },
     "cpu-x0": {"model": CPU_NET, "diffusion": {"prediction_type": "sample"}},
 }
 """Model- and diffusion-config changes by name: ``paper`` is the paper's U-Net (dims 32-64-128-256),
-``cpu`` a CPU-sized one; ``cpu-noori`` reads the robot state without its orientation and joint
-positions; ``cpu-x0`` predicts the clean plan instead of the noise."""
+``cpu`` a CPU-sized one (dims 32-64-128), both predicting the noise (the parameterisation the first
+studies ran with); ``cpu-noori`` reads the robot state without its orientation and joint positions;
+the ``-x0`` variants predict the clean plan (the default since)."""
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -42,7 +42,10 @@ def _learned(config: EvalConfig) -> Planner:
     from safediff_core.policies.learned import LearnedPlanner
 
     return LearnedPlanner.from_checkpoint(
-        Path(config.checkpoint), method=config.method, threads=1 if config.workers > 1 else 2
+        Path(config.checkpoint),
+        method=config.method,
+        sample_steps=config.sample_steps,
+        threads=1 if config.workers > 1 else 2,
     )
 
 
@@ -129,11 +132,15 @@ class EvalConfig:
     """Real-proxy splits only: apply just these groups of the real-proxy domain's shifts
     (``safediff_core.sim.domains.SHIFT_GROUPS``; ``()`` = the main simulator on the proxy's doors), the
     per-shift ablation. ``None``: the split's whole domain."""
+    sample_steps: int | None = None
+    """DDIM steps per plan of a diffusion method; ``None``: its checkpoint's own setting."""
 
     def record(self) -> dict:
-        """The config as stored in ``metrics.json``; ``shifts`` only when set, so results stored before
-        the field existed still match their configuration."""
+        """The config as stored in ``metrics.json``; ``shifts`` and ``sample_steps`` only when set, so
+        results stored before those fields existed still match their configuration."""
         record = asdict(self)
+        if self.sample_steps is None:
+            del record["sample_steps"]
         if self.shifts is None:
             del record["shifts"]
         else:
@@ -151,6 +158,8 @@ class EvalConfig:
             raise ConfigError(f"--batch must be > 0, got {self.batch}")
         if method.learned and self.checkpoint is None:
             raise ConfigError(f"method {self.method!r} is learned and needs --checkpoint RUN_DIR")
+        if self.sample_steps is not None and (not method.learned or self.sample_steps <= 0):
+            raise ConfigError(f"sample_steps must be > 0 and given for a learned method, got {self.sample_steps}")
         if self.shifts is not None:
             from safediff_core.sim.domains import SHIFT_GROUPS
 

@@ -56,8 +56,21 @@ class StudyRun:
         return DiffusionConfig(**self.diffusion_overrides) if self.diffusion_overrides else None
 
 
-def _score(checkpoint: Path, method: str, split: str, episodes: int, seed: int, workers: int) -> dict:
-    config = EvalConfig(method, split, episodes, seed=seed, workers=workers, checkpoint=str(checkpoint), batch=20)
+def score_checkpoint(
+    checkpoint: Path, method: str, split: str, episodes: int, seed: int, workers: int, sample_steps: int | None = None
+) -> dict:
+    """Evaluate a checkpoint on ``episodes`` scenarios of ``split``: each scored metric with its 95%
+    scenario-bootstrap interval (``<metric>_ci``) and the number of failed episodes."""
+    config = EvalConfig(
+        method,
+        split,
+        episodes,
+        seed=seed,
+        workers=workers,
+        checkpoint=str(checkpoint),
+        batch=20,
+        sample_steps=sample_steps,
+    )
     metrics, traces = evaluate(config, progress=False)
     intervals = bootstrap_intervals(traces).set_index("metric")
     out = {"failed_episodes": len(metrics.get("errors", {}))}
@@ -104,7 +117,9 @@ def train_and_score(
         "wall_s_this_call": round(train_s, 1),
     }
     for which in ("best", "last"):
-        row[which] = _score(Path(runs_dir) / run.name / which, run.method, split, episodes, scenario_seed, workers)
+        row[which] = score_checkpoint(
+            Path(runs_dir) / run.name / which, run.method, split, episodes, scenario_seed, workers
+        )
     return row
 
 

@@ -134,6 +134,9 @@ def load_checkpoint(
     if expected_config is not None and model_config != expected_config:
         raise CheckpointError(f"{run_dir} was trained with {model_config}, expected {expected_config}")
     diffusion = meta.get("diffusion_config")
+    if diffusion is not None:
+        # Written before the parameterisation was a setting: those models predict the noise.
+        diffusion = {"prediction_type": "epsilon", **diffusion}
     model = build_model(method, model_config, _build_config(DiffusionConfig, diffusion, run_dir) if diffusion else None)
     weights = run_dir / "model.safetensors"
     if not weights.exists():

@@ -1,10 +1,17 @@
-"""Diffusion training and sampling around a noise-prediction network, with ``diffusers`` schedulers.
+"""Diffusion training and sampling around a planning network, with ``diffusers`` schedulers.
 
-DDPM for training (``squaredcos_cap_v2``, epsilon prediction, 100 steps) and DDIM for sampling (10
-steps by default), the choice of Diffusion Policy and LeRobot; nothing here hand-writes a schedule.
-``prediction_type="sample"`` trains the network to predict the clean plan instead of the noise
-(``diffusers``' x0 parameterisation; Diffusion Policy's ``prediction_type`` option).
-Everything works in normalised units; the policy maps to and from metres and quaternions.
+DDPM for training (``squaredcos_cap_v2``, 100 steps) and DDIM for sampling (10 steps by default),
+the schedulers of Diffusion Policy and LeRobot; nothing here hand-writes a schedule. Everything works
+in normalised units; the policy maps to and from metres and quaternions.
+
+The network predicts the **clean plan** ``x_0`` from the noisy one (``prediction_type="sample"``),
+not the noise ``epsilon`` (Diffusion Policy's default; ``"epsilon"`` stays one setting away). At the
+few thousand optimiser steps a CPU affords, the epsilon parameterisation left V+T's closed loop at
+45% / 15.2 N on 40 unseen doors (seed 0, 3 epochs) and the sample one reached 90% / 5.05 N with
+everything else equal (``benchmarks/results/recipe_study.md``). DDIM recovers the plan as
+``x_0 = (x_t - sqrt(1 - abar_t) eps) / sqrt(abar_t)``, which multiplies the noise estimate's error
+by ``1 / sqrt(abar_t)`` (7 at t = 90, 2000 at t = 99, before ``clip_sample`` bounds it), whereas
+predicting ``x_0`` makes every step a direct regression of the plan.
 """
 
 from __future__ import annotations
@@ -27,8 +34,8 @@ class DiffusionConfig:
     beta_schedule: str = "squaredcos_cap_v2"
     sample_steps: int = 10
     """DDIM steps at planning time."""
-    prediction_type: str = "epsilon"
-    """What the network predicts: ``"epsilon"`` (the noise) or ``"sample"`` (the clean plan)."""
+    prediction_type: str = "sample"
+    """What the network predicts: ``"sample"`` (the clean plan) or ``"epsilon"`` (the noise)."""
 
     def __post_init__(self) -> None:
         if not 0 < self.sample_steps <= self.train_steps:

@@ -29,8 +29,9 @@ class Profile:
     workers: int
     """Default worker processes."""
     train_epochs: int
-    """Training epochs of the learned planners (the paper: 500). At ``quick`` one epoch is ~380
-    steps of batch 64, ~2 minutes on 2 cores with its rollouts."""
+    """Training epochs of the learned planners (the paper: 500). At ``quick`` one epoch is ~450
+    steps of batch 64: ~5 minutes on 2 cores for the CPU-sized SafeDiff with its 40 validation
+    rollouts, longer for the paper-size one."""
     proxy_demos: int = 110
     """Real-proxy demonstrations on the proxy's seen door (the paper: 110 real ones)."""
     proxy_trials: int = 10

@@ -1,0 +1,47 @@
+"""Closed-loop success and plan latency of one trained diffusion planner against its DDIM steps.
+
+    python benchmarks/ddim_steps.py --checkpoint artifacts/quick/seed_study/safediff-cpu-x0-s0 --method safediff
+
+Writes ``benchmarks/results/ddim_steps.json`` (rows, checkpoint, commit, machine, wall time) and ``.md``
+(see ``safediff_core.experiments.ddim_steps``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from safediff_core.experiments.ddim_steps import DDIM_STEPS, ddim_markdown, ddim_step_table
+from safediff_core.perf.measurement import write_measurement
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--checkpoint", type=Path, required=True)
+    parser.add_argument("--method", default="safediff")
+    parser.add_argument("--steps", type=int, nargs="+", default=list(DDIM_STEPS))
+    parser.add_argument("--episodes", type=int, default=40)
+    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "ddim_steps.json")
+    args = parser.parse_args()
+
+    def measure() -> dict:
+        table = ddim_step_table(args.checkpoint, args.method, tuple(args.steps), episodes=args.episodes)
+        return {
+            "checkpoint": str(args.checkpoint),
+            "method": args.method,
+            "rows": json.loads(table.to_json(orient="records")),
+        }
+
+    def markdown(record: dict) -> str:
+        import pandas as pd
+
+        figures = record["figures"]
+        return (
+            f"DDIM steps against the closed loop: `{figures['checkpoint']}` ({figures['method']}), {args.episodes} "
+            "test_unseen scenarios (base seed 0), 95% scenario-bootstrap intervals; "
+            f"commit `{record['git_commit'][:12]}`, {record['machine']}, 2 threads.\n\n"
+            + ddim_markdown(pd.DataFrame(figures["rows"]))
+        )
+
+    write_measurement(args.out, measure, markdown)
+    print(Path(args.out).with_suffix(".md").read_text())

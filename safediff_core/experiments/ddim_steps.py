@@ -1,0 +1,72 @@
+"""Closed-loop success and plan latency against the number of DDIM steps per plan.
+
+A diffusion planner's latency is its DDIM step count times one network pass. Fewer steps are only
+worth having if the closed loop does not pay for them, so :func:`ddim_step_table` scores one trained
+checkpoint on the same test scenarios at each step count (SuR, AHF, MHF with their 95% scenario-bootstrap
+intervals) next to the median plan latency at batch 1, the figure a 10 Hz controller waits for.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import torch
+
+from safediff_core.experiments.seed_study import score_checkpoint
+from safediff_core.models.checkpoint import load_checkpoint
+from safediff_core.perf.measurement import median_ms
+
+DDIM_STEPS = (1, 2, 4, 10)
+
+
+def plan_latency_ms(checkpoint: Path, steps: int, plans: int = 30, threads: int = 2) -> float:
+    """Median time of one plan at batch 1 (``steps`` DDIM steps, ``threads`` torch threads), ms."""
+    model, _, _ = load_checkpoint(Path(checkpoint))
+    config = model.model_config
+    generator = torch.Generator().manual_seed(0)
+    image = torch.rand(1, 3, config.image_size, config.image_size, generator=generator)
+    state = torch.randn(1, config.robot_state_dim, generator=generator)
+    force = torch.randn(1, config.force_history, 3, generator=generator)
+    previous = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        return median_ms(lambda: model.sample(image, state, force, steps=steps), plans, warmup=True)
+    finally:
+        torch.set_num_threads(previous)
+
+
+def ddim_step_table(
+    checkpoint: Path,
+    method: str,
+    steps: tuple[int, ...] = DDIM_STEPS,
+    split: str = "test_unseen",
+    episodes: int = 40,
+    seed: int = 0,
+    workers: int = 2,
+) -> pd.DataFrame:
+    """One row per step count: the closed loop on ``episodes`` scenarios of ``split`` and the plan latency."""
+    rows = []
+    for k in steps:
+        scores = score_checkpoint(Path(checkpoint), method, split, episodes, seed, workers, sample_steps=k)
+        rows.append({"ddim_steps": k, "plan_ms_p50": plan_latency_ms(Path(checkpoint), k), **scores})
+    return pd.DataFrame(rows)
+
+
+def ddim_markdown(table: pd.DataFrame) -> str:
+    """The table with each metric as ``value [low, high]``."""
+
+    def cell(row, key: str, digits: int) -> str:
+        low, high = row[f"{key}_ci"]
+        return f"{row[key]:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+    lines = [
+        "| DDIM steps | plan ms (p50, batch 1) | SuR (%) | AHF (N) | MHF (N) | failed episodes |",
+        "|---|---|---|---|---|---|",
+    ]
+    for _, row in table.iterrows():
+        lines.append(
+            f"| {row['ddim_steps']} | {row['plan_ms_p50']:.1f} | {cell(row, 'SuR', 0)} | {cell(row, 'AHF', 2)} | "
+            f"{cell(row, 'MHF', 1)} | {row['failed_episodes']} |"
+        )
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,60 @@
+"""DDIM step count as an evaluation setting, the parameterisation a checkpoint carries, and the step table."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pandas as pd
+import pytest
+
+from safediff_core.errors import ConfigError
+from safediff_core.experiments.ddim_steps import ddim_markdown, plan_latency_ms
+from safediff_core.experiments.methods import EvalConfig
+from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
+from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
+from safediff_core.models.normalizer import Normalizer
+from safediff_core.models.safediff import SafeDiffConfig
+from safediff_core.policies.learned import LearnedPlanner
+
+TINY = {"dims": (8, 16), "image_size": 32, "image_embed_dim": 16, "step_embed_dim": 16, "force_token_dim": 16}
+
+
+def tiny_checkpoint(path, prediction: str = "sample"):
+    model = ConditionalDiffusion(SafeDiffConfig(**TINY), DiffusionConfig(prediction_type=prediction)).eval()
+    save_checkpoint(path, model, "safediff", Normalizer([0.0] * 27, [1.0] * 27, [0.0] * 7, [1.0] * 7, [10.0] * 3))
+    return path
+
+
+def test_sample_steps_are_checked_and_recorded_only_when_set():
+    with pytest.raises(ConfigError, match="sample_steps"):
+        EvalConfig("safediff", "test_unseen", 2, checkpoint="x", sample_steps=0)
+    with pytest.raises(ConfigError, match="sample_steps"):
+        EvalConfig("oracle", "test_unseen", 2, sample_steps=4)
+    assert "sample_steps" not in EvalConfig("safediff", "test_unseen", 2, checkpoint="x").record()
+    assert EvalConfig("safediff", "test_unseen", 2, checkpoint="x", sample_steps=2).record()["sample_steps"] == 2
+
+
+def test_a_checkpoint_keeps_its_parameterisation_and_older_ones_read_as_epsilon(tmp_path):
+    run = tiny_checkpoint(tmp_path / "run", "sample")
+    assert load_checkpoint(run)[0].diffusion_config.prediction_type == "sample"
+    config = json.loads((run / "config.json").read_text())
+    del config["diffusion_config"]["prediction_type"]  # as written before the setting existed
+    (run / "config.json").write_text(json.dumps(config))
+    assert load_checkpoint(run)[0].diffusion_config.prediction_type == "epsilon"
+    assert DiffusionConfig().prediction_type == "sample"
+    with pytest.raises(ConfigError, match="prediction_type"):
+        DiffusionConfig(prediction_type="velocity")
+
+
+def test_the_planner_plans_with_the_step_count_asked_for(tmp_path):
+    run = tiny_checkpoint(tmp_path / "run")
+    assert LearnedPlanner.from_checkpoint(run, sample_steps=2).sample_steps == 2
+    assert math.isfinite(plan_latency_ms(run, steps=1, plans=2)) and plan_latency_ms(run, steps=1, plans=2) > 0
+
+
+def test_the_step_table_prints_each_interval():
+    row = {"ddim_steps": 2, "plan_ms_p50": 3.04, "failed_episodes": 0, "SuR": 87.5, "SuR_ci": [75.0, 97.5]}
+    row |= {"AHF": 4.126, "AHF_ci": [3.0, 5.5], "MHF": 9.96, "MHF_ci": [8.0, 12.04]}
+    table = pd.DataFrame([row])
+    assert "| 2 | 3.0 | 88 [75, 98] | 4.13 [3.00, 5.50] | 10.0 [8.0, 12.0] | 0 |" in ddim_markdown(table)
