@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from safediff_core.experiments.ddim_steps import DDIM_STEPS, ddim_markdown, ddim_step_table
+from safediff_core.experiments.ddim_steps import DDIM_STEPS, ddim_record_markdown, ddim_step_table
 from safediff_core.perf.measurement import write_measurement
 
 if __name__ == "__main__":
@@ -26,22 +26,9 @@ if __name__ == "__main__":
 
     def measure() -> dict:
         table = ddim_step_table(args.checkpoint, args.method, tuple(args.steps), episodes=args.episodes)
-        return {
-            "checkpoint": str(args.checkpoint),
-            "method": args.method,
-            "rows": json.loads(table.to_json(orient="records")),
-        }
+        rows = json.loads(table.to_json(orient="records"))
+        where = {"split": "test_unseen", "episodes": args.episodes, "seed": 0}
+        return {"checkpoint": str(args.checkpoint), "method": args.method, **where, "rows": rows}
 
-    def markdown(record: dict) -> str:
-        import pandas as pd
-
-        figures = record["figures"]
-        return (
-            f"DDIM steps against the closed loop: `{figures['checkpoint']}` ({figures['method']}), {args.episodes} "
-            "test_unseen scenarios (base seed 0), 95% scenario-bootstrap intervals; "
-            f"commit `{record['git_commit'][:12]}`, {record['machine']}, 2 threads.\n\n"
-            + ddim_markdown(pd.DataFrame(figures["rows"]))
-        )
-
-    write_measurement(args.out, measure, markdown)
+    write_measurement(args.out, measure, ddim_record_markdown)
     print(Path(args.out).with_suffix(".md").read_text())

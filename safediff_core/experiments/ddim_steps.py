@@ -70,3 +70,15 @@ def ddim_markdown(table: pd.DataFrame) -> str:
             f"{cell(row, 'MHF', 1)} | {row['failed_episodes']} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def ddim_record_markdown(record: dict) -> str:
+    """The markdown of a record written by ``benchmarks/ddim_steps.py`` (figures, commit, machine)."""
+    figures, machine = record["figures"], record["machine"]
+    return (
+        f"DDIM steps against the closed loop: `{figures['checkpoint']}` ({figures['method']}), "
+        f"{figures['episodes']} {figures['split']} scenarios (base seed {figures['seed']}), 95% scenario-bootstrap "
+        f"intervals; plan latency at batch 1, 2 threads. Commit `{record['git_commit'][:12]}`, "
+        f"{machine['cpu_count']} cores ({machine['processor']}), {record['wall_time_s']:.0f} s.\n\n"
+        + ddim_markdown(pd.DataFrame(figures["rows"]))
+    )
