@@ -3,7 +3,7 @@
     python benchmarks/ddim_steps.py --checkpoint artifacts/quick/seed_study/safediff-cpu-x0-s0 --method safediff
 
 Writes ``benchmarks/results/ddim_steps.json`` (rows, checkpoint, commit, machine, wall time) and ``.md``
-(see ``safediff_core.experiments.ddim_steps``).
+(see ``safediff_core.perf.ddim_steps``).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from safediff_core.experiments.ddim_steps import DDIM_STEPS, ddim_record_markdown, ddim_step_table
+from safediff_core.perf.ddim_steps import DDIM_STEPS, ddim_record_markdown, ddim_step_table
 from safediff_core.perf.measurement import write_measurement
 
 if __name__ == "__main__":
