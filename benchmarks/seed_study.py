@@ -19,6 +19,7 @@ from safediff_core.experiments.seed_study import StudyRun, run_study, study_mark
 
 CPU_NET = {"dims": [32, 64, 128]}
 VARIANTS = {
+    "default": {},
     "paper": {"diffusion": {"prediction_type": "epsilon"}},
     "paper-x0": {"diffusion": {"prediction_type": "sample"}},
     "cpu": {"model": CPU_NET, "diffusion": {"prediction_type": "epsilon"}},
@@ -28,7 +29,7 @@ VARIANTS = {
     },
     "cpu-x0": {"model": CPU_NET, "diffusion": {"prediction_type": "sample"}},
 }
-"""Model- and diffusion-config changes by name: ``paper`` is the paper's U-Net (dims 32-64-128-256),
+"""Model- and diffusion-config changes by name: ``default`` changes nothing (any method); ``paper`` is the paper's U-Net (dims 32-64-128-256),
 ``cpu`` a CPU-sized one (dims 32-64-128), both predicting the noise (the parameterisation the first
 studies ran with); ``cpu-noori`` reads the robot state without its orientation and joint positions;
 the ``-x0`` variants predict the clean plan (the default since)."""
