@@ -28,8 +28,9 @@ test: lint
 test-fast: bootstrap
 	$(PY) -m pytest tests/unit
 
+# ONLY="03 04" runs those notebooks alone (a long reproduction in parts; earlier runs are reused).
 reproduce: bootstrap
-	$(PY) -m safediff_core notebooks --profile $(PROFILE)
+	$(PY) -m safediff_core notebooks --profile $(PROFILE) $(if $(ONLY),--only $(ONLY))
 
 clean-venv:
 	rm -rf $(VENV)

@@ -29,10 +29,11 @@ VARIANTS = {
     },
     "cpu-x0": {"model": CPU_NET, "diffusion": {"prediction_type": "sample"}},
 }
-"""Model- and diffusion-config changes by name: ``default`` changes nothing (any method); ``paper`` is the paper's U-Net (dims 32-64-128-256),
-``cpu`` a CPU-sized one (dims 32-64-128), both predicting the noise (the parameterisation the first
-studies ran with); ``cpu-noori`` reads the robot state without its orientation and joint positions;
-the ``-x0`` variants predict the clean plan (the default since)."""
+"""Model- and diffusion-config changes by name: ``default`` changes nothing (any method); ``paper``
+is the paper's U-Net (dims 32-64-128-256), ``cpu`` a CPU-sized one (dims 32-64-128), both predicting
+the noise (the parameterisation the first studies ran with); ``cpu-noori`` reads the robot state
+without its orientation and joint positions; the ``-x0`` variants predict the clean plan (the
+default since)."""
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -78,6 +78,7 @@ def _build_parser() -> argparse.ArgumentParser:
     nb = sub.add_parser("notebooks", help="run every notebook with papermill (make reproduce)")
     nb.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
     nb.add_argument("--seed", type=int, default=0)
+    nb.add_argument("--only", nargs="+", metavar="NN", help="run only these notebooks (two-digit numbers), in order")
     return parser
 
 
@@ -205,7 +206,7 @@ def main(argv: list[str] | None = None) -> int:
             from safediff_core.utils.notebook_runner import run_all
 
             get_profile(args.profile)
-            run_all(args.profile, args.seed)
+            run_all(args.profile, args.seed, only=args.only)
             return 0
     except SafeDiffError as err:
         print(f"error: {err}", file=sys.stderr)

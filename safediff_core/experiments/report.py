@@ -214,13 +214,16 @@ def onpolicy_summary(figures_dir: Path) -> pd.DataFrame | None:
 
 
 def claims_summary(figures_dir: Path) -> pd.DataFrame:
-    """The generated claims tables of the paper's Table 1 (03, 04) stacked: claim, split, holds, clearly."""
+    """The generated claims of the paper's Table 1 (04, then 03's that 04 does not check) stacked:
+    split, claim, holds, clearly. Both notebooks check V+T against V; that claim counts once."""
     parts = []
-    for name in ("03_claims.csv", "04_claims.csv"):
+    for name in ("04_claims.csv", "03_claims.csv"):
         table = _read(figures_dir, name)
         if table is not None:
             parts.append(table.assign(source=name))
-    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+    if not parts:
+        return pd.DataFrame()
+    return pd.concat(parts, ignore_index=True).drop_duplicates(["split", "claim"]).reset_index(drop=True)
 
 
 def disturbance_summary(figures_dir: Path) -> pd.DataFrame | None:

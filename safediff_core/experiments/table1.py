@@ -101,6 +101,18 @@ def claims_table(long: pd.DataFrame, learned_baselines: tuple[str, ...]) -> pd.D
     return pd.DataFrame(rows)
 
 
+def q1_claims(long: pd.DataFrame) -> pd.DataFrame:
+    """The paper's Q1 claims (Sec. 5): V+T against V on AHF and SuR, and against the geometric planner
+    with a 3 cm hinge error on AHF; the same wording as :func:`claims_table`, so that a report that
+    gathers both tables counts a claim once."""
+    rows = []
+    for split in sorted(long["split"].unique()):
+        rows.append(compare_methods(long, "safediff", "safediff_v", split, "AHF", lower_is_better=True))
+        rows.append(compare_methods(long, "safediff", "safediff_v", split, "SuR", lower_is_better=False))
+        rows.append(compare_methods(long, "safediff", "geometric", split, "AHF", lower_is_better=True))
+    return pd.DataFrame(rows)
+
+
 def recovery_times(trace: pd.DataFrame, onsets: np.ndarray, threshold_n: float = 5.0) -> pd.DataFrame:
     """Per episode and impulse: seconds from the impulse's onset until the harmful force is back
     under ``threshold_n`` after having exceeded it (0 if it never exceeded it).

@@ -31,7 +31,10 @@ class Profile:
     train_epochs: int
     """Training epochs of the learned planners (the paper: 500). At ``quick`` one epoch is ~450
     steps of batch 64: ~5 minutes on 2 cores for the CPU-sized SafeDiff with its 40 validation
-    rollouts, longer for the paper-size one."""
+    rollouts, longer for the paper-size one. ``quick`` trains 2: with clean-plan prediction,
+    SafeDiff V+T scored the same on 40 unseen doors after 1 and 3 epochs (85-95% / 4.7-5.9 N and
+    90% / 5.05 N; ``benchmarks/results/seed_study.md`` and ``recipe_study.md``); the second epoch
+    is the margin for the baselines, whose 6-epoch runs are in ``seed_study.md`` too."""
     proxy_demos: int = 110
     """Real-proxy demonstrations on the proxy's seen door (the paper: 110 real ones)."""
     proxy_trials: int = 10
@@ -69,7 +72,7 @@ PROFILES: dict[str, Profile] = {
         test_seen_episodes=150,
         test_unseen_episodes=150,
         workers=2,
-        train_epochs=6,
+        train_epochs=2,
         proxy_demos=110,
         proxy_trials=10,
         proxy_epochs=30,

@@ -10,6 +10,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from safediff_core.errors import ConfigError
+
 REPO_ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOK_DIR = REPO_ROOT / "notebooks"
 
@@ -50,12 +52,30 @@ def run_notebook(
     return out
 
 
-def run_all(profile: str, seed: int = 0, figures_dir: Path | None = None) -> list[tuple[str, float]]:
-    """Run every notebook in order; returns (name, seconds) per notebook."""
+def select_notebooks(only: list[str] | None = None) -> list[Path]:
+    """The sequenced notebooks, or those whose two-digit number is in ``only`` (in order).
+
+    A long ``make reproduce`` can then run in parts (``--only 00 01 02``, later ``--only 03 ...``):
+    the runs and evaluations of earlier notebooks are reused by fingerprint.
+    """
+    paths = notebook_paths()
+    if only is None:
+        return paths
+    numbers = {p.name[:2] for p in paths}
+    unknown = sorted(set(only) - numbers)
+    if unknown:
+        raise ConfigError(f"no notebook numbered {', '.join(unknown)}: choose from {', '.join(sorted(numbers))}")
+    return [p for p in paths if p.name[:2] in only]
+
+
+def run_all(
+    profile: str, seed: int = 0, figures_dir: Path | None = None, only: list[str] | None = None
+) -> list[tuple[str, float]]:
+    """Run every notebook (or those of ``only``) in order; returns (name, seconds) per notebook."""
     artifacts = REPO_ROOT / "artifacts"
     figures = figures_dir or REPO_ROOT / "figures"
     timings = []
-    for path in notebook_paths():
+    for path in select_notebooks(only):
         start = time.perf_counter()
         run_notebook(
             path,

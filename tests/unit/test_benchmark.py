@@ -43,6 +43,22 @@ def test_claims_say_clearly_only_when_intervals_separate():
     assert versus_shf["holds"] and not versus_shf["clearly (95% CIs apart)"]  # 2.5 vs 2.67, overlapping
 
 
+def test_a_claim_that_notebooks_03_and_04_both_check_counts_once(tmp_path):
+    from safediff_core.experiments.report import claims_summary
+    from safediff_core.experiments.table1 import q1_claims
+
+    levels = {"safediff": 2.0, "safediff_v": 3.0, "geometric": 9.0, "shf": 1.0}
+    traces = {(m, "test_unseen"): traces_of([level] * 4) for m, level in levels.items()}
+    long = benchmark_table(traces, resamples=50)
+    q1_claims(long).to_csv(tmp_path / "03_claims.csv", index=False)
+    claims_table(long, learned_baselines=("shf",)).to_csv(tmp_path / "04_claims.csv", index=False)
+    summary = claims_summary(tmp_path)
+    # 04: V+T vs V and vs SHF on AHF and SuR (4); 03 adds only the geometric planner (1).
+    assert len(summary) == 5 and summary["claim"].is_unique
+    assert summary["claim"].str.contains("geometric").sum() == 1
+    assert summary["source"].tolist() == ["04_claims.csv"] * 4 + ["03_claims.csv"]
+
+
 def test_wide_table_shows_value_and_interval():
     table = wide_with_intervals(benchmark_table({("oracle", "test_seen"): traces_of([1.0] * 3)}, resamples=50))
     assert table.loc[0, "AHF"] == "1.00 [1.00, 1.00]" and list(table.columns[:2]) == ["split", "method"]

@@ -31,3 +31,15 @@ def test_environment_yml_matches_requirements():
     env = _pins(env_lines)
     assert env == req
     assert any(re.fullmatch(r"\s*-\s+python=3\.11\s*", ln) for ln in env_lines)
+
+
+def test_reproduce_can_run_a_subset_of_the_notebooks_in_order():
+    import pytest
+
+    from safediff_core.errors import ConfigError
+    from safediff_core.utils.notebook_runner import notebook_paths, select_notebooks
+
+    assert select_notebooks() == notebook_paths()
+    assert [p.name[:2] for p in select_notebooks(["03", "00"])] == ["00", "03"]
+    with pytest.raises(ConfigError, match="no notebook numbered 42"):
+        select_notebooks(["00", "42"])
