@@ -34,7 +34,8 @@ class Profile:
     rollouts, longer for the paper-size one. ``quick`` trains 2: with clean-plan prediction,
     SafeDiff V+T scored the same on 40 unseen doors after 1 and 3 epochs (85-95% / 4.7-5.9 N and
     90% / 5.05 N; ``benchmarks/results/seed_study.md`` and ``recipe_study.md``); the second epoch
-    is the margin for the baselines, whose 6-epoch runs are in ``seed_study.md`` too."""
+    is the margin for the baselines. Haptic-ACT may need more: 70% at 2 epochs, 85% at 6 (one seed
+    each, ``seed_study.md``)."""
     proxy_demos: int = 110
     """Real-proxy demonstrations on the proxy's seen door (the paper: 110 real ones)."""
     proxy_trials: int = 10
