@@ -139,6 +139,8 @@ class EvalConfig:
         """The config as stored in ``metrics.json``; ``shifts`` and ``sample_steps`` only when set, so
         results stored before those fields existed still match their configuration."""
         record = asdict(self)
+        if not get_method(self.method).learned:
+            record["batch"] = 1  # what ran: one environment at a time, so every caller's results match
         if self.sample_steps is None:
             del record["sample_steps"]
         if self.shifts is None:

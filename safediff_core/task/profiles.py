@@ -49,6 +49,11 @@ class Profile:
     ablation_trials: int = 20
     """Trials per condition of the real-proxy per-shift ablation (notebook 06): twice Table 2's 10,
     the same trials in every condition."""
+    eval_batch: int = 20
+    """Environments each evaluation worker runs in lockstep, their plans one model batch (the
+    notebooks' evaluations of learned methods; the non-learned planners run one at a time). A
+    batch of plans costs far less than the same plans one by one (``bench``: 59 ms for one SafeDiff
+    plan, 8 ms per plan in a batch of 32), and planning is most of a learned method's evaluation."""
 
 
 PROFILES: dict[str, Profile] = {
@@ -60,6 +65,7 @@ PROFILES: dict[str, Profile] = {
         test_unseen_episodes=8,
         workers=1,
         train_epochs=2,
+        eval_batch=4,
         proxy_demos=8,
         proxy_trials=2,
         proxy_epochs=2,

@@ -35,6 +35,14 @@ def test_sample_steps_are_checked_and_recorded_only_when_set():
     assert EvalConfig("safediff", "test_unseen", 2, checkpoint="x", sample_steps=2).record()["sample_steps"] == 2
 
 
+def test_the_record_stores_the_batch_that_ran():
+    """A non-learned planner runs one environment at a time whatever ``batch`` says, so its stored
+    config (the evaluation cache's key) is the same for every caller; a learned method keeps its batch."""
+    assert EvalConfig("oracle", "test_unseen", 2, batch=20).record()["batch"] == 1
+    assert EvalConfig("oracle", "test_unseen", 2).record() == EvalConfig("oracle", "test_unseen", 2, batch=20).record()
+    assert EvalConfig("safediff", "test_unseen", 2, checkpoint="x", batch=20).record()["batch"] == 20
+
+
 def test_a_checkpoint_keeps_its_parameterisation_and_older_ones_read_as_epsilon(tmp_path):
     run = tiny_checkpoint(tmp_path / "run", "sample")
     assert load_checkpoint(run)[0].diffusion_config.prediction_type == "sample"
