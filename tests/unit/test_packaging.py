@@ -1,4 +1,4 @@
-"""requirements.txt and environment.yml name the same exact versions."""
+"""Packaging: exact pins in requirements.txt and environment.yml, the notebook runner, the notebooks' defaults."""
 
 from __future__ import annotations
 
@@ -43,3 +43,20 @@ def test_reproduce_can_run_a_subset_of_the_notebooks_in_order():
     assert [p.name[:2] for p in select_notebooks(["03", "00"])] == ["00", "03"]
     with pytest.raises(ConfigError, match="no notebook numbered 42"):
         select_notebooks(["00", "42"])
+
+
+def test_an_interactive_run_writes_figures_outside_the_committed_tree():
+    """Each notebook's default ``figures_dir`` (what a student running it by hand gets) lies under
+    ``artifacts/``; only ``make reproduce`` passes the repository's ``figures/``."""
+    import json
+
+    from safediff_core.utils.notebook_runner import NOTEBOOK_DIR, REPO_ROOT, notebook_paths
+
+    for path in notebook_paths():
+        cells = json.loads(path.read_text())["cells"]
+        parameters = next(c for c in cells if c["cell_type"] == "code")
+        values: dict = {}
+        exec("".join(parameters["source"]), values)  # the parameters cell is plain assignments
+        figures = (NOTEBOOK_DIR / values["figures_dir"]).resolve()
+        assert figures.is_relative_to(REPO_ROOT / "artifacts"), f"{path.name}: figures_dir {values['figures_dir']}"
+        assert not figures.is_relative_to(REPO_ROOT / "figures"), path.name
