@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from safediff_core.experiments.methods import SHORT_LABELS
+from safediff_core.viz.style import method_colours
 
 
 def plot_benchmark_bars(
@@ -19,7 +20,7 @@ def plot_benchmark_bars(
     splits = sorted(long["split"].unique())
     methods = list(dict.fromkeys(long["method"]))
     fig, axes = plt.subplots(len(splits), len(metrics), figsize=(3.1 * len(metrics), 2.9 * len(splits)), squeeze=False)
-    colours = plt.cm.tab10(np.arange(len(methods)) % 10)
+    colours = list(method_colours(methods).values())
     for r, split in enumerate(splits):
         for c, metric in enumerate(metrics):
             ax = axes[r, c]
@@ -72,16 +73,31 @@ def plot_disturbance_traces(
 
 
 def plot_recovery(recovery: dict[str, pd.Series], threshold_n: float = 5.0) -> plt.Figure:
-    """Box plot of the recovery time after each impulse per method; the share never recovered in text."""
-    fig, ax = plt.subplots(figsize=(8, 3))
-    labels = list(recovery)
-    data = [series.dropna().to_numpy() for series in recovery.values()]
-    ax.boxplot([d if len(d) else [np.nan] for d in data], showfliers=True)
-    ax.set_xticks(np.arange(1, len(labels) + 1), labels, rotation=30, ha="right", fontsize=8)
-    for i, series in enumerate(recovery.values(), start=1):
-        never = float(series.isna().mean()) if len(series) else float("nan")
-        ax.text(i, ax.get_ylim()[1], f"{100 * never:.0f}% never", ha="center", va="top", fontsize=7)
-    ax.set_ylabel(f"s until harmful < {threshold_n:g} N")
+    """Share of impulses recovered from (harmful force back under ``threshold_n``) against the time
+    since the onset, one step curve per method (keys of :data:`SHORT_LABELS`). An impulse never
+    recovered from within its period is censored: the curve stops short of 100% by that share,
+    instead of the impulse silently dropping out as it would from a box plot of the recovered ones."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    colours = method_colours(recovery)
+    horizon = max((float(s.max()) for s in recovery.values() if s.notna().any()), default=1.0)
+    for key, series in recovery.items():
+        if not len(series):
+            continue
+        times = np.sort(series.dropna().to_numpy())
+        share = 100.0 * np.arange(1, len(times) + 1) / len(series)
+        never = 100.0 * float(series.isna().mean())
+        ax.step(
+            np.concatenate([[0.0], times, [horizon]]),
+            np.concatenate([[0.0], share, share[-1:] if len(share) else [0.0]]),
+            where="post",
+            color=colours[key],
+            lw=1.6,
+            label=f"{SHORT_LABELS.get(key, key)} ({never:.0f}% never)",
+        )
+    ax.set_xlabel("time since the impulse's onset (s)")
+    ax.set_ylabel(f"impulses with harmful < {threshold_n:g} N again (%)")
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     return fig
 
@@ -91,8 +107,9 @@ def plot_ours_vs_paper(
 ) -> plt.Figure:
     """Our value (with its 95% interval) against the paper's, one point per (method, split) the paper
     reports; the diagonal is agreement. ``long``: Table 1 in long form; ``paper``: :func:`paper_table1`."""
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8), squeeze=False)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics) + 2.0, 3.6), squeeze=False)
     reference = paper.set_index(["method", "split"])
+    colours = method_colours(long["method"])
     for ax, metric in zip(axes[0], metrics, strict=True):
         rows = long[(long["metric"] == metric)].set_index(["method", "split"])
         shared = [key for key in rows.index if key in reference.index]
@@ -103,6 +120,8 @@ def plot_ours_vs_paper(
                 ours["value"],
                 yerr=[[ours["value"] - ours["low"]], [ours["high"] - ours["value"]]],
                 fmt="o" if split == "test_seen" else "s",
+                mfc=colours[method] if split == "test_seen" else "white",
+                color=colours[method],
                 capsize=2,
                 label=f"{SHORT_LABELS.get(method, method)} · {split.replace('test_', '')}",
             )
@@ -111,7 +130,9 @@ def plot_ours_vs_paper(
         ax.set_xlabel(f"paper's {metric}")
         ax.set_ylabel(f"our {metric} [95% interval]")
         ax.set_title(metric, fontsize=10)
-    axes[0, -1].legend(fontsize=6, loc="best")
+    axes[0, -1].legend(
+        fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5), title="filled: seen, open: unseen", title_fontsize=7
+    )
     fig.tight_layout()
     return fig
 

@@ -16,11 +16,19 @@ HARMFUL_COLOUR = "#d1242f"
 EFFECTIVE_COLOUR = "#2da44e"
 
 
+TRACE_COLUMNS_PER_ROW = 4
+"""At most this many traces side by side; more wrap onto further rows (a row of eight is 4,000 px wide)."""
+
+
 def plot_force_traces(traces: dict[str, pd.DataFrame], limit_n: float = 20.0) -> plt.Figure:
-    """Harmful and effective force over time, one column per labelled trace."""
-    fig, axes = plt.subplots(2, len(traces), figsize=(4.2 * len(traces), 5.2), sharex=True, sharey="row", squeeze=False)
-    for col, (label, trace) in enumerate(traces.items()):
-        top, bottom = axes[0, col], axes[1, col]
+    """Harmful (upper panel) and effective force (lower panel) over time for each labelled trace, in a
+    grid of at most :data:`TRACE_COLUMNS_PER_ROW` traces per row, every panel on shared axes."""
+    cols = min(len(traces), TRACE_COLUMNS_PER_ROW)
+    rows = -(-len(traces) // cols)
+    fig, axes = plt.subplots(2 * rows, cols, figsize=(4.2 * cols, 5.0 * rows), sharex=True, sharey="row", squeeze=False)
+    for i, (label, trace) in enumerate(traces.items()):
+        row, col = divmod(i, cols)
+        top, bottom = axes[2 * row, col], axes[2 * row + 1, col]
         top.plot(trace["t"], trace["harmful_force"], color=HARMFUL_COLOUR, label="harmful")
         top.axhline(limit_n, color="k", ls="--", lw=0.8, label=f"{limit_n:g} N limit")
         top.set_title(label)
@@ -28,13 +36,18 @@ def plot_force_traces(traces: dict[str, pd.DataFrame], limit_n: float = 20.0) ->
         twin = bottom.twinx()
         twin.plot(trace["t"], trace["door_angle_deg"], color="0.5", ls=":", label="door angle")
         twin.set_ylim(0, 50)
-        if col == len(traces) - 1:
+        if col == cols - 1 or i == len(traces) - 1:
             twin.set_ylabel("door angle (deg)")
         else:
             twin.set_yticklabels([])
         bottom.set_xlabel("time (s)")
-    axes[0, 0].set_ylabel("harmful force (N)")
-    axes[1, 0].set_ylabel("effective force (N)")
+        if col == 0:
+            top.set_ylabel("harmful force (N)")
+            bottom.set_ylabel("effective force (N)")
+    for i in range(len(traces), rows * cols):
+        row, col = divmod(i, cols)
+        axes[2 * row, col].set_visible(False)
+        axes[2 * row + 1, col].set_visible(False)
     axes[0, 0].legend(loc="upper left", fontsize=8)
     axes[1, 0].legend(loc="upper left", fontsize=8)
     fig.tight_layout()

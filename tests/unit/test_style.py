@@ -1,0 +1,58 @@
+"""One look for every figure: each method's colour, the censored recovery curve, the trace grid."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.colors import rgb_to_hsv, to_rgb
+
+from safediff_core.experiments.methods import METHODS
+from safediff_core.viz.benchmark_plots import plot_recovery
+from safediff_core.viz.figures import plot_force_traces
+from safediff_core.viz.style import FALLBACK_COLOUR, METHOD_COLOURS, base_method, method_colours
+
+
+def test_every_method_has_its_own_colour_whatever_else_is_plotted():
+    assert set(METHOD_COLOURS) == set(METHODS)
+    assert len(set(METHOD_COLOURS.values())) == len(METHOD_COLOURS)
+    alone = method_colours(["safediff"])
+    among = method_colours(["oracle", "shf", "safediff", "haptic_act"])
+    assert alone["safediff"] == among["safediff"] == METHOD_COLOURS["safediff"]
+
+
+def test_a_variant_takes_its_methods_hue_and_an_unknown_key_the_fallback():
+    assert base_method("safediff_v+dagger") == "safediff_v"
+    assert base_method("haptic_act_sim_real20") == "haptic_act"
+    colours = method_colours(["safediff", "safediff+dagger", "safediff_sim_real20", "mystery"])
+    assert len({colours[k] for k in ("safediff", "safediff+dagger", "safediff_sim_real20")}) == 3
+    hue = rgb_to_hsv(to_rgb(METHOD_COLOURS["safediff"]))[0]
+    for key in ("safediff+dagger", "safediff_sim_real20"):
+        assert abs(rgb_to_hsv(to_rgb(colours[key]))[0] - hue) < 0.02, key
+    assert colours["mystery"] == FALLBACK_COLOUR
+
+
+def test_the_recovery_curve_stops_short_by_the_share_never_recovered():
+    recovery = {"oracle": pd.Series([0.1, 0.2, np.nan, np.nan]), "safediff": pd.Series([0.0, 0.3, 0.4, 0.5])}
+    fig = plot_recovery(recovery)
+    lines = {line.get_label().split(" (")[0]: line for line in fig.axes[0].get_lines()}
+    assert lines["oracle"].get_ydata()[-1] == 50.0
+    assert lines["SafeDiff V+T"].get_ydata()[-1] == 100.0
+    assert "50% never" in lines["oracle"].get_label()
+    plt.close(fig)
+
+
+def test_many_traces_wrap_onto_rows_of_four():
+    trace = pd.DataFrame({"t": [0.0, 0.1], "harmful_force": [1.0, 2.0], "effective_force": [3.0, 4.0]})
+    trace["door_angle_deg"] = [0.0, 1.0]
+    fig = plot_force_traces({f"method {i}": trace for i in range(7)})
+    visible = [ax for ax in fig.axes if ax.get_visible() and ax.get_title()]
+    assert len(visible) == 7
+    assert fig.get_size_inches()[0] <= 4.2 * 4 + 1e-9
+    hidden = [ax for ax in fig.axes if not ax.get_visible()]
+    assert len(hidden) == 2  # the eighth slot's two panels
+    plt.close(fig)
