@@ -30,7 +30,14 @@ def plot_benchmark_bars(
             low = np.array([rows["low"].get(m, np.nan) for m in methods])
             high = np.array([rows["high"].get(m, np.nan) for m in methods])
             err = np.nan_to_num(np.vstack([value - low, high - value]))
-            ax.bar(x, np.nan_to_num(value), color=colours, yerr=err, capsize=2)
+            bars = ax.bar(x, np.nan_to_num(value), color=colours, yerr=err, capsize=2)
+            percent = metric.startswith(("SuR", "SaR"))
+            # The value on every bar, so a panel where every method scores 0 still reads as a result
+            # ("n/a": the metric is undefined for that method, e.g. a SaR with no successful episode).
+            texts = ["n/a" if np.isnan(v) else f"{v:.0f}" if percent else f"{v:.1f}" for v in value]
+            ax.bar_label(bars, labels=texts, fontsize=6, padding=1)
+            if percent:
+                ax.set_ylim(0, 112)
             if paper is not None:
                 ref = paper[paper["split"] == split].set_index("method")
                 if metric in ref.columns:
@@ -38,7 +45,7 @@ def plot_benchmark_bars(
                     ax.scatter(x, marks, marker="_", s=200, color="black", zorder=3, label="paper")
             ax.set_xticks(x, [SHORT_LABELS.get(m, m) for m in methods], rotation=60, ha="right", fontsize=7)
             ax.set_title(f"{metric} · {split}", fontsize=9)
-            ax.set_ylabel("%" if metric.startswith(("SuR", "SaR")) else "N", fontsize=8)
+            ax.set_ylabel("%" if percent else "N", fontsize=8)
     if paper is not None:
         axes[0, 0].legend(
             handles=axes[0, 0].collections[:1], labels=["paper's value (Table 1)"], fontsize=7, loc="upper right"

@@ -56,3 +56,18 @@ def test_many_traces_wrap_onto_rows_of_four():
     hidden = [ax for ax in fig.axes if not ax.get_visible()]
     assert len(hidden) == 2  # the eighth slot's two panels
     plt.close(fig)
+
+
+def test_every_bar_carries_its_value_and_an_undefined_one_says_so():
+    from safediff_core.viz.benchmark_plots import plot_benchmark_bars
+
+    long = pd.DataFrame(
+        [
+            {"method": m, "split": "test_unseen", "metric": "SaR95@10", "value": v, "low": v, "high": v}
+            for m, v in (("oracle", 0.0), ("safediff", np.nan))
+        ]
+    )
+    fig = plot_benchmark_bars(long, metrics=("SaR95@10",))
+    assert [t.get_text() for t in fig.axes[0].texts] == ["0", "n/a"]
+    assert fig.axes[0].get_ylim() == (0.0, 112.0)
+    plt.close(fig)
