@@ -43,7 +43,7 @@ def plot_forward_noising(label: np.ndarray, scheduler, steps: list[int], seed: i
     for ax, t in zip(axes, steps, strict=True):
         noisy = scheduler.add_noise(x0, noise, torch.tensor([t]))[0].numpy()
         ax.plot(label[:, 0], label[:, 1], color="0.6", lw=2, label="clean plan")
-        ax.scatter(noisy[:, 0], noisy[:, 1], c=np.arange(len(noisy)), cmap="viridis", s=14, zorder=3)
+        points = ax.scatter(noisy[:, 0], noisy[:, 1], c=np.arange(1, len(noisy) + 1), cmap="viridis", s=14, zorder=3)
         alpha_bar = float(scheduler.alphas_cumprod[t])
         ax.set_title(f"t = {t}\n" + r"$\sqrt{\bar\alpha_t}$" + f" = {alpha_bar**0.5:.2f}", fontsize=9)
         ax.set_xlim(-3, 3)
@@ -53,6 +53,7 @@ def plot_forward_noising(label: np.ndarray, scheduler, steps: list[int], seed: i
     for ax in axes:
         ax.set_xlabel("x (normalised)")
     fig.tight_layout()
+    fig.colorbar(points, ax=list(axes), fraction=0.02, pad=0.01, label="planned state (1 = next)")
     return fig
 
 
@@ -62,20 +63,22 @@ def plot_denoising(intermediates: list[np.ndarray], truth: np.ndarray, tool: np.
     fig, axes = plt.subplots(1, len(shown), figsize=(2.3 * len(shown), 2.7), sharex=True, sharey=True)
     for ax, k in zip(axes, shown, strict=True):
         plan = intermediates[k]
-        ax.plot(100 * (truth[:, 0] - tool[0]), 100 * (truth[:, 1] - tool[1]), color="0.6", lw=2)
-        ax.scatter(
+        ax.plot(100 * (truth[:, 0] - tool[0]), 100 * (truth[:, 1] - tool[1]), color="0.6", lw=2, label="true arc")
+        points = ax.scatter(
             100 * (plan[:, 0] - tool[0]),
             100 * (plan[:, 1] - tool[1]),
-            c=np.arange(len(plan)),
+            c=np.arange(1, len(plan) + 1),
             s=10,
             cmap="viridis",
             zorder=3,
         )
-        ax.plot(0, 0, marker="o", color="#ff7a1a")
+        ax.plot(0, 0, marker="o", color="#ff7a1a", ls="none", label="tool")
         ax.set_title("noise" if k == 0 else f"step {k}", fontsize=9)
         ax.set_xlabel("x (cm)")
     axes[0].set_ylabel("y (cm) from the tool")
+    axes[-1].legend(fontsize=7, loc="lower right")
     fig.tight_layout()
+    fig.colorbar(points, ax=list(axes), fraction=0.02, pad=0.01, label="planned state (1 = next)")
     return fig
 
 
@@ -88,7 +91,7 @@ def plot_training_log(log: pd.DataFrame) -> plt.Figure:
     ax.plot(log["epoch"], log["val_loss"], marker="o", label="validation (EMA model)")
     ax.set_yscale("log")
     ax.set_xlabel("epoch")
-    ax.set_ylabel("noise-prediction MSE")
+    ax.set_ylabel("denoising loss (MSE of the predicted target)")
     ax.legend(fontsize=8)
     if has_rollout:
         ax = axes[0, 1]
@@ -99,6 +102,8 @@ def plot_training_log(log: pd.DataFrame) -> plt.Figure:
         twin.plot(log["epoch"], log["rollout_SuR"], marker="s", color="0.3", label="SuR (%)")
         twin.set_ylabel("val rollout SuR (%)")
         twin.set_ylim(-5, 105)
+        lines = ax.get_lines() + twin.get_lines()
+        ax.legend(lines, [line.get_label() for line in lines], fontsize=8, loc="best")
     fig.tight_layout()
     return fig
 
