@@ -22,11 +22,11 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("data",),
     ("training",),
     ("experiments",),
-    ("perf", "viz"),
+    ("perf", "viz", "exercises"),
     ("cli", "__main__"),
 )
 """Bottom first: the plumbing, the simulator, what is run and scored, networks, planners, data,
-training, the paper's experiments, performance and figures, the command line."""
+training, the paper's experiments, performance, figures and the course's graded exercises, the command line."""
 
 
 def module_name(path: Path) -> str:

@@ -1,0 +1,48 @@
+"""Reference answers of the graded exercises (:mod:`safediff_core.exercises`). Try first."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+
+def harmful_force(forces: np.ndarray, tangents: np.ndarray) -> np.ndarray:
+    """|F - (F . t) t| per row: what is left of the force once its component along the arc is removed."""
+    forces, tangents = np.asarray(forces, dtype=float), np.asarray(tangents, dtype=float)
+    effective = np.sum(forces * tangents, axis=1, keepdims=True)
+    return np.linalg.norm(forces - effective * tangents, axis=1)
+
+
+def ddim_step(x_t, x0_pred, alpha_bar_t: float, alpha_bar_prev: float):
+    """The deterministic DDIM update: the noise implied by ``x_t`` and the predicted clean plan, then
+    the clean plan re-noised to the previous step's level with that same noise."""
+    epsilon = (x_t - alpha_bar_t**0.5 * x0_pred) / (1.0 - alpha_bar_t) ** 0.5
+    return alpha_bar_prev**0.5 * x0_pred + (1.0 - alpha_bar_prev) ** 0.5 * epsilon
+
+
+def bootstrap_interval(values: np.ndarray, resamples: int, rng: np.random.Generator) -> tuple[float, float]:
+    """Resample the scenarios with replacement, take each resample's mean, read the 2.5th and 97.5th
+    percentiles of those means."""
+    values = np.asarray(values, dtype=float)
+    means = values[rng.integers(0, len(values), (resamples, len(values)))].mean(axis=1)
+    low, high = np.percentile(means, [2.5, 97.5])
+    return float(low), float(high)
+
+
+def recovery_time(t: np.ndarray, harmful: np.ndarray, onset: float, end: float, threshold: float) -> float:
+    """Within (onset, end]: 0 if the force never exceeds ``threshold``; else the time from the onset to
+    the first state under it after the first one above; NaN if there is none."""
+    window = (t > onset) & (t <= end)
+    above = harmful[window] > threshold
+    if not above.any():
+        return 0.0
+    first = int(np.argmax(above))
+    below = np.where(~above[first:])[0]
+    return float(t[window][first + below[0]] - onset) if below.size else float("nan")
+
+
+def dagger_aggregate(dataset: list, visited: list, expert: Callable) -> list:
+    """D <- D + {(o, expert(o)) : o visited by the policy}: the states come from the learner, the labels
+    from the expert (Ross et al. 2011)."""
+    return [*dataset, *((obs, expert(obs)) for obs in visited)]
