@@ -78,7 +78,7 @@ def assemble_batch(
 
 
 @torch.no_grad()
-def _validation_loss(model: torch.nn.Module, tensors: dict, batch_size: int, device: torch.device) -> float:
+def validation_loss(model: torch.nn.Module, tensors: dict, batch_size: int, device: torch.device) -> float:
     devices = [device] if device.type == "cuda" else []
     with torch.random.fork_rng(devices=devices):
         torch.manual_seed(12345)  # the same noise draws every epoch, so the curve compares like with like
@@ -89,7 +89,7 @@ def _validation_loss(model: torch.nn.Module, tensors: dict, batch_size: int, dev
     return total / max(n, 1)
 
 
-class _RolloutScorer:
+class RolloutScorer:
     """Closed-loop episodes of the current EMA model on validation scenarios (the same ones every epoch),
     run in lockstep on up to :data:`ROLLOUT_BATCH` environments and planned in one model batch, as
     ``evaluate --batch`` does."""
@@ -337,7 +337,7 @@ def _train(
     log_rows, best = _resume(state_path, settings, out_dir, model, ema, optimizer, generator)
     scorer = None
     if train_config.rollout_episodes:
-        scorer = _RolloutScorer(train_config.rollout_episodes, train_config.seed, get_split(data.split).validation)
+        scorer = RolloutScorer(train_config.rollout_episodes, train_config.seed, get_split(data.split).validation)
     first_epoch = len(log_rows)
     start = time.perf_counter() - (log_rows[-1]["seconds"] if log_rows else 0.0)
     epochs = tqdm(
@@ -359,7 +359,7 @@ def _train(
                 "steps": (epoch + 1) * steps_per_epoch,
                 "train_loss": train_loss,
                 "val_loss": (
-                    _validation_loss(ema_model, windows.val, 256, device) if windows.val is not None else math.nan
+                    validation_loss(ema_model, windows.val, 256, device) if windows.val is not None else math.nan
                 ),
                 "lr": optimizer.param_groups[0]["lr"],
             }
@@ -427,7 +427,7 @@ def _resume(
     return json.loads(state["log"]), json.loads(state["best"])
 
 
-def _rule(scorer: _RolloutScorer | None) -> str:
+def _rule(scorer: RolloutScorer | None) -> str:
     if scorer is None:
         return "validation loss"
     n = len(scorer.scenarios)

@@ -196,7 +196,7 @@ def test_validation_rollouts_plan_as_evaluation_does(monkeypatch):
     monkeypatch.setattr(rollout, "run_episodes_lockstep", capture)
     rng = np.random.default_rng(0)
     normalizer = Normalizer.fit(rng.normal(size=(8, 27)), rng.normal(size=(8, 16, 7)), rng.normal(size=(8, 8, 3)))
-    scorer = training_loop._RolloutScorer(episodes=1, seed=0)
+    scorer = training_loop.RolloutScorer(episodes=1, seed=0)
     try:
         for method in ("haptic_act", "safediff"):
             model = build_model(method).eval()
@@ -206,3 +206,15 @@ def test_validation_rollouts_plan_as_evaluation_does(monkeypatch):
     finally:
         scorer.close()
     assert planners[0].ensemble_decay is not None
+
+
+def test_the_training_budget_costs_every_part_of_an_epoch(dataset):
+    from safediff_core.perf.training_budget import budget_markdown, training_budget
+
+    figures = training_budget(dataset, "smoke", methods=("shf",))
+    row = figures["methods"]["shf"]
+    assert row["step_ms"] > 0 and row["rollout_s"] > 0 and row["epoch_steps"] >= 1
+    assert row["epoch_s"] == pytest.approx(row["epoch_train_s"] + row["val_loss_s"] + row["rollout_s"])
+    markdown = budget_markdown({"figures": figures, "git_commit": "0" * 12, "machine": "test"})
+    expected_min = (figures["epochs"] * row["epoch_s"] + figures["load_windows_s"]) / 60
+    assert f"| shf | {row['step_ms']:.0f} |" in markdown and f"| {expected_min:.1f} |" in markdown
