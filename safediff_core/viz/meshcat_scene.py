@@ -156,6 +156,13 @@ def _write_scene(vis, path: Path, title: str) -> Path:
     return write_text_atomic(path, vis.window.get_scene(title))
 
 
+CAMERA_OFFSET_M = (-1.0, -0.95, 0.85)
+"""Where an episode scene's camera starts (world frame, m). Meshcat's orbit controls look at the world
+origin, the robot's base, whatever the camera frame's transform says; from here, behind the robot, off
+to the side and above, the door's face, the handle and the force arrows are in view as well (checked in
+headless Chromium by ``tests/integration/test_browser.py``)."""
+
+
 def save_episode_scene(
     env,
     recorder: SceneRecorder,
@@ -163,6 +170,7 @@ def save_episode_scene(
     planned_arc: np.ndarray | None = None,
     force_scale_m_per_n: float = 0.01,
     title: str = "safediff episode",
+    camera_offset_m: tuple[float, float, float] = CAMERA_OFFSET_M,
 ) -> Path:
     """Write an animated meshcat scene of a recorded episode to ``path`` (self-contained HTML).
 
@@ -205,13 +213,17 @@ def save_episode_scene(
             _place_frame(f, recorder, frame, force_scale_m_per_n)
     _place_frame(vis, recorder, 0, force_scale_m_per_n)  # the still scene before the animation plays
     vis.set_animation(anim, play=True, repetitions=0)
-    # Look at the handle from behind the robot's left shoulder (three.js cameras are y-up).
-    centre = recorder.handle_point[0] if recorder.handle_point else np.zeros(3)
-    vis["/Cameras/default"].set_transform(_matrix(centre - np.array([0.25, 0.0, 0.1]), [0, 0, 0, 1]))
     vis["/Axes"].set_property("visible", False)
     vis["/Grid"].set_property("visible", False)
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [-1.1, 0.9, 1.3])
+    _place_camera(vis, camera_offset_m)
     return _write_scene(vis, path, title)
+
+
+def _place_camera(vis, offset_m: tuple[float, float, float]) -> None:
+    """Put the camera at ``offset_m`` (world frame, z up) from the world origin it looks at. Meshcat's
+    camera sits in a y-up frame (three.js), whose (x, y, z) is the world's (x, z, -y)."""
+    dx, dy, dz = offset_m
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [dx, dz, -dy])
 
 
 def save_denoising_scene(
