@@ -21,8 +21,12 @@ lint: bootstrap
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/nbstripout --verify notebooks/*.ipynb
 
+# Two workers: the notebooks in order on one, the other lanes on the other (tests/conftest.py).
+# Passive OpenMP waits: two processes' torch threads share two cores, and spinning threads stalled a
+# smoke training for minutes instead of 30 s.
+TEST_WORKERS ?= 2
 test: lint
-	$(PY) -m pytest
+	OMP_WAIT_POLICY=PASSIVE $(PY) -m pytest -n $(TEST_WORKERS) --dist loadgroup
 
 # The edit loop: the unit lane alone (under 2 minutes), no lint.
 test-fast: bootstrap

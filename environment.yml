@@ -32,3 +32,4 @@ dependencies:
       - nbstripout==0.9.2
       - ruff==0.17.7
       - pytest==9.2.0
+      - pytest-xdist==3.9.0

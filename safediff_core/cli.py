@@ -49,7 +49,9 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--executor", type=Path, default=None, help="onpolicy split: run directory of the executed model")
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help=f"one of {', '.join(LEARNED_METHODS)}")
-    tr.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets epochs and recipe)")
+    tr.add_argument(
+        "--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets epochs, recipe and network)"
+    )
     tr.add_argument("--data", required=True, type=Path, help="dataset directory (with the --split inside)")
     tr.add_argument("--split", default="train", help="split to train on: train, or proxy_train (real-proxy)")
     tr.add_argument("--fraction", type=float, default=1.0, help="train on the first FRACTION of its episodes")
@@ -127,7 +129,13 @@ def _train(args: argparse.Namespace) -> int:
     training_splits = splits_with_role("train")
     if args.split not in training_splits:
         raise ConfigError(f"--split {args.split!r} holds no demonstrations: choose one of {', '.join(training_splits)}")
-    from safediff_core.training import TrainingData, train_config_for_profile, train_planner
+    from safediff_core.training import (
+        TrainingData,
+        diffusion_config_for_profile,
+        model_config_for_profile,
+        train_config_for_profile,
+        train_planner,
+    )
 
     for folder in args.add:
         if folder.name not in splits_with_role("extra") or not (folder / "episodes.parquet").exists():
@@ -144,7 +152,9 @@ def _train(args: argparse.Namespace) -> int:
         rollout_episodes=args.rollouts,
     )
     ensure_output_folder(args.out)
-    report = train_planner(data, args.out, args.method, train_config=config)
+    model_config = model_config_for_profile(args.profile, args.method)
+    diffusion = diffusion_config_for_profile(args.profile, args.method)
+    report = train_planner(data, args.out, args.method, model_config, config, diffusion)
     best = report["best"] or {}
     chosen = ", ".join(f"{k} {best[k]:.4g}" for k in ("val_loss", "rollout_SuR", "rollout_AHF") if k in best)
     print(

@@ -2,7 +2,12 @@
 
 The lanes are folders: ``unit/`` (fast, in-process: ``make test-fast``), ``integration/`` (command-line
 subprocesses, generation, training), ``notebooks/`` (every notebook at ``smoke``); each test gets its
-lane's marker, so ``pytest -m unit`` selects the same tests as ``pytest tests/unit``."""
+lane's marker, so ``pytest -m unit`` selects the same tests as ``pytest tests/unit``.
+
+``make test`` runs two pytest-xdist workers (``-n 2 --dist loadgroup``): the notebooks are one group,
+executed in order on one worker (each reuses the datasets and runs of the ones before it), while the
+other worker takes the integration and unit lanes; the notebooks are collected first so that their
+chain, the longest, starts at once."""
 
 from __future__ import annotations
 
@@ -24,6 +29,8 @@ def pytest_collection_modifyitems(items):
         lane = next((part for part in item.path.parts if part in LANES), None)
         if lane is not None:
             item.add_marker("notebook" if lane == "notebooks" else lane)
+        if lane == "notebooks":
+            item.add_marker(pytest.mark.xdist_group("notebooks"))
 
 
 MID_DOOR = 4

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from safediff_core.experiments.methods import METHOD_LABELS
-from safediff_core.task.metrics import MetricsConfig, metrics_from_episodes, summarize_episodes
+from safediff_core.task.metrics import MetricsConfig, metrics_from_episodes, metrics_over_draws, summarize_episodes
 
 TABLE_COLUMNS = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@5", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15")
 """The paper's Table 1 columns, plus SaR at 15 N (the text names that threshold once)."""
@@ -28,13 +28,12 @@ def bootstrap_intervals(
     episodes = summarize_episodes(traces, config).reset_index(drop=True)
     point = metrics_from_episodes(episodes, config)
     rng = np.random.default_rng(seed)
-    draws = [
-        metrics_from_episodes(episodes.iloc[rng.integers(0, len(episodes), len(episodes))], config)
-        for _ in range(resamples)
-    ]
+    n = len(episodes)
+    draws = np.stack([rng.integers(0, n, n) for _ in range(resamples)]) if resamples else np.empty((0, n), int)
+    resampled = metrics_over_draws(episodes, draws, config)
     rows = []
     for key in TABLE_COLUMNS:
-        values = np.array([d[key] for d in draws], dtype=float)
+        values = resampled[key]
         values = values[~np.isnan(values)]
         low, high = np.percentile(values, [2.5, 97.5]) if len(values) else (np.nan, np.nan)
         rows.append({"metric": key, "value": float(point[key]), "low": float(low), "high": float(high)})

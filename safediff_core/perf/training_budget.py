@@ -1,6 +1,6 @@
 """What one training of each learned method costs, part by part: why ``make reproduce`` takes as long as it does.
 
-For every learned method at its default size, on the profile's dataset and on this machine:
+For every learned method at the profile's network size, on the profile's dataset and on this machine:
 
 * one optimiser step at the recipe's batch size (the loop's fused AdamW), and so the steps of an epoch;
 * the EMA model's validation loss over the validation windows;
@@ -32,7 +32,12 @@ def training_budget(dataset_dir: Path, profile: str = "quick", methods: tuple[st
     from safediff_core.data.windows import WindowDataset, split_episodes
     from safediff_core.experiments.methods import LEARNED_METHODS
     from safediff_core.models.registry import build_model
-    from safediff_core.training import assemble_batch, train_config_for_profile
+    from safediff_core.training import (
+        assemble_batch,
+        diffusion_config_for_profile,
+        model_config_for_profile,
+        train_config_for_profile,
+    )
     from safediff_core.training.loop import RolloutScorer, validation_loss
 
     recipe = train_config_for_profile(profile)
@@ -50,7 +55,8 @@ def training_budget(dataset_dir: Path, profile: str = "quick", methods: tuple[st
     try:
         for method in methods or LEARNED_METHODS:
             torch.manual_seed(0)
-            model = build_model(method).to(device)
+            network = model_config_for_profile(profile, method), diffusion_config_for_profile(profile, method)
+            model = build_model(method, *network).to(device)
             optimizer = torch.optim.AdamW(model.parameters(), lr=recipe.lr, fused=True)
             generator = torch.Generator().manual_seed(0)
 

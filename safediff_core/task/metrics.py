@@ -24,7 +24,6 @@ Definitions, with our reading of the vague parts (``docs/design.md``, "Reading t
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -129,27 +128,33 @@ def compute_metrics(traces: pd.DataFrame, config: MetricsConfig | None = None) -
 
 
 def metrics_from_episodes(episodes: pd.DataFrame, config: MetricsConfig | None = None) -> dict[str, float | int]:
-    """The aggregate metrics from :func:`summarize_episodes` rows (used by bootstrap intervals too)."""
-    config = config or MetricsConfig()
+    """The aggregate metrics from :func:`summarize_episodes` rows."""
     n = len(episodes)
     if n == 0:
         raise ValueError("no episodes to compute metrics over (empty episode set)")
-    success = episodes["success"].to_numpy(dtype=bool)
-    out: dict[str, float | int] = {
-        "episodes": n,
-        "SuR": 100.0 * float(success.mean()),
-        "AHF": float(episodes["mean_harmful"].mean()),
-        "MHF": float(episodes["max_harmful"].mean()),
+    point = metrics_over_draws(episodes, np.arange(n)[None, :], config)
+    return {"episodes": n, **{key: float(values[0]) for key, values in point.items()}}
+
+
+def metrics_over_draws(
+    episodes: pd.DataFrame, draws: np.ndarray, config: MetricsConfig | None = None
+) -> dict[str, np.ndarray]:
+    """SuR, AHF, MHF and every SaR of each row of ``draws`` (positions into ``episodes``, one resampled
+    episode set per row), as arrays of one value per row: the one definition of the aggregates, for
+    the point estimate (one row of every episode) and for a bootstrap's thousand resamples at once."""
+    config = config or MetricsConfig()
+    success = episodes["success"].to_numpy(dtype=bool)[draws]
+    n_success = success.sum(axis=1)
+    out = {
+        "SuR": 100.0 * success.mean(axis=1),
+        "AHF": episodes["mean_harmful"].to_numpy(dtype=float)[draws].mean(axis=1),
+        "MHF": episodes["max_harmful"].to_numpy(dtype=float)[draws].mean(axis=1),
     }
-    n_success = int(success.sum())
     for p in config.safe_fractions:
         for f in config.thresholds_n:
-            key = f"SaR{p}@{f:g}"
-            if n_success == 0:
-                out[key] = math.nan
-                continue
-            safe = episodes[f"safe_fraction@{f:g}"].to_numpy() >= p / 100.0
-            out[key] = 100.0 * float((safe & success).sum()) / n_success
+            safe = (episodes[f"safe_fraction@{f:g}"].to_numpy() >= p / 100.0)[draws]
+            safe_successes = (safe & success).sum(axis=1)
+            out[f"SaR{p}@{f:g}"] = np.where(n_success > 0, 100.0 * safe_successes / np.maximum(n_success, 1), np.nan)
     return out
 
 

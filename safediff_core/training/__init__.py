@@ -2,7 +2,12 @@
 (:mod:`.recipes`) and the run folders the notebooks share (:mod:`.runs`)."""
 
 from safediff_core.training.loop import TRAIN_STATE_FILE, TrainingData, assemble_batch, train_planner
-from safediff_core.training.recipes import TrainConfig, train_config_for_profile
+from safediff_core.training.recipes import (
+    TrainConfig,
+    diffusion_config_for_profile,
+    model_config_for_profile,
+    train_config_for_profile,
+)
 from safediff_core.training.runs import read_train_log, run_dir_for, train_for_profile
 
 __all__ = [
@@ -10,6 +15,8 @@ __all__ = [
     "TrainConfig",
     "TrainingData",
     "assemble_batch",
+    "diffusion_config_for_profile",
+    "model_config_for_profile",
     "read_train_log",
     "run_dir_for",
     "train_config_for_profile",

@@ -1,4 +1,4 @@
-"""Optimisation recipes of the learned planners, one per profile.
+"""Optimisation recipes of the learned planners, and the network each profile trains, one per profile.
 
 Two recipes (:func:`train_config_for_profile`):
 
@@ -10,13 +10,23 @@ Two recipes (:func:`train_config_for_profile`):
   validation loss of 0.53 and plans 125 mm off; lr 1e-3 / batch 64 (~1000 steps) reached 0.02
   and 5 mm. Cosine rather than exponential decay because a run of a few epochs should end at a
   small learning rate whatever its length.
+
+The network (:func:`model_config_for_profile`) is each method's own, paper-size one at every profile
+except ``smoke``, which trains the same architecture at 13-45 thousand parameters (50-190x fewer)
+and plans with 2 DDIM steps instead of 10 (:func:`diffusion_config_for_profile`): ``smoke`` checks
+that every notebook runs end to end, so its models only have to exercise every layer, and their
+training and planning then cost a fraction of the full-size networks'.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from safediff_core.errors import ConfigError
+from safediff_core.models.common import PlanIOConfig
+from safediff_core.models.diffusion import DiffusionConfig
+from safediff_core.models.registry import default_config, method_spec
 from safediff_core.task.profiles import get_profile
 
 
@@ -78,3 +88,47 @@ def train_config_for_profile(profile_name: str, proxy: bool = False, **overrides
         values.update(CPU_RECIPE)
     values.update({k: v for k, v in overrides.items() if v is not None})
     return TrainConfig(**values)
+
+
+SMOKE_IMAGE = {"image_channels": (8, 8, 8, 8), "image_embed_dim": 16}
+SMOKE_UNET = {**SMOKE_IMAGE, "dims": (8, 16), "step_embed_dim": 16}
+SMOKE_NETWORKS: dict[str, dict] = {
+    "safediff": {**SMOKE_UNET, "force_token_dim": 16},
+    "safediff_v": {**SMOKE_UNET, "force_token_dim": 16},
+    "unidoormanip": SMOKE_UNET,
+    "shf": {**SMOKE_IMAGE, "model_dim": 16, "heads": 2, "layers": 1},
+    "haptic_act": {
+        **SMOKE_IMAGE,
+        "model_dim": 16,
+        "heads": 2,
+        "encoder_layers": 1,
+        "decoder_layers": 1,
+        "cvae_layers": 1,
+        "latent_dim": 8,
+    },
+}
+"""The ``smoke`` networks: every method's architecture (the same layers, attention and conditioning) at
+13-45 thousand parameters. Fields not named keep the method's defaults (inputs, horizon, force history)."""
+
+
+def model_config_for_profile(profile_name: str, method: str) -> PlanIOConfig:
+    """The network ``method`` trains at a profile: the method's own config, shrunk at ``smoke``."""
+    get_profile(profile_name)
+    base = method_spec(method).config_class()
+    if profile_name == "smoke":
+        base = dataclasses.replace(base, **SMOKE_NETWORKS[method])
+    return default_config(method, base)
+
+
+SMOKE_SAMPLE_STEPS = 2
+"""DDIM steps of the ``smoke`` diffusion models: a plan's cost is its denoising steps, and a small
+network's forward pass is mostly per-operator overhead, so ``smoke`` cuts the steps as well."""
+
+
+def diffusion_config_for_profile(profile_name: str, method: str) -> DiffusionConfig | None:
+    """The noise schedule and sampler ``method`` trains with at a profile (``None``: the default one,
+    and always for a direct regressor); ``smoke`` samples with :data:`SMOKE_SAMPLE_STEPS` steps."""
+    get_profile(profile_name)
+    if profile_name != "smoke" or not method_spec(method).diffusion:
+        return None
+    return DiffusionConfig(sample_steps=SMOKE_SAMPLE_STEPS)

@@ -9,9 +9,12 @@ import json
 from pathlib import Path
 
 from safediff_core.models.checkpoint import resolve_checkpoint_dir
-from safediff_core.models.registry import default_config
 from safediff_core.training.loop import TrainingData, train_planner
-from safediff_core.training.recipes import train_config_for_profile
+from safediff_core.training.recipes import (
+    diffusion_config_for_profile,
+    model_config_for_profile,
+    train_config_for_profile,
+)
 
 
 def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingData | Path, seed: int = 0) -> Path:
@@ -23,9 +26,12 @@ def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingDa
     """
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
     config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
-    model_config = default_config(method)
+    model_config = model_config_for_profile(profile, method)
     init = resolve_checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
     key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), dataclasses.asdict(config)]
+    diffusion = diffusion_config_for_profile(profile, method)
+    if diffusion is not None:  # only where it is not the default, so the other profiles' folders keep their names
+        key.append(dataclasses.asdict(diffusion))
     if data != TrainingData(data.dataset_dir):
         key += [data.split, data.fraction, init]
     if data.add:
@@ -43,7 +49,9 @@ def train_for_profile(
     config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
     if (run_dir / "best").exists() and len(read_train_log(run_dir)) >= config.epochs:
         return run_dir
-    train_planner(data, run_dir, method, train_config=config, progress=progress)
+    model_config = model_config_for_profile(profile, method)
+    diffusion = diffusion_config_for_profile(profile, method)
+    train_planner(data, run_dir, method, model_config, config, diffusion, progress=progress)
     return run_dir
 
 

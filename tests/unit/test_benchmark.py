@@ -8,6 +8,7 @@ import pytest
 from test_metrics import make_trace
 
 from safediff_core.experiments.table1 import benchmark_table, bootstrap_intervals, claims_table, wide_with_intervals
+from safediff_core.task.metrics import metrics_from_episodes, metrics_over_draws, summarize_episodes
 
 
 def traces_of(harmful_levels: list[float], angle: float = 40.0) -> pd.DataFrame:
@@ -86,3 +87,19 @@ def test_disturbance_onsets_follow_the_period():
     from safediff_core.sim.env import DisturbanceConfig
 
     assert np.allclose(DisturbanceConfig(frequency_hz=1.5).onsets(2.1), [2 / 3, 4 / 3, 2.0])
+
+
+def test_each_resample_scores_what_the_episode_metrics_give_on_its_episodes():
+    traces = pd.concat(
+        [make_trace(0, [1.0] * 19 + [6.0], 40.0), make_trace(1, [4.0] * 10 + [8.0] * 10, 35.0)]
+        + [make_trace(2, [25.0] * 5, 40.0), make_trace(3, [1.0] * 5, 20.0)],
+        ignore_index=True,
+    )
+    episodes = summarize_episodes(traces)
+    draws = np.array([[0, 1, 2, 3], [0, 0, 1, 1], [2, 3, 3, 2]])  # all, two successes twice, no success
+    resampled = metrics_over_draws(episodes, draws)
+    for row, draw in enumerate(draws):
+        direct = metrics_from_episodes(episodes.iloc[draw])
+        for key, values in resampled.items():
+            np.testing.assert_equal(values[row], direct[key], err_msg=f"{key}, draw {draw}")
+    assert np.isnan(resampled["SaR95@5"][2]), "no success in the draw: SaR is undefined"

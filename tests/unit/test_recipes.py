@@ -1,0 +1,58 @@
+"""The network each profile trains: the paper-size one everywhere but ``smoke``, whose small copy of
+every architecture (planning with fewer DDIM steps) still computes a loss and plans."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from test_models import batch
+
+from safediff_core.errors import ConfigError
+from safediff_core.models.registry import METHOD_SPECS, build_model, default_config
+from safediff_core.training import diffusion_config_for_profile, model_config_for_profile
+from safediff_core.training.recipes import SMOKE_SAMPLE_STEPS
+
+
+def parameter_count(model: torch.nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())
+
+
+@pytest.mark.parametrize("profile", ["quick", "full", "paper"])
+def test_the_reproduction_profiles_train_each_methods_own_network(profile):
+    for method in METHOD_SPECS:
+        assert model_config_for_profile(profile, method) == default_config(method)
+        assert diffusion_config_for_profile(profile, method) is None, "the default schedule and sampler"
+
+
+@pytest.mark.parametrize("method", sorted(METHOD_SPECS))
+def test_the_smoke_network_is_the_same_architecture_far_smaller(method):
+    config = model_config_for_profile("smoke", method)
+    default = default_config(method)
+    assert (config.horizon, config.robot_state_dim, config.force_history, config.image_size) == (
+        default.horizon,
+        default.robot_state_dim,
+        default.force_history,
+        default.image_size,
+    ), "smoke trains on the same windows and cameras as the other profiles"
+    diffusion = diffusion_config_for_profile("smoke", method)
+    if METHOD_SPECS[method].diffusion:
+        assert diffusion.sample_steps == SMOKE_SAMPLE_STEPS
+    else:
+        assert diffusion is None, "a regressor has no sampler"
+    small, full = build_model(method, config, diffusion), build_model(method, default)
+    assert type(small) is type(full)
+    assert parameter_count(small) * 20 < parameter_count(full)
+    data = batch(b=2)
+    data["image"] = torch.rand(2, 3, config.image_size, config.image_size)
+    assert torch.isfinite(small.compute_loss(data))
+    small.eval()
+    with torch.no_grad():
+        plan = small.sample(data["image"], data["state"], data["force_history"])
+    assert plan.shape == (2, config.horizon, config.state_dim)
+
+
+def test_an_unknown_profile_or_method_is_refused():
+    with pytest.raises(ConfigError, match="unknown profile"):
+        model_config_for_profile("tiny", "safediff")
+    with pytest.raises(ConfigError, match="unknown learned method"):
+        model_config_for_profile("smoke", "oracle")
