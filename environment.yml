@@ -28,6 +28,7 @@ dependencies:
       - meshcat==0.3.2
       - papermill==2.7.0
       - ipykernel==7.4.0
+      - ipywidgets==8.1.9
       - jupyterlab==4.6.7
       - nbstripout==0.9.2
       - ruff==0.17.7

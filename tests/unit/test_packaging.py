@@ -60,3 +60,26 @@ def test_an_interactive_run_writes_figures_outside_the_committed_tree():
         figures = (NOTEBOOK_DIR / values["figures_dir"]).resolve()
         assert figures.is_relative_to(REPO_ROOT / "artifacts"), f"{path.name}: figures_dir {values['figures_dir']}"
         assert not figures.is_relative_to(REPO_ROOT / "figures"), path.name
+
+
+def test_every_notebook_closes_with_a_summary_its_readings_then_its_exercises():
+    import json
+
+    for path in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")):
+        headings = [
+            "".join(cell["source"]).split("\n", 1)[0]
+            for cell in json.loads(path.read_text())["cells"]
+            if cell["cell_type"] == "markdown"
+        ]
+        sections = [h for h in headings if h.startswith("## ")]
+        after = sections[sections.index("## Summary") + 1 :]
+        assert after[-1] == "## Exercises", f"{path.name} ends with {after[-1]!r}"
+        assert all(h.startswith(("## Graded exercise", "## Exercises")) for h in after), f"{path.name}: {after}"
+        summary = next(
+            "".join(c["source"])
+            for c in json.loads(path.read_text())["cells"]
+            if "".join(c["source"]).startswith("## Summary")
+        )
+        assert "**Readings**" in summary and summary.count("\n- ") >= 3, (
+            f"{path.name}: a summary lists points and readings"
+        )
