@@ -41,6 +41,75 @@ def check_harmful_force(harmful_force: Callable) -> None:
     _close(harmful_force(forces, tangents), expected, "random forces and tangents")
 
 
+def check_perturbation_offset(perturbation_offset: Callable) -> None:
+    """``perturbation_offset(t, amplitudes, decays, directions, starts, tangent) -> (3,)`` against
+    ``data.demonstrator.perturbation_offset`` on the cycles of drawn episodes."""
+    from safediff_core.data.demonstrator import perturbation_offset as reference
+    from safediff_core.sim.arc import DoorArc
+    from safediff_core.sim.randomization import RandomizationConfig, draw_episode_params
+
+    arc = DoorArc(np.array([0.9, 0.3, 1.0]), 1.0, np.array([0.0, -0.8, 0.0]), np.array([0.0, 0.0, 0.0, 1.0]))
+    tangent = arc.tangent(0.4)
+    one = dict(amplitudes=(0.01,), decays=(1.5,), directions=(0.0,), starts=(1.0,))
+    _close(perturbation_offset(0.5, **one, tangent=tangent), np.zeros(3), "before its start a cycle adds nothing")
+    radial = np.cross([0.0, 0.0, 1.0], tangent)
+    _close(
+        perturbation_offset(1.0, **one, tangent=tangent), 0.01 * radial, "at its start: a, along z x tangent (phi = 0)"
+    )
+    up = {**one, "directions": (np.pi / 2,)}
+    _close(
+        perturbation_offset(1.0 + np.log(2) / 1.5, **up, tangent=tangent),
+        [0, 0, 0.005],
+        "phi = pi/2 is straight up; half of a after ln 2 / k",
+    )
+    rng = np.random.default_rng(0)
+    for door_id in (4, 50):
+        params = draw_episode_params(rng, door_id, RandomizationConfig(), 4.5)
+        for t in np.linspace(0.0, 4.5, 10):
+            cycles = dict(
+                amplitudes=params.perturbation_amplitudes,
+                decays=params.perturbation_decays,
+                directions=params.perturbation_directions,
+                starts=params.perturbation_starts,
+            )
+            expected = reference(params, arc, 0.4, float(t))
+            _close(
+                perturbation_offset(float(t), **cycles, tangent=tangent), expected, f"a drawn episode at t = {t:.2f} s"
+            )
+
+
+def check_attention_weights(attention_weights: Callable) -> None:
+    """``attention_weights(queries (L, d), keys (K, d)) -> (L, K)`` against the weights SafeDiff's own
+    cross-attention layer (one head) computes from the same features and tokens."""
+    import torch
+
+    from safediff_core.models.blocks import CrossAttention1d
+
+    _close(
+        attention_weights(np.zeros((2, 4)), np.ones((3, 4))),
+        np.full((2, 3), 1 / 3),
+        "a zero query weighs every token alike",
+    )
+    keys = np.array([[10.0, 0.0], [0.0, 0.0]])
+    weights = np.asarray(attention_weights(np.array([[1.0, 0.0]]), keys), dtype=float)
+    assert weights.shape == (1, 2) and weights[0, 0] > 0.99, (
+        f"a query aligned with key 0 and a large score must put nearly all weight on it, got {weights}"
+    )
+    torch.manual_seed(0)
+    layer = CrossAttention1d(channels=8, token_dim=5, heads=1)
+    x, tokens = torch.randn(1, 8, 16), torch.randn(1, 8, 5)
+    with torch.no_grad():
+        layer(x, tokens, keep_weights=True)
+        queries = layer.query(layer.norm(x).transpose(1, 2))[0]
+        keys_ = layer.key_value(tokens)[0, :, :8]
+    _close(
+        attention_weights(queries.numpy(), keys_.numpy()),
+        layer.last_weights[0].numpy(),
+        "the weights of SafeDiff's layer",
+        atol=1e-5,
+    )
+
+
 def check_ddim_step(ddim_step: Callable) -> None:
     """``ddim_step(x_t, x0_pred, alpha_bar_t, alpha_bar_prev) -> x_prev`` against ``diffusers``' DDIM
     scheduler (``eta = 0``, clean-sample prediction) at every step of a 10-step schedule."""

@@ -33,11 +33,25 @@ EXERCISES: dict[str, Exercise] = {
             checks.check_harmful_force,
         ),
         Exercise(
+            "01.perturbation_offset",
+            "01_dataset",
+            "the demonstrator's target offset: decaying perturbation cycles orthogonal to the arc",
+            2,
+            checks.check_perturbation_offset,
+        ),
+        Exercise(
             "02.ddim_step",
             "02_safediff",
             "one deterministic DDIM step (eta = 0) from a predicted clean plan",
             3,
             checks.check_ddim_step,
+        ),
+        Exercise(
+            "03.attention_weights",
+            "03_tactile_ablation",
+            "the cross-attention weights of Eq. 5: each planned step's softmax over the force tokens",
+            2,
+            checks.check_attention_weights,
         ),
         Exercise(
             "04.bootstrap_interval",

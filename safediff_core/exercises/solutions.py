@@ -14,6 +14,26 @@ def harmful_force(forces: np.ndarray, tangents: np.ndarray) -> np.ndarray:
     return np.linalg.norm(forces - effective * tangents, axis=1)
 
 
+def perturbation_offset(t: float, amplitudes, decays, directions, starts, tangent: np.ndarray) -> np.ndarray:
+    """Sum over the cycles that have started of ``a exp(-k (t - t0))`` along ``cos(phi) r + sin(phi) z``,
+    with ``r = z x tangent`` the horizontal direction across the arc: always orthogonal to the tangent."""
+    z = np.array([0.0, 0.0, 1.0])
+    radial = np.cross(z, tangent)
+    offset = np.zeros(3)
+    for a, k, phi, t0 in zip(amplitudes, decays, directions, starts, strict=True):
+        if t >= t0:
+            offset += a * np.exp(-k * (t - t0)) * (np.cos(phi) * radial + np.sin(phi) * z)
+    return offset
+
+
+def attention_weights(queries: np.ndarray, keys: np.ndarray) -> np.ndarray:
+    """``softmax_k(q_l . k_k / sqrt(d))`` for every planned step l: each row sums to one."""
+    scores = np.asarray(queries, dtype=float) @ np.asarray(keys, dtype=float).T / np.sqrt(np.shape(keys)[1])
+    scores -= scores.max(axis=1, keepdims=True)  # the same softmax, without overflow
+    weights = np.exp(scores)
+    return weights / weights.sum(axis=1, keepdims=True)
+
+
 def ddim_step(x_t, x0_pred, alpha_bar_t: float, alpha_bar_prev: float):
     """The deterministic DDIM update: the noise implied by ``x_t`` and the predicted clean plan, then
     the clean plan re-noised to the previous step's level with that same noise."""
