@@ -74,8 +74,8 @@ class ProbePlanner(LearnedPlanner):
             self._noise = torch.zeros_like(self._noise)
         self._oracle.reset(context)
 
-    def _tensors(self, obs):
-        image, state, force = super()._tensors(obs)
+    def model_inputs(self, obs):
+        image, state, force = super().model_inputs(obs)
         return image, state, torch.zeros_like(force) if self.variant.zero_force else force
 
     def _finish(self, normalised: np.ndarray, obs) -> np.ndarray:

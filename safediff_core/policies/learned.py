@@ -79,7 +79,15 @@ class LearnedPlanner:
         shape = (1, self.horizon, self.model.model_config.state_dim)
         self._noise = torch.randn(shape, generator=self._generator).to(next(self.model.parameters()).device)
 
-    def _tensors(self, obs: dict[str, np.ndarray]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    @property
+    def initial_noise(self) -> torch.Tensor | None:
+        """This episode's starting noise (1, L, D), drawn at :meth:`reset` (``None`` for a regressor):
+        a plan is a deterministic function of the observation and this draw."""
+        return self._noise
+
+    def model_inputs(self, obs: dict[str, np.ndarray]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The observation as the model reads it: (image (1, 3, H, W) in [0, 1], normalised state,
+        normalised force history)."""
         n = self.normalizer
         device = next(self.model.parameters()).device
         image = torch.from_numpy(obs["image"].transpose(2, 0, 1).astype(np.float32) / 255.0)[None]
@@ -130,10 +138,10 @@ def plan_batch(planners: Sequence[LearnedPlanner], observations: Sequence[dict])
     for obs in observations:
         if "image" not in obs:
             raise ConfigError("a learned planner needs camera images: evaluate with a camera-equipped environment")
-    tensors = [p._tensors(obs) for p, obs in zip(planners, observations, strict=True)]
+    tensors = [p.model_inputs(obs) for p, obs in zip(planners, observations, strict=True)]
     image, state, force = (torch.cat(parts) for parts in zip(*tensors, strict=True))
     if model.stochastic:
-        noise = torch.cat([p._noise for p in planners])
+        noise = torch.cat([p.initial_noise for p in planners])
         normalised = model.sample(image, state, force, steps=planners[0].sample_steps, initial_noise=noise)
     else:
         normalised = model.sample(image, state, force)
