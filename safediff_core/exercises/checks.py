@@ -201,3 +201,71 @@ def check_dagger_aggregate(dagger_aggregate: Callable) -> None:
     for j, obs in enumerate(visited):
         _close(out[len(dataset) + j][0], obs, f"new pair {j}: the observation the policy visited")
         _close(out[len(dataset) + j][1], expert(obs), f"new pair {j}: labelled by the expert at that observation")
+
+
+def check_measured_forces(measured_forces: Callable) -> None:
+    """``measured_forces(true (T, 3), t (T,), bias (3,), drift (3,), latency_ticks) -> (T, 3)`` against
+    ``sim.force_sensor.ForceSensor`` without white noise (the bias and drift it drew are read back
+    from its readings of a zero force)."""
+    from safediff_core.sim.force_sensor import ForceSensor, ForceSensorConfig
+
+    t = np.arange(5) * 0.1
+    true = np.arange(15, dtype=float).reshape(5, 3)
+    _close(measured_forces(true, t, np.zeros(3), np.zeros(3), 0), true, "a perfect sensor reads the true force")
+    _close(
+        measured_forces(true, t, np.zeros(3), np.zeros(3), 2),
+        true[[0, 0, 0, 1, 2]],
+        "two ticks late: the first reading stands in until the delay line has filled",
+    )
+    _close(
+        measured_forces(np.zeros((5, 3)), t, np.array([1.0, 0, 0]), np.array([0, 2.0, 0]), 0),
+        np.stack([np.ones(5), 2.0 * t, np.zeros(5)], axis=1),
+        "bias is constant, drift grows with time",
+    )
+    sensor = ForceSensor(ForceSensorConfig(bias_std_n=1.0, drift_std_n_per_s=0.5, latency_ticks=3))
+    bias = sensor.reset(seed=7, first_reading=np.zeros(3))
+    drift = sensor.measure(np.zeros(3), 1.0, push=False) - bias
+    rng = np.random.default_rng(0)
+    true = rng.normal(0.0, 10.0, (20, 3))
+    t = np.arange(20) * 0.1
+    sensor.reset(seed=7, first_reading=true[0])
+    expected = np.stack(
+        [
+            sensor.measure(true[0], 0.0, push=False),
+            *(sensor.measure(f, ti) for f, ti in zip(true[1:], t[1:], strict=True)),
+        ]
+    )
+    _close(
+        measured_forces(true, t, bias, drift, 3), expected, "the real-proxy sensor model (3 ticks late, bias, drift)"
+    )
+
+
+def check_claim_verdict(claim_verdict: Callable) -> None:
+    """``claim_verdict(ours, theirs, lower_is_better) -> (holds, clearly)`` for two (value, low, high)
+    triples, against ``experiments.table1.compare_methods`` on random intervals."""
+    import pandas as pd
+
+    from safediff_core.experiments.table1 import compare_methods
+
+    assert tuple(claim_verdict((3.0, 2.5, 3.5), (5.0, 4.0, 6.0), True)) == (True, True), "lower AHF, intervals apart"
+    assert tuple(claim_verdict((3.0, 2.5, 4.5), (5.0, 4.0, 6.0), True)) == (True, False), (
+        "lower, but the intervals overlap: it holds, not clearly"
+    )
+    assert tuple(claim_verdict((90.0, 80.0, 97.0), (95.0, 85.0, 100.0), False)) == (False, False), (
+        "a lower success rate does not support 'higher SuR'"
+    )
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        values = rng.uniform(0, 10, 2)
+        lows, highs = values - rng.uniform(0, 3, 2), values + rng.uniform(0, 3, 2)
+        long = pd.DataFrame(
+            {"method": ["a", "b"], "split": "s", "metric": "m", "value": values, "low": lows, "high": highs}
+        )
+        for lower in (True, False):
+            expected = compare_methods(long, "a", "b", "s", "m", lower)
+            got = claim_verdict((values[0], lows[0], highs[0]), (values[1], lows[1], highs[1]), lower)
+            assert tuple(bool(g) for g in got) == (expected["holds"], expected["clearly (95% CIs apart)"]), (
+                f"ours {values[0]:.2f} [{lows[0]:.2f}, {highs[0]:.2f}], theirs {values[1]:.2f} "
+                f"[{lows[1]:.2f}, {highs[1]:.2f}], lower is better: {lower}: expected "
+                f"{(expected['holds'], expected['clearly (95% CIs apart)'])}, got {tuple(got)}"
+            )

@@ -68,11 +68,25 @@ EXERCISES: dict[str, Exercise] = {
             checks.check_recovery_time,
         ),
         Exercise(
+            "06.measured_forces",
+            "06_sim_to_real",
+            "the real-proxy force sensor: a late reading plus bias and drift",
+            2,
+            checks.check_measured_forces,
+        ),
+        Exercise(
             "07.dagger_aggregate",
             "07_onpolicy",
             "one DAgger aggregation: the expert's labels at the states the policy visited",
             2,
             checks.check_dagger_aggregate,
+        ),
+        Exercise(
+            "08.claim_verdict",
+            "08_results",
+            "whether a claim holds, and whether it holds clearly (95% intervals apart)",
+            1,
+            checks.check_claim_verdict,
         ),
     )
 }

@@ -66,3 +66,22 @@ def dagger_aggregate(dataset: list, visited: list, expert: Callable) -> list:
     """D <- D + {(o, expert(o)) : o visited by the policy}: the states come from the learner, the labels
     from the expert (Ross et al. 2011)."""
     return [*dataset, *((obs, expert(obs)) for obs in visited)]
+
+
+def measured_forces(
+    true: np.ndarray, t: np.ndarray, bias: np.ndarray, drift: np.ndarray, latency_ticks: int
+) -> np.ndarray:
+    """What the planner sees: the reading of ``latency_ticks`` ticks ago (the first one until then),
+    plus the episode's constant bias and a drift that grows linearly with time."""
+    true = np.asarray(true, dtype=float)
+    late = true[np.maximum(np.arange(len(true)) - latency_ticks, 0)]
+    return late + np.asarray(bias) + np.asarray(drift) * np.asarray(t)[:, None]
+
+
+def claim_verdict(ours: tuple, theirs: tuple, lower_is_better: bool) -> tuple[bool, bool]:
+    """A claim "ours is better" holds when our point estimate is better; it holds *clearly* when, in
+    addition, the two 95% intervals do not overlap."""
+    (value, low, high), (other, other_low, other_high) = ours, theirs
+    holds = value < other if lower_is_better else value > other
+    apart = high < other_low if lower_is_better else low > other_high
+    return bool(holds), bool(holds and apart)
