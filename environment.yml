@@ -1,5 +1,5 @@
 # conda env create -f environment.yml && conda activate safediff && pip install --no-deps -e .
-# Same versions as requirements.txt (tests/test_packaging.py checks that they agree).
+# Same versions as requirements.txt (tests/unit/test_packaging.py checks that they agree).
 name: safediff
 channels:
   - conda-forge
