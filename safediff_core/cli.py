@@ -77,7 +77,10 @@ def _build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure the performance figures (with their references) into a JSON")
     bench.add_argument("--out", required=True, type=Path)
     bench.add_argument("--quick", action="store_true", help="tiny version (seconds), for tests")
-    nb = sub.add_parser("notebooks", help="run every notebook with papermill (make reproduce)")
+    nb = sub.add_parser(
+        "notebooks",
+        help="run every notebook with papermill, training every model, then ship the models (make reproduce)",
+    )
     nb.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
     nb.add_argument("--seed", type=int, default=0)
     nb.add_argument("--only", nargs="+", metavar="NN", help="run only these notebooks (two-digit numbers), in order")
@@ -213,10 +216,13 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{key:32s} {value:.3f}")
             return 0
         if args.command == "notebooks":
-            from safediff_core.utils.notebook_runner import run_all
+            from safediff_core.experiments.pretrained import refresh_pretrained
+            from safediff_core.utils.notebook_runner import REPO_ROOT, run_all
 
             get_profile(args.profile)
             run_all(args.profile, args.seed, only=args.only)
+            for method, folder in refresh_pretrained(REPO_ROOT / "artifacts", args.profile, args.seed).items():
+                print(f"shipped {method}: {folder.relative_to(REPO_ROOT)}")
             return 0
     except SafeDiffError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -341,6 +341,32 @@ def default_dataset_dir(artifacts_dir: Path, profile: str, seed: int = 0, split:
     return Path(artifacts_dir) / profile / name
 
 
+PREVIEW_EPISODES = 48
+"""A dataset's first three shards (of 16 episodes): what a notebook shows when it need not train.
+A whole number of shards, so a later generation of the whole split keeps them and adds the rest."""
+
+
+def ensure_dataset(
+    artifacts_dir: Path, profile: str, seed: int = 0, episodes: int | None = None, progress: bool = True
+) -> Path:
+    """The notebooks' training dataset (:func:`default_dataset_dir`), generated unless it is there;
+    ``episodes``: only its first that many (a whole number of shards), else the profile's size."""
+    out = default_dataset_dir(artifacts_dir, profile, seed)
+    config = GenerateConfig(split="train", out=out, profile=profile, seed=seed)
+    if episodes is not None:
+        if episodes % config.episodes_per_shard:
+            raise ConfigError(
+                f"a preview holds whole shards: {episodes} is not a multiple of {config.episodes_per_shard}"
+            )
+        if episodes < config.n_episodes:
+            config = dataclasses.replace(config, episodes=episodes)
+    record = config.split_dir / "generation.json"
+    if record.exists() and json.loads(record.read_text()).get("episodes", 0) > config.n_episodes:
+        return out  # a preview of a split that is already whole
+    generate(config, progress=progress)
+    return out
+
+
 def generate_command(config: GenerateConfig) -> str:
     """The CLI command that reproduces ``config`` (recorded in the dataset card)."""
     command = f"python -m safediff_core generate --profile {config.profile} --split {config.split} --out {config.out}"

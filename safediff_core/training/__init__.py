@@ -8,7 +8,14 @@ from safediff_core.training.recipes import (
     model_config_for_profile,
     train_config_for_profile,
 )
-from safediff_core.training.runs import read_train_log, run_dir_for, train_for_profile
+from safediff_core.training.runs import (
+    notebook_dataset,
+    notebook_runs,
+    read_train_log,
+    run_dir_for,
+    train_for_profile,
+)
+from safediff_core.training.shipped import shipped_run
 
 __all__ = [
     "TRAIN_STATE_FILE",
@@ -17,8 +24,11 @@ __all__ = [
     "assemble_batch",
     "diffusion_config_for_profile",
     "model_config_for_profile",
+    "notebook_dataset",
+    "notebook_runs",
     "read_train_log",
     "run_dir_for",
+    "shipped_run",
     "train_config_for_profile",
     "train_for_profile",
     "train_planner",

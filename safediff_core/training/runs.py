@@ -1,5 +1,6 @@
 """Run folders of the notebooks and ``make reproduce``: what a run trains on, where its folder is (named
-by a fingerprint of everything that shapes the result) and training it once per profile."""
+by a fingerprint of everything that shapes the result), training it once per profile, and the
+notebooks' choice between a shipped model and training one (:func:`notebook_runs`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import hashlib
 import json
 from pathlib import Path
 
+from safediff_core.data.generate import PREVIEW_EPISODES, ensure_dataset
 from safediff_core.models.checkpoint import resolve_checkpoint_dir
 from safediff_core.training.loop import TrainingData, train_planner
 from safediff_core.training.recipes import (
@@ -15,6 +17,13 @@ from safediff_core.training.recipes import (
     model_config_for_profile,
     train_config_for_profile,
 )
+from safediff_core.training.shipped import shipped_run
+
+
+def run_is_complete(run_dir: Path, profile: str, proxy: bool = False, seed: int = 0) -> bool:
+    """The run has its selected checkpoint and has trained every epoch of the profile's recipe."""
+    epochs = train_config_for_profile(profile, proxy=proxy, seed=seed).epochs
+    return (Path(run_dir) / "best").exists() and len(read_train_log(run_dir)) >= epochs
 
 
 def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingData | Path, seed: int = 0) -> Path:
@@ -47,7 +56,7 @@ def train_for_profile(
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
     run_dir = run_dir_for(artifacts_dir, profile, method, data, seed)
     config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
-    if (run_dir / "best").exists() and len(read_train_log(run_dir)) >= config.epochs:
+    if run_is_complete(run_dir, profile, data.proxy, seed):
         return run_dir
     model_config = model_config_for_profile(profile, method)
     diffusion = diffusion_config_for_profile(profile, method)
@@ -61,3 +70,37 @@ def read_train_log(run_dir: Path):
 
     path = Path(run_dir) / "train_log.csv"
     return pd.read_csv(path) if path.exists() else pd.DataFrame()
+
+
+def notebook_runs(
+    methods: list[str] | tuple[str, ...],
+    artifacts_dir: Path,
+    profile: str,
+    seed: int = 0,
+    use_pretrained: bool = True,
+    progress: bool = True,
+) -> dict[str, Path]:
+    """Each method's run folder for a notebook: the shipped model (``pretrained/``) where
+    ``use_pretrained`` and one is shipped for this profile and training seed, otherwise a run
+    trained here with the profile's recipe (the training dataset is generated first if needed).
+    Prints which, so a reader knows whether the numbers below come from shipped weights."""
+    runs = {}
+    for method in methods:
+        shipped = shipped_run(profile, method, seed) if use_pretrained else None
+        if shipped is not None:
+            print(f"{method}: shipped model {shipped.parent.name}/{shipped.name} (use_pretrained=False trains it here)")
+            runs[method] = shipped
+            continue
+        if use_pretrained:
+            print(f"{method}: no shipped model at profile {profile!r}, seed {seed}: training it")
+        data = ensure_dataset(artifacts_dir, profile, seed, progress=progress)
+        runs[method] = train_for_profile(data, artifacts_dir, profile, method, seed=seed, progress=progress)
+    return runs
+
+
+def notebook_dataset(artifacts_dir: Path, profile: str, seed: int = 0, use_pretrained: bool = True) -> Path:
+    """The training dataset a notebook shows demonstrations of: whole when its models are trained
+    here, its first :data:`PREVIEW_EPISODES` when they are shipped (seconds instead of minutes; the
+    same episodes, which a later training completes into the whole set)."""
+    shipped = use_pretrained and shipped_run(profile, "safediff", seed) is not None
+    return ensure_dataset(artifacts_dir, profile, seed, episodes=PREVIEW_EPISODES if shipped else None, progress=False)

@@ -1,8 +1,10 @@
 """Run the course notebooks with papermill, in order, at a profile.
 
 ``make reproduce`` calls this at ``quick``: executed copies go to ``artifacts/<profile>/executed/``
-and figures to ``figures/``. The tests call :func:`run_notebook` at ``smoke`` with a temporary
-figures directory, so a test run never overwrites the committed figures.
+and figures to ``figures/``; every model is trained from scratch (``use_pretrained=False``), and
+the command line then ships the trained runs (``experiments.pretrained.refresh_pretrained``). The tests call
+:func:`run_notebook` at ``smoke`` with a temporary figures directory, so a test run never
+overwrites the committed figures.
 """
 
 from __future__ import annotations
@@ -29,22 +31,29 @@ def run_notebook(
     figures_dir: Path,
     artifacts_dir: Path,
     executed_dir: Path,
+    use_pretrained: bool | None = None,
     progress: bool = True,
 ) -> Path:
-    """Execute one notebook with papermill and return the path of the executed copy."""
+    """Execute one notebook with papermill and return the path of the executed copy.
+
+    ``use_pretrained``: passed to the notebooks whose parameters cell has it; ``None`` keeps their
+    default (the shipped models)."""
     import papermill as pm
 
     executed_dir.mkdir(parents=True, exist_ok=True)
     out = executed_dir / path.name
+    parameters = {
+        "profile": profile,
+        "seed": seed,
+        "figures_dir": str(figures_dir),
+        "artifacts_dir": str(artifacts_dir),
+    }
+    if use_pretrained is not None and "use_pretrained" in pm.inspect_notebook(str(path)):
+        parameters["use_pretrained"] = use_pretrained
     pm.execute_notebook(
         str(path),
         str(out),
-        parameters={
-            "profile": profile,
-            "seed": seed,
-            "figures_dir": str(figures_dir),
-            "artifacts_dir": str(artifacts_dir),
-        },
+        parameters=parameters,
         cwd=str(path.parent),
         kernel_name="python3",
         progress_bar=progress,
@@ -71,7 +80,8 @@ def select_notebooks(only: list[str] | None = None) -> list[Path]:
 def run_all(
     profile: str, seed: int = 0, figures_dir: Path | None = None, only: list[str] | None = None
 ) -> list[tuple[str, float]]:
-    """Run every notebook (or those of ``only``) in order; returns (name, seconds) per notebook."""
+    """Run every notebook (or those of ``only``) in order, each training its models instead of
+    using the shipped ones; returns (name, seconds) per notebook."""
     artifacts = REPO_ROOT / "artifacts"
     figures = figures_dir or REPO_ROOT / "figures"
     timings = []
@@ -84,6 +94,7 @@ def run_all(
             figures_dir=figures,
             artifacts_dir=artifacts,
             executed_dir=artifacts / profile / "executed",
+            use_pretrained=False,
         )
         timings.append((path.name, time.perf_counter() - start))
         print(f"{path.name}: {timings[-1][1]:.1f} s")

@@ -206,3 +206,22 @@ def test_a_second_generate_on_a_busy_split_stops_in_one_line(tmp_path):
     ours = [line for line in result.stderr.splitlines() if not line.startswith("pybullet build time")]
     assert len(ours) == 1 and f"in use by process {holder.pid}" in ours[0]
     assert sorted(p.name for p in (tmp_path / "train").iterdir()) == [LOCK_NAME]
+
+
+def test_a_preview_is_the_first_shards_of_the_dataset_that_a_later_generation_completes(tmp_path):
+    from safediff_core.data.generate import default_dataset_dir, ensure_dataset
+    from safediff_core.errors import ConfigError
+
+    out = ensure_dataset(tmp_path, "smoke", episodes=16, progress=False)
+    assert out == default_dataset_dir(tmp_path, "smoke")
+    assert len(load_index(out, "train")) == 16
+    first = sorted((out / "train").glob("shard_*"))
+    kept = {p.name: p.stat().st_mtime_ns for p in first}
+    ensure_dataset(tmp_path, "smoke", progress=False)  # the whole split: the preview's shards are kept
+    whole = load_index(out, "train")
+    assert len(whole) == GenerateConfig(split="train", out=out, profile="smoke").n_episodes > 16
+    assert {p.name: p.stat().st_mtime_ns for p in first} == kept
+    ensure_dataset(tmp_path, "smoke", episodes=16, progress=False)  # a preview of a whole split: nothing to do
+    assert len(load_index(out, "train")) == len(whole)
+    with pytest.raises(ConfigError, match="whole shards"):
+        ensure_dataset(tmp_path, "smoke", episodes=10, progress=False)

@@ -83,3 +83,22 @@ def test_every_notebook_closes_with_a_summary_its_readings_then_its_exercises():
         assert "**Readings**" in summary and summary.count("\n- ") >= 3, (
             f"{path.name}: a summary lists points and readings"
         )
+
+
+def test_a_notebook_that_uses_models_offers_the_shipped_ones_and_opens_with_its_time():
+    """Every notebook opens with its expected time; one that trains models gets them through
+    ``notebook_runs`` with a ``use_pretrained`` parameter (default: the shipped models), which
+    ``make reproduce`` turns off."""
+    import json
+
+    from safediff_core.utils.notebook_runner import notebook_paths
+
+    for path in notebook_paths():
+        cells = json.loads(path.read_text())["cells"]
+        assert "**Time**" in "".join(cells[0]["source"]), f"{path.name}: the first cell names its expected time"
+        code = "".join("".join(c["source"]) for c in cells if c["cell_type"] == "code")
+        values: dict = {}
+        exec("".join(next(c for c in cells if c["cell_type"] == "code")["source"]), values)
+        if "notebook_runs(" in code:
+            assert values.get("use_pretrained") is True, f"{path.name}: use_pretrained = True in its parameters"
+        assert "train_for_profile(DATA" not in code, f"{path.name}: trains its base models without the shipped path"

@@ -1,0 +1,90 @@
+"""The shipped models: exported in half precision, loaded as float32, re-measured against what they
+recorded; and every model committed under ``pretrained/`` does what its ``check.json`` says."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from safediff_core.data.generate import GenerateConfig, generate
+from safediff_core.experiments import pretrained
+from safediff_core.experiments.methods import LEARNED_METHODS
+from safediff_core.experiments.pretrained import check_deviations, check_pretrained, export_pretrained
+from safediff_core.models.checkpoint import load_checkpoint
+from safediff_core.models.safediff import SafeDiffConfig
+from safediff_core.training import TrainConfig, shipped_run, train_planner
+
+TINY = SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    """A tiny SafeDiff trained for one epoch: a run folder like the notebooks'."""
+    data = tmp_path_factory.mktemp("data")
+    generate(GenerateConfig(split="train", out=data, profile="smoke", episodes=4, episodes_per_shard=2), progress=False)
+    folder = tmp_path_factory.mktemp("run") / "safediff-tiny"
+    config = TrainConfig(epochs=1, batch_size=32, lr=1e-3, rollout_episodes=0, val_fraction=0.25)
+    train_planner(data, folder, "safediff", model_config=TINY, train_config=config, progress=False)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def shipped(run, tmp_path_factory):
+    """``run`` shipped into a pretrained folder of its own."""
+    root = tmp_path_factory.mktemp("pretrained")
+    return export_pretrained(run, "safediff", "quick", seed=0, root=root)
+
+
+def test_an_exported_model_is_stored_in_half_precision_and_loads_as_float32(run, shipped):
+    root = shipped.parents[1]
+    stored = load_file(str(shipped / "best" / "model.safetensors"))
+    assert {t.dtype for t in stored.values() if t.is_floating_point()} == {torch.float16}
+    original, _, _ = load_checkpoint(run / "best")
+    model, _, meta = load_checkpoint(shipped / "best", expected_method="safediff")
+    assert meta["stored_dtype"] == "float16" and meta["epoch"] == 0
+    for (name, a), b in zip(original.state_dict().items(), model.state_dict().values(), strict=True):
+        assert b.dtype == a.dtype, name
+        assert torch.equal(b, a.half().to(a.dtype)), name
+    assert (shipped / "train_log.csv").read_text() == (run / "train_log.csv").read_text()
+    assert json.loads((shipped / "provenance.json").read_text())["source_run"] == run.name
+    assert shipped_run("quick", "safediff", 0, root=root) == shipped
+    assert shipped_run("quick", "safediff", 1, root=root) is None  # another training seed
+    assert shipped_run("quick", "safediff_v", 0, root=root) is None
+    assert check_pretrained("quick", "safediff", root=root) == []
+
+
+def test_the_check_names_each_way_a_model_departs_from_its_record(shipped):
+    recorded = json.loads((shipped / "check.json").read_text())
+    changed = json.loads(json.dumps(recorded))
+    changed["episodes"][0]["success"] = not changed["episodes"][0]["success"]
+    changed["episodes"][1]["mean_harmful_N"] += 1.0
+    problems = check_deviations(recorded, changed)
+    assert len(problems) == 2
+    assert "episode 0: success" in problems[0] and "mean_harmful_N" in problems[1]
+    changed = json.loads(json.dumps(recorded))
+    changed["episodes"][1]["max_harmful_N"] += 0.5 * pretrained.CHECK_TOLERANCE_N
+    assert check_deviations(recorded, changed) == []
+    changed["config"]["episodes"] = 3
+    assert "recorded on" in check_deviations(recorded, changed)[0]
+
+
+def test_an_interrupted_export_leaves_the_shipped_model_as_it_was(run, shipped, monkeypatch):
+    before = {p.name: p.read_bytes() for p in shipped.rglob("*") if p.is_file()}
+
+    def die(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pretrained, "measure_check", die)
+    with pytest.raises(KeyboardInterrupt):
+        export_pretrained(run, "safediff", "quick", seed=0, root=shipped.parents[1])
+    assert {p.name: p.read_bytes() for p in shipped.rglob("*") if p.is_file()} == before
+    assert sorted(p.name for p in shipped.parent.iterdir()) == ["safediff"]  # no staging folder left
+
+
+@pytest.mark.parametrize("method", LEARNED_METHODS)
+def test_each_shipped_model_does_what_it_recorded(method):
+    assert shipped_run("quick", method, 0) is not None, f"no shipped {method} model: run make reproduce"
+    assert check_pretrained("quick", method) == []
