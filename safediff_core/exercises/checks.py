@@ -161,10 +161,10 @@ def check_bootstrap_interval(bootstrap_interval: Callable) -> None:
 
 def check_recovery_time(recovery_time: Callable) -> None:
     """``recovery_time(t, harmful, onset, end, threshold) -> seconds or NaN`` against
-    ``experiments.table1.recovery_times`` (the definition of notebook 05's section 4)."""
+    ``experiments.disturbance.recovery_times`` (the definition of notebook 05's section 4)."""
     import pandas as pd
 
-    from safediff_core.experiments.table1 import recovery_times
+    from safediff_core.experiments.disturbance import recovery_times
 
     t = np.round(np.arange(0.0, 2.0, 0.1), 10)
     calm = np.ones_like(t)

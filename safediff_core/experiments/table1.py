@@ -110,28 +110,3 @@ def q1_claims(long: pd.DataFrame) -> pd.DataFrame:
         rows.append(compare_methods(long, "safediff", "safediff_v", split, "SuR", lower_is_better=False))
         rows.append(compare_methods(long, "safediff", "geometric", split, "AHF", lower_is_better=True))
     return pd.DataFrame(rows)
-
-
-def recovery_times(trace: pd.DataFrame, onsets: np.ndarray, threshold_n: float = 5.0) -> pd.DataFrame:
-    """Per episode and impulse: seconds from the impulse's onset until the harmful force is back
-    under ``threshold_n`` after having exceeded it (0 if it never exceeded it).
-
-    ``recovery_s`` is NaN when the force is still above the threshold at the next impulse or at the
-    end of the episode (never recovered in time); impulses after the episode ended are skipped.
-    """
-    rows = []
-    ends = [*onsets[1:], np.inf]
-    for episode, steps in trace.groupby("episode", sort=True):
-        t, harmful = steps["t"].to_numpy(), steps["harmful_force"].to_numpy()
-        for onset, end in zip(onsets, ends, strict=True):
-            window = (t > onset) & (t <= end)
-            if not window.any():
-                continue
-            above = harmful[window] > threshold_n
-            if not above.any():
-                recovery = 0.0
-            else:
-                below_after = np.where(~above & (np.arange(above.size) > np.argmax(above)))[0]
-                recovery = float(t[window][below_after[0]] - onset) if below_after.size else np.nan
-            rows.append({"episode": episode, "onset_s": float(onset), "recovery_s": recovery})
-    return pd.DataFrame(rows, columns=["episode", "onset_s", "recovery_s"])

@@ -69,7 +69,7 @@ def test_wide_table_shows_value_and_interval():
 
 
 def test_recovery_time_counts_from_the_onset_until_back_under_the_threshold():
-    from safediff_core.experiments.table1 import recovery_times
+    from safediff_core.experiments.disturbance import recovery_times
 
     t = np.round(np.arange(1, 31) * 0.1, 1)  # 0.1 .. 3.0 s
     harmful = np.full(t.shape, 2.0)
@@ -103,3 +103,37 @@ def test_each_resample_scores_what_the_episode_metrics_give_on_its_episodes():
         for key, values in resampled.items():
             np.testing.assert_equal(values[row], direct[key], err_msg=f"{key}, draw {draw}")
     assert np.isnan(resampled["SaR95@5"][2]), "no success in the draw: SaR is undefined"
+
+
+def test_the_success_rule_exempts_forces_during_impulses_only():
+    from safediff_core.experiments.disturbance import success_rule_table
+
+    trace = make_trace(0, [2.0] * 8 + [30.0, 30.0] + [3.0] * 10, 40.0)  # 30 N only while pushed
+    trace["disturbed"] = [False] * 8 + [True, True] + [False] * 10
+    row = success_rule_table({"safediff": trace}).iloc[0]
+    assert row["SuR, impulses exempt (%)"] == 100.0 and row["SuR, strict (%)"] == 0.0
+    assert row["mean peak during impulses (N)"] == 30.0 and row["mean peak between impulses (N)"] == 3.0
+    assert row["states during impulses (%)"] == 10.0
+
+
+def test_the_q2_verdict_needs_the_lowest_disturbed_force_and_the_best_success():
+    from safediff_core.experiments.disturbance import q2_reading
+    from safediff_core.experiments.methods import LEARNED_METHODS, REFERENCE_METHODS
+
+    def long(ahf: dict[str, float], sur: dict[str, float]) -> pd.DataFrame:
+        rows = []
+        for m in (*REFERENCE_METHODS, *LEARNED_METHODS):
+            for split in ("calm", "disturbed"):
+                rows += [
+                    {"method": m, "split": split, "metric": "AHF", "value": ahf.get(m, 6.0)},
+                    {"method": m, "split": split, "metric": "SuR", "value": sur.get(m, 80.0)},
+                ]
+        return pd.DataFrame(rows)
+
+    recovery = {m: pd.DataFrame({"recovery_s": [0.2, np.nan]}) for m in (*REFERENCE_METHODS, *LEARNED_METHODS)}
+    best = q2_reading(long({"safediff": 3.0}, {"safediff": 90.0}), recovery)
+    assert best.holds and best.learned_rank[0] == "safediff" and best.never_recovered["safediff"] == 50.0
+    assert "holds among the learned methods" in best.markdown()
+    assert not q2_reading(long({"safediff": 3.0}, {"safediff": 70.0}), recovery).holds  # opens the door less
+    assert not q2_reading(long({"safediff": 7.0}, {"safediff": 90.0}), recovery).holds  # more force
+    assert "does not hold" in q2_reading(long({"safediff": 7.0}, {}), recovery).markdown()
