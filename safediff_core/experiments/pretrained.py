@@ -106,7 +106,7 @@ def export_pretrained(run_dir: Path, method: str, profile: str, seed: int, root:
             profile=profile,
             seed=seed,
             wall_time_s=clock.elapsed,
-            produced_by="safediff_core.training.pretrained.export_pretrained",
+            produced_by=f"{__name__}.export_pretrained",
             source_run=run_dir.name,
             stored_dtype="float16",
         )
