@@ -22,8 +22,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from safediff_core.experiments.evaluate import evaluate_once
+from safediff_core.experiments.methods import EvalConfig
 from safediff_core.experiments.table1 import benchmark_table
 from safediff_core.sim.domains import SHIFT_GROUPS
+from safediff_core.task.profiles import Profile
 from safediff_core.training import TrainingData
 
 
@@ -242,3 +245,77 @@ def shift_ablation(traces: dict[tuple[str, str], pd.DataFrame], resamples: int =
     reference = base.reindex(list(zip(long["recipe"], long["metric"], strict=True))).to_numpy()
     sign = np.where(long["metric"] == "SuR", -1.0, 1.0)
     return long.assign(worse_than_none=sign * (long["value"].to_numpy() - reference))
+
+
+def _evaluate(config: EvalConfig, folder: Path, what: str) -> tuple[dict, pd.DataFrame]:
+    metrics, traces = evaluate_once(config, folder)
+    if metrics.get("errors"):
+        print(f"{what}: {len(metrics['errors'])} trial(s) failed to run")
+    return metrics, traces
+
+
+def evaluate_table2_cells(
+    runs: dict[str, Path], profile: Profile, seed: int, eval_dir: Path
+) -> dict[tuple[str, str], pd.DataFrame]:
+    """Every recipe's model (``runs``: recipe key -> run folder) and the references in every cell of
+    Table 2, ``profile.proxy_trials`` trials each; returns the traces by (model key, cell name).
+    Each evaluation is kept under ``eval_dir`` and reused when its configuration is unchanged."""
+    models = [*((r.key, r.method, runs[r.key] / "best") for r in RECIPES), *((m, m, None) for m in REFERENCES)]
+    traces = {}
+    for cell in CELLS:
+        for key, method, checkpoint in models:
+            config = EvalConfig(
+                method=method,
+                split=cell.split,
+                episodes=profile.proxy_trials,
+                seed=seed,
+                disturbance=cell.disturbance,
+                workers=profile.workers,
+                batch=profile.eval_batch,
+                checkpoint=str(checkpoint) if checkpoint else None,
+            )
+            folder = Path(eval_dir) / f"06-{key}-{cell.split}{'-disturbed' if cell.disturbance else ''}"
+            _, traces[key, cell.name] = _evaluate(config, folder, f"{key} / {cell.name}")
+    return traces
+
+
+def evaluate_shift_ablation(
+    runs: dict[str, Path], profile: Profile, seed: int, eval_dir: Path
+) -> tuple[dict[str, dict], dict[tuple[str, str], pd.DataFrame]]:
+    """The per-shift ablation's evaluations: each zero-shot model on the main simulator's seen doors
+    (the in-domain reference; notebooks 03-04's evaluations, reused) and on the proxy's seen door
+    under every condition of :data:`ABLATION_CONDITIONS`, its fine-tuned model under all shifts.
+    Returns (in-domain metrics by recipe key, ablation traces by (recipe key, condition))."""
+    methods = {r.key: r.method for r in RECIPES}
+    home = {}
+    for recipe in ZERO_SHOT:
+        config = EvalConfig(
+            method=recipe.method,
+            split="test_seen",
+            episodes=profile.eval_episodes,
+            seed=seed,
+            workers=profile.workers,
+            batch=profile.eval_batch,
+            checkpoint=str(runs[recipe.key] / "best"),
+        )
+        home[recipe.key], _ = evaluate_once(config, Path(eval_dir) / f"{recipe.method}-test_seen")
+    everything = ABLATION_CONDITIONS[-1]
+    conditions = {r.key: ABLATION_CONDITIONS for r in ZERO_SHOT} | {
+        FINE_TUNED_OF[r.key]: (everything,) for r in ZERO_SHOT
+    }
+    traces = {}
+    for key, wanted in conditions.items():
+        for condition, shifts in wanted:
+            config = EvalConfig(
+                method=methods[key],
+                split="proxy_seen",
+                episodes=profile.ablation_trials,
+                seed=seed,
+                workers=profile.workers,
+                batch=profile.eval_batch,
+                checkpoint=str(runs[key] / "best"),
+                shifts=shifts,
+            )
+            name = "all" if shifts is None else "+".join(shifts).replace(" ", "_") or "none"
+            _, traces[key, condition] = evaluate_once(config, Path(eval_dir) / f"06-ablation-{key}-{name}")
+    return home, traces
