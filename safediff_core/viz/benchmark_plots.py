@@ -46,11 +46,15 @@ def plot_benchmark_bars(
             ax.set_xticks(x, [SHORT_LABELS.get(m, m) for m in methods], rotation=60, ha="right", fontsize=7)
             ax.set_title(f"{metric} · {split}", fontsize=9)
             ax.set_ylabel("%" if percent else "N", fontsize=8)
-    if paper is not None:
-        axes[0, 0].legend(
-            handles=axes[0, 0].collections[:1], labels=["paper's value (Table 1)"], fontsize=7, loc="upper right"
+    if paper is not None:  # above the panels, where it covers no bar or label
+        fig.legend(
+            handles=axes[0, 0].collections[:1],
+            labels=["paper's value (Table 1)"],
+            fontsize=8,
+            loc="upper center",
+            frameon=False,
         )
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.95) if paper is not None else (0, 0, 1, 1))
     return fig
 
 
