@@ -96,8 +96,8 @@ def export_pretrained(run_dir: Path, method: str, profile: str, seed: int, root:
     staging = temporary_name(target)
     shutil.rmtree(staging, ignore_errors=True)
     try:
-        kept = {k: v for k, v in meta.items() if k not in ("format", "method", "weights_sha256")}
-        kept = {k: v for k, v in kept.items() if k not in ("model_config", "diffusion_config")}
+        written = ("format", "method", "weights_sha256", "model_config", "diffusion_config")  # by save_checkpoint
+        kept = {k: v for k, v in meta.items() if k not in written}
         save_checkpoint(staging / "best", model.half(), method, normalizer, extra={**kept, "stored_dtype": "float16"})
         shutil.copyfile(run_dir / "train_log.csv", staging / "train_log.csv")
         write_json_atomic(staging / "check.json", measure_check(method, staging / "best"))

@@ -247,13 +247,6 @@ def shift_ablation(traces: dict[tuple[str, str], pd.DataFrame], resamples: int =
     return long.assign(worse_than_none=sign * (long["value"].to_numpy() - reference))
 
 
-def _evaluate(config: EvalConfig, folder: Path, what: str) -> tuple[dict, pd.DataFrame]:
-    metrics, traces = evaluate_once(config, folder)
-    if metrics.get("errors"):
-        print(f"{what}: {len(metrics['errors'])} trial(s) failed to run")
-    return metrics, traces
-
-
 def evaluate_table2_cells(
     runs: dict[str, Path], profile: Profile, seed: int, eval_dir: Path
 ) -> dict[tuple[str, str], pd.DataFrame]:
@@ -275,7 +268,9 @@ def evaluate_table2_cells(
                 checkpoint=str(checkpoint) if checkpoint else None,
             )
             folder = Path(eval_dir) / f"06-{key}-{cell.split}{'-disturbed' if cell.disturbance else ''}"
-            _, traces[key, cell.name] = _evaluate(config, folder, f"{key} / {cell.name}")
+            metrics, traces[key, cell.name] = evaluate_once(config, folder)
+            if metrics.get("errors"):
+                print(f"{key} / {cell.name}: {len(metrics['errors'])} trial(s) failed to run")
     return traces
 
 

@@ -84,7 +84,7 @@ def notebook_runs(
     ``use_pretrained`` and one is shipped for this profile and training seed, otherwise a run
     trained here with the profile's recipe (the training dataset is generated first if needed).
     Prints which, so a reader knows whether the numbers below come from shipped weights."""
-    runs = {}
+    runs, data = {}, None
     for method in methods:
         shipped = shipped_run(profile, method, seed) if use_pretrained else None
         if shipped is not None:
@@ -93,7 +93,7 @@ def notebook_runs(
             continue
         if use_pretrained:
             print(f"{method}: no shipped model at profile {profile!r}, seed {seed}: training it")
-        data = ensure_dataset(artifacts_dir, profile, seed, progress=progress)
+        data = data or ensure_dataset(artifacts_dir, profile, seed, progress=progress)
         runs[method] = train_for_profile(data, artifacts_dir, profile, method, seed=seed, progress=progress)
     return runs
 

@@ -69,8 +69,3 @@ def shipped_run(profile: str, method: str, seed: int = 0, root: Path = PRETRAINE
     or None where none is shipped."""
     model = ShippedModel(profile, method, root)
     return model.folder if model.available(seed) else None
-
-
-def shipped_size_bytes(root: Path = PRETRAINED_DIR) -> int:
-    """Bytes of every shipped file (what the fast path adds to a clone)."""
-    return sum(p.stat().st_size for p in Path(root).rglob("*") if p.is_file())
