@@ -1,11 +1,12 @@
 """Shipping the trained ``quick`` models (``training.shipped`` says where they live) and checking
 that a shipped model does what it recorded.
 
-:func:`export_pretrained` stores a run's selected checkpoint with float16 weights, its training log,
-provenance and ``check.json``: the model's closed loop on :data:`CHECK_EPISODES` ``test_unseen``
-scenarios. :func:`check_pretrained` loads a shipped model and measures the same scenarios again.
-``make reproduce`` calls :func:`refresh_pretrained` after its notebooks, so the shipped models are
-always those of the last reproduction.
+:func:`export_pretrained` stores a run's selected checkpoint with int8 weights
+(``models.weight_encoding``), its training log, provenance and ``check.json``: the model's closed
+loop on :data:`CHECK_EPISODES` ``test_unseen`` scenarios. :func:`check_pretrained` loads a shipped
+model and measures the same scenarios again. ``make reproduce`` calls :func:`refresh_pretrained`
+after its notebooks, so the shipped models are always those of the last reproduction: the five
+main-simulator planners of notebooks 02-05 and the four real-proxy trainings of notebook 06.
 """
 
 from __future__ import annotations
@@ -17,9 +18,16 @@ from pathlib import Path
 from safediff_core.data.generate import default_dataset_dir
 from safediff_core.experiments.evaluate import evaluate
 from safediff_core.experiments.methods import LEARNED_METHODS, EvalConfig
+from safediff_core.experiments.table2 import trained_recipe_runs
 from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
 from safediff_core.training.runs import run_dir_for, run_is_complete
-from safediff_core.training.shipped import PRETRAINED_DIR, SHIPPED_PROFILES, PretrainedError, ShippedModel
+from safediff_core.training.shipped import (
+    PRETRAINED_DIR,
+    SHIPPED_ENCODING,
+    SHIPPED_PROFILES,
+    PretrainedError,
+    ShippedModel,
+)
 from safediff_core.utils.atomic import temporary_name, write_json_atomic
 from safediff_core.utils.provenance import Stopwatch, write_provenance
 
@@ -75,30 +83,32 @@ def check_deviations(recorded: dict, measured: dict, tolerance_n: float = CHECK_
     return problems
 
 
-def check_pretrained(profile: str, method: str, root: Path = PRETRAINED_DIR) -> list[str]:
-    """Load the shipped model, re-measure its check scenarios, and list what differs from ``check.json``."""
-    model = ShippedModel(profile, method, root)
+def check_pretrained(profile: str, name: str, root: Path = PRETRAINED_DIR) -> list[str]:
+    """Load the shipped model ``name``, re-measure its check scenarios, and list what differs from
+    ``check.json``."""
+    model = ShippedModel(profile, name, root)
     path = model.folder / "check.json"
     if not path.exists():
-        raise PretrainedError(f"{path} is missing: no shipped {method} model at profile {profile}")
-    load_checkpoint(model.checkpoint, expected_method=method)  # a clear error for a broken checkpoint first
-    return check_deviations(json.loads(path.read_text()), measure_check(method, model.checkpoint))
+        raise PretrainedError(f"{path} is missing: no shipped model {name!r} at profile {profile}")
+    _, _, meta = load_checkpoint(model.checkpoint)  # a clear error for a broken checkpoint first
+    return check_deviations(json.loads(path.read_text()), measure_check(meta["method"], model.checkpoint))
 
 
-def export_pretrained(run_dir: Path, method: str, profile: str, seed: int, root: Path = PRETRAINED_DIR) -> Path:
-    """Ship ``run_dir``'s selected checkpoint as ``pretrained/<profile>/<method>/`` (float16 weights,
-    its training log, provenance and check). The folder is assembled beside its place and swapped
-    in whole, so an interrupted export leaves the previous shipped model as it was."""
+def export_pretrained(run_dir: Path, name: str, profile: str, seed: int, root: Path = PRETRAINED_DIR) -> Path:
+    """Ship ``run_dir``'s selected checkpoint as ``pretrained/<profile>/<name>/`` (int8 weights, its
+    training log, provenance and check). The folder is assembled beside its place and swapped in
+    whole, so an interrupted export leaves the previous shipped model as it was."""
     clock = Stopwatch()
     run_dir = Path(run_dir)
-    model, normalizer, meta = load_checkpoint(run_dir / "best", expected_method=method)
-    target = ShippedModel(profile, method, root).folder
+    model, normalizer, meta = load_checkpoint(run_dir / "best")
+    method = meta["method"]
+    target = ShippedModel(profile, name, root).folder
     staging = temporary_name(target)
     shutil.rmtree(staging, ignore_errors=True)
     try:
-        written = ("format", "method", "weights_sha256", "model_config", "diffusion_config")  # by save_checkpoint
-        kept = {k: v for k, v in meta.items() if k not in written}
-        save_checkpoint(staging / "best", model.half(), method, normalizer, extra={**kept, "stored_dtype": "float16"})
+        written = ("format", "method", "weights_sha256", "weight_encoding", "model_config", "diffusion_config")
+        kept = {k: v for k, v in meta.items() if k not in written}  # save_checkpoint writes those
+        save_checkpoint(staging / "best", model, method, normalizer, extra=kept, encoding=SHIPPED_ENCODING)
         shutil.copyfile(run_dir / "train_log.csv", staging / "train_log.csv")
         write_json_atomic(staging / "check.json", measure_check(method, staging / "best"))
         write_provenance(
@@ -108,7 +118,8 @@ def export_pretrained(run_dir: Path, method: str, profile: str, seed: int, root:
             wall_time_s=clock.elapsed,
             produced_by=f"{__name__}.export_pretrained",
             source_run=run_dir.name,
-            stored_dtype="float16",
+            method=method,
+            weight_encoding=SHIPPED_ENCODING,
         )
         _swap_in(staging, target)
     finally:
@@ -130,12 +141,17 @@ def _swap_in(staging: Path, target: Path) -> None:
 def refresh_pretrained(
     artifacts_dir: Path, profile: str, seed: int = 0, root: Path = PRETRAINED_DIR
 ) -> dict[str, Path]:
-    """Ship the notebooks' completed runs of every learned method (``make reproduce`` calls this after
-    its notebooks): only at the shipped profiles and training seed 0, the notebooks' default."""
+    """Ship the notebooks' completed runs (``make reproduce`` calls this after its notebooks): every
+    learned method's main-simulator run, named by the method, and notebook 06's real-proxy trainings,
+    named by their Table 2 recipe. Only at the shipped profiles and training seed 0, the notebooks'
+    default."""
     if profile not in SHIPPED_PROFILES or seed != 0:
         return {}
     data = default_dataset_dir(artifacts_dir, profile, seed)
-    runs = {m: run_dir_for(artifacts_dir, profile, m, data, seed) for m in LEARNED_METHODS}
+    runs = {m: (run_dir_for(artifacts_dir, profile, m, data, seed), False) for m in LEARNED_METHODS}
+    runs |= {key: (run, True) for key, run in trained_recipe_runs(artifacts_dir, profile, seed).items()}
     return {
-        m: export_pretrained(run, m, profile, seed, root) for m, run in runs.items() if run_is_complete(run, profile)
+        name: export_pretrained(run, name, profile, seed, root)
+        for name, (run, proxy) in runs.items()
+        if run_is_complete(run, profile, proxy=proxy, seed=seed)
     }

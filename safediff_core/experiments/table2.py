@@ -22,12 +22,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from safediff_core.data.generate import default_dataset_dir
 from safediff_core.experiments.evaluate import evaluate_once
 from safediff_core.experiments.methods import EvalConfig
 from safediff_core.experiments.table1 import benchmark_table
 from safediff_core.sim.domains import SHIFT_GROUPS
 from safediff_core.task.profiles import Profile
-from safediff_core.training import TrainingData
+from safediff_core.training import TrainingData, pick_shipped, run_dir_for, train_for_profile
 
 
 @dataclass(frozen=True)
@@ -83,6 +84,41 @@ def training_data(recipe: Recipe, proxy_dataset: Path, sim_run: Path) -> Trainin
         return None
     init = Path(sim_run) / "best" if recipe.pretrained else None
     return TrainingData(Path(proxy_dataset), "proxy_train", recipe.fraction, init)
+
+
+def recipe_runs(
+    proxy_dataset: Path,
+    sim_runs: dict[str, Path],
+    artifacts_dir: Path,
+    profile: str,
+    seed: int = 0,
+    use_pretrained: bool = True,
+) -> dict[str, Path]:
+    """Every recipe's run folder: a zero-shot row is its simulation model (``sim_runs``) as it is; a
+    trained row is the shipped model of that recipe (``use_pretrained``) or trained here."""
+    runs = {}
+    for recipe in RECIPES:
+        data = training_data(recipe, proxy_dataset, sim_runs.get(recipe.method))
+        if data is None:
+            runs[recipe.key] = sim_runs[recipe.method]
+            continue
+        shipped = pick_shipped(profile, recipe.key, seed, use_pretrained)
+        runs[recipe.key] = shipped or train_for_profile(data, artifacts_dir, profile, recipe.method, seed=seed)
+    return runs
+
+
+def trained_recipe_runs(artifacts_dir: Path, profile: str, seed: int = 0) -> dict[str, Path]:
+    """Where ``make reproduce`` keeps each trained recipe's run (the rows with real-proxy data),
+    complete or not: the runs :func:`recipe_runs` trains from the notebooks' simulation runs."""
+    sim_data = default_dataset_dir(artifacts_dir, profile, seed)
+    proxy_data = default_dataset_dir(artifacts_dir, profile, seed, split="proxy_train")
+    runs = {}
+    for recipe in RECIPES:
+        sim_run = run_dir_for(artifacts_dir, profile, recipe.method, sim_data, seed)
+        data = training_data(recipe, proxy_data, sim_run)
+        if data is not None:
+            runs[recipe.key] = run_dir_for(artifacts_dir, profile, recipe.method, data, seed)
+    return runs
 
 
 def table2(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, seed: int = 0) -> pd.DataFrame:

@@ -20,6 +20,7 @@ from safediff_core.errors import ConfigError, SafeDiffError
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
+from safediff_core.models.weight_encoding import check_encoding, decode_state, encode_state
 from safediff_core.utils.atomic import atomic_path, write_json_atomic
 
 CHECKPOINT_FORMAT = 2
@@ -37,20 +38,28 @@ def resolve_checkpoint_dir(path: Path) -> Path:
 
 
 def save_checkpoint(
-    run_dir: Path, model: nn.Module, method: str, normalizer: Normalizer, extra: dict | None = None
+    run_dir: Path,
+    model: nn.Module,
+    method: str,
+    normalizer: Normalizer,
+    extra: dict | None = None,
+    encoding: str = "float32",
 ) -> Path:
-    """Write ``model`` (its current weights) into ``run_dir``; each file is replaced atomically."""
+    """Write ``model`` (its current weights, stored in ``encoding``: ``models.weight_encoding``) into
+    ``run_dir``; each file is replaced atomically."""
     from safetensors.torch import save_file
 
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
+    stored = encode_state(model.state_dict(), encoding)
     with atomic_path(run_dir / "model.safetensors") as tmp:
-        save_file({k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}, str(tmp))
+        save_file(stored, str(tmp))
         digest = _sha256(tmp)
     config = {
         "format": CHECKPOINT_FORMAT,
         "method": method,
         "weights_sha256": digest,
+        "weight_encoding": encoding,
         "model_config": dataclasses.asdict(model.model_config),
         **({"diffusion_config": dataclasses.asdict(model.diffusion_config)} if model.stochastic else {}),
         **(extra or {}),
@@ -146,7 +155,11 @@ def load_checkpoint(
             f"{weights}: its SHA-256 is not the one config.json records: the file is corrupt or was replaced"
         )
     try:
-        state = load_file(str(weights))
+        encoding = check_encoding(meta.get("weight_encoding", "float32"))  # float32 before it was recorded
+    except ConfigError as err:
+        raise CheckpointError(f"{run_dir}: {err}") from err
+    try:
+        state = decode_state(load_file(str(weights)), encoding)
     except Exception as err:  # noqa: BLE001 - safetensors raises its own error type for a bad file
         raise CheckpointError(f"{weights} cannot be read ({type(err).__name__}: {err})") from err
     try:

@@ -11,6 +11,7 @@ from safediff_core.training.recipes import (
 from safediff_core.training.runs import (
     notebook_dataset,
     notebook_runs,
+    pick_shipped,
     read_train_log,
     run_dir_for,
     train_for_profile,
@@ -26,6 +27,7 @@ __all__ = [
     "model_config_for_profile",
     "notebook_dataset",
     "notebook_runs",
+    "pick_shipped",
     "read_train_log",
     "run_dir_for",
     "shipped_run",

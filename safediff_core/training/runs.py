@@ -1,6 +1,6 @@
 """Run folders of the notebooks and ``make reproduce``: what a run trains on, where its folder is (named
 by a fingerprint of everything that shapes the result), training it once per profile, and the
-notebooks' choice between a shipped model and training one (:func:`notebook_runs`)."""
+notebooks' choice between a shipped model and training one (:func:`pick_shipped`, :func:`notebook_runs`)."""
 
 from __future__ import annotations
 
@@ -72,6 +72,18 @@ def read_train_log(run_dir: Path):
     return pd.read_csv(path) if path.exists() else pd.DataFrame()
 
 
+def pick_shipped(profile: str, name: str, seed: int, use_pretrained: bool) -> Path | None:
+    """The shipped model ``name`` (a method or a Table 2 recipe) where ``use_pretrained`` and one is
+    shipped for ``profile`` and training ``seed``, else None (the caller trains it). Prints which,
+    so a reader knows whether the numbers below come from shipped weights."""
+    shipped = shipped_run(profile, name, seed) if use_pretrained else None
+    if shipped is not None:
+        print(f"{name}: shipped model {shipped.parent.name}/{shipped.name} (use_pretrained=False trains it here)")
+    elif use_pretrained:
+        print(f"{name}: no shipped model at profile {profile!r}, seed {seed}: training it")
+    return shipped
+
+
 def notebook_runs(
     methods: list[str] | tuple[str, ...],
     artifacts_dir: Path,
@@ -80,21 +92,14 @@ def notebook_runs(
     use_pretrained: bool = True,
     progress: bool = True,
 ) -> dict[str, Path]:
-    """Each method's run folder for a notebook: the shipped model (``pretrained/``) where
-    ``use_pretrained`` and one is shipped for this profile and training seed, otherwise a run
-    trained here with the profile's recipe (the training dataset is generated first if needed).
-    Prints which, so a reader knows whether the numbers below come from shipped weights."""
+    """Each method's run folder for a notebook: the shipped model (:func:`pick_shipped`) or a run
+    trained here with the profile's recipe (the training dataset is generated first if needed)."""
     runs, data = {}, None
     for method in methods:
-        shipped = shipped_run(profile, method, seed) if use_pretrained else None
-        if shipped is not None:
-            print(f"{method}: shipped model {shipped.parent.name}/{shipped.name} (use_pretrained=False trains it here)")
-            runs[method] = shipped
-            continue
-        if use_pretrained:
-            print(f"{method}: no shipped model at profile {profile!r}, seed {seed}: training it")
-        data = data or ensure_dataset(artifacts_dir, profile, seed, progress=progress)
-        runs[method] = train_for_profile(data, artifacts_dir, profile, method, seed=seed, progress=progress)
+        runs[method] = pick_shipped(profile, method, seed, use_pretrained)
+        if runs[method] is None:
+            data = data or ensure_dataset(artifacts_dir, profile, seed, progress=progress)
+            runs[method] = train_for_profile(data, artifacts_dir, profile, method, seed=seed, progress=progress)
     return runs
 
 

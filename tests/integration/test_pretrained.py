@@ -1,4 +1,4 @@
-"""The shipped models: exported in half precision, loaded as float32, re-measured against what they
+"""The shipped models: exported with int8 weights, loaded as float32, re-measured against what they
 recorded; and every model committed under ``pretrained/`` does what its ``check.json`` says."""
 
 from __future__ import annotations
@@ -13,8 +13,10 @@ from safediff_core.data.generate import GenerateConfig, generate
 from safediff_core.experiments import pretrained
 from safediff_core.experiments.methods import LEARNED_METHODS
 from safediff_core.experiments.pretrained import check_deviations, check_pretrained, export_pretrained
+from safediff_core.experiments.table2 import RECIPES
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.safediff import SafeDiffConfig
+from safediff_core.models.weight_encoding import SCALE_SUFFIX, decode_state, encode_state
 from safediff_core.training import TrainConfig, shipped_run, train_planner
 
 TINY = SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16)
@@ -38,16 +40,18 @@ def shipped(run, tmp_path_factory):
     return export_pretrained(run, "safediff", "quick", seed=0, root=root)
 
 
-def test_an_exported_model_is_stored_in_half_precision_and_loads_as_float32(run, shipped):
+def test_an_exported_model_is_stored_as_int8_and_loads_as_float32(run, shipped):
     root = shipped.parents[1]
     stored = load_file(str(shipped / "best" / "model.safetensors"))
-    assert {t.dtype for t in stored.values() if t.is_floating_point()} == {torch.float16}
+    assert {t.dtype for t in stored.values()} == {torch.int8, torch.float32}
+    assert any(name.endswith(SCALE_SUFFIX) for name in stored)
     original, _, _ = load_checkpoint(run / "best")
     model, _, meta = load_checkpoint(shipped / "best", expected_method="safediff")
-    assert meta["stored_dtype"] == "float16" and meta["epoch"] == 0
+    assert meta["weight_encoding"] == "int8" and meta["epoch"] == 0
+    expected = decode_state(encode_state(original.state_dict(), "int8"), "int8")
     for (name, a), b in zip(original.state_dict().items(), model.state_dict().values(), strict=True):
         assert b.dtype == a.dtype, name
-        assert torch.equal(b, a.half().to(a.dtype)), name
+        assert torch.equal(b, expected[name]), name
     assert (shipped / "train_log.csv").read_text() == (run / "train_log.csv").read_text()
     assert json.loads((shipped / "provenance.json").read_text())["source_run"] == run.name
     assert shipped_run("quick", "safediff", 0, root=root) == shipped
@@ -84,7 +88,11 @@ def test_an_interrupted_export_leaves_the_shipped_model_as_it_was(run, shipped, 
     assert sorted(p.name for p in shipped.parent.iterdir()) == ["safediff"]  # no staging folder left
 
 
-@pytest.mark.parametrize("method", LEARNED_METHODS)
-def test_each_shipped_model_does_what_it_recorded(method):
-    assert shipped_run("quick", method, 0) is not None, f"no shipped {method} model: run make reproduce"
-    assert check_pretrained("quick", method) == []
+SHIPPED = (*LEARNED_METHODS, *(r.key for r in RECIPES if r.fraction > 0))
+"""Every main-simulator planner and every real-proxy training of notebook 06."""
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_each_shipped_model_does_what_it_recorded(name):
+    assert shipped_run("quick", name, 0) is not None, f"no shipped model {name!r}: run make reproduce"
+    assert check_pretrained("quick", name) == []

@@ -188,6 +188,12 @@ def test_checkpoint_round_trip_and_refusals(tmp_path):
         load_checkpoint(tmp_path / "run")
     with pytest.raises(CheckpointError, match="not a safediff checkpoint"):
         load_checkpoint(tmp_path)
+    save_checkpoint(tmp_path / "run", model, "safediff", normalizer())
+    config = json.loads((tmp_path / "run" / "config.json").read_text())
+    config["weight_encoding"] = "int3"
+    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    with pytest.raises(CheckpointError, match="unknown weight encoding 'int3'"):
+        load_checkpoint(tmp_path / "run")
 
 
 @pytest.mark.parametrize(

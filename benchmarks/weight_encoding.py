@@ -1,0 +1,41 @@
+"""int8 against float32 weights in closed loop, for every model ``make reproduce`` ships (the runs it
+trained at ``quick``, seed 0, found under ``--artifacts``).
+
+    python benchmarks/weight_encoding.py --episodes 20
+
+Writes ``benchmarks/results/weight_encoding.json`` and ``.md`` (see ``safediff_core.perf.weight_encoding``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from safediff_core.data.generate import default_dataset_dir
+from safediff_core.experiments.methods import LEARNED_METHODS
+from safediff_core.experiments.table2 import trained_recipe_runs
+from safediff_core.perf.measurement import write_measurement
+from safediff_core.perf.weight_encoding import encoding_comparison, encoding_record_markdown
+from safediff_core.training import run_dir_for
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--artifacts", type=Path, default=Path(__file__).parents[1] / "artifacts")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "weight_encoding.json")
+    args = parser.parse_args()
+    data = default_dataset_dir(args.artifacts, "quick")
+    runs = {m: run_dir_for(args.artifacts, "quick", m, data) for m in LEARNED_METHODS}
+    runs |= trained_recipe_runs(args.artifacts, "quick")
+    missing = [name for name, run in runs.items() if not (run / "best" / "config.json").exists()]
+    if missing:
+        raise SystemExit(f"no trained run for {', '.join(missing)} under {args.artifacts}: run make reproduce first")
+
+    def measure() -> dict:
+        table = encoding_comparison(runs, episodes=args.episodes)
+        rows = json.loads(table.to_json(orient="records"))
+        return {"episodes": args.episodes, "seed": 0, "runs": {k: v.name for k, v in runs.items()}, "rows": rows}
+
+    write_measurement(args.out, measure, encoding_record_markdown)
+    print(Path(args.out).with_suffix(".md").read_text())
