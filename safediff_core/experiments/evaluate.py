@@ -1,7 +1,7 @@
 """Run a method on a scenario set and write ``metrics.json`` + ``traces.parquet`` (the README's "Command line").
 
 Episodes run in worker processes (``spawn`` start method, one BLAS/OpenMP thread each) when
-``workers > 1``. With ``batch > 1`` a learned method's worker runs that many environments in
+``workers > 1``. With ``batch > 1`` a learned method's worker runs up to that many environments in
 lockstep and plans them in one model batch (``policies.rollout.run_episodes_lockstep``). An episode
 that raises, or whose worker process dies, is reported in ``metrics.json`` under ``errors`` and the
 rest of the set still finishes; the metrics are then computed over the episodes that ran, and the
@@ -51,14 +51,10 @@ _worker_envs: list[DoorOpeningEnv] = []
 _worker_planners: list[Planner] = []
 
 
-def _batch_size(config: EvalConfig) -> int:
-    return config.batch if get_method(config.method).learned else 1
-
-
 def _init_worker(config: EvalConfig) -> None:
     global _worker_envs, _worker_planners
     planner = make_planner(config)
-    size = _batch_size(config)
+    size = config.lockstep
     _worker_envs = [DoorOpeningEnv(make_env_config(config)) for _ in range(size)]
     _worker_planners = [planner] + [planner.replica() for _ in range(size - 1)]
 
@@ -96,7 +92,7 @@ def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFr
     """Run ``config`` and return (metrics dict, per-step traces)."""
     make_planner(config)  # fail fast, before starting workers
     scenarios = scenario_set(config.split, config.episodes, config.seed)
-    size = _batch_size(config)
+    size = config.lockstep
     chunks = [tuple(scenarios[i : i + size]) for i in range(0, len(scenarios), size)]
     results: list[tuple[int, pd.DataFrame | None, str | None]] = []
     bar = tqdm(total=len(scenarios), desc=f"{config.method}/{config.split}", disable=not progress)

@@ -139,8 +139,7 @@ class EvalConfig:
         """The config as stored in ``metrics.json``; ``shifts`` and ``sample_steps`` only when set, so
         results stored before those fields existed still match their configuration."""
         record = asdict(self)
-        if not get_method(self.method).learned:
-            record["batch"] = 1  # what ran: one environment at a time, so every caller's results match
+        record["batch"] = self.lockstep  # what ran, so every caller's results match
         if self.sample_steps is None:
             del record["sample_steps"]
         if self.shifts is None:
@@ -148,6 +147,15 @@ class EvalConfig:
         else:
             record["shifts"] = list(self.shifts)
         return record
+
+    @property
+    def lockstep(self) -> int:
+        """Environments a worker runs in lockstep: ``batch``, but at most an even share of the
+        episodes, so every worker gets some (10 trials on 2 workers run as 2 x 5, not 10 on one core
+        beside an idle one); 1 for the non-learned planners."""
+        if not get_method(self.method).learned:
+            return 1
+        return max(1, min(self.batch, -(-self.episodes // self.workers)))
 
     def __post_init__(self) -> None:
         method = get_method(self.method)

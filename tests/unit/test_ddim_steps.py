@@ -37,10 +37,16 @@ def test_sample_steps_are_checked_and_recorded_only_when_set():
 
 def test_the_record_stores_the_batch_that_ran():
     """A non-learned planner runs one environment at a time whatever ``batch`` says, so its stored
-    config (the evaluation cache's key) is the same for every caller; a learned method keeps its batch."""
+    config (the evaluation cache's key) is the same for every caller; a learned method runs its
+    batch, or an even share of the episodes per worker where that is smaller."""
     assert EvalConfig("oracle", "test_unseen", 2, batch=20).record()["batch"] == 1
     assert EvalConfig("oracle", "test_unseen", 2).record() == EvalConfig("oracle", "test_unseen", 2, batch=20).record()
-    assert EvalConfig("safediff", "test_unseen", 2, checkpoint="x", batch=20).record()["batch"] == 20
+    learned = {"method": "safediff", "split": "test_unseen", "checkpoint": "x", "batch": 20}
+    assert EvalConfig(episodes=40, workers=2, **learned).record()["batch"] == 20
+    assert EvalConfig(episodes=150, workers=2, **learned).record()["batch"] == 20
+    assert EvalConfig(episodes=10, workers=2, **learned).record()["batch"] == 5  # both workers busy
+    assert EvalConfig(episodes=7, workers=2, **learned).record()["batch"] == 4
+    assert EvalConfig(episodes=2, workers=1, **learned).record()["batch"] == 2
 
 
 def test_a_checkpoint_keeps_its_parameterisation_and_older_ones_read_as_epsilon(tmp_path):
