@@ -8,10 +8,11 @@ quantisation without its outlier split: every floating-point weight matrix or co
 ``q * s`` in float32, within ``s_r / 2`` of every original entry. Biases, norms and other small
 tensors stay float32: they are a few percent of the bytes and the most sensitive per entry.
 
-Why not fewer bits: on ten ``test_unseen`` scenarios, SafeDiff V+T's per-episode mean harmful force
-moved by at most 0.12 N with int8 against the float16 weights, but by up to 1.2 N (and one failed
-opening) with 6 bits and 2.2 N with 4-bit groups of 32; the closed loop amplifies weight error.
-``benchmarks/weight_encoding.py`` measures int8 against float32 for every shipped model.
+Why not fewer bits: the closed loop amplifies weight error, and a first probe of SafeDiff V+T with
+6-bit rows and with 4-bit groups of 32 (ten ``test_unseen`` scenarios, not kept as a benchmark) moved
+its harmful force far more than int8 does (with 6 bits it also lost an opening).
+``benchmarks/weight_encoding.py`` measures int8 against float32 for every shipped model: on 20
+``test_unseen`` scenarios each, the two agree on every success and their AHF differ by 0.04 N at most.
 """
 
 from __future__ import annotations

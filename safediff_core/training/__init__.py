@@ -16,7 +16,7 @@ from safediff_core.training.runs import (
     run_dir_for,
     train_for_profile,
 )
-from safediff_core.training.shipped import shipped_run
+from safediff_core.training.shipped import shipped_run, source_run_name
 
 __all__ = [
     "TRAIN_STATE_FILE",
@@ -31,6 +31,7 @@ __all__ = [
     "read_train_log",
     "run_dir_for",
     "shipped_run",
+    "source_run_name",
     "train_config_for_profile",
     "train_for_profile",
     "train_planner",

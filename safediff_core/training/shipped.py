@@ -69,6 +69,14 @@ class ShippedModel:
         return complete and self.provenance().get("seed") == seed
 
 
+def source_run_name(run_dir: Path) -> str:
+    """The name of the training run a folder holds: its own for a run folder, the run it was exported
+    from for a shipped model (so a check written against run names holds on both paths)."""
+    path = Path(run_dir) / "provenance.json"
+    source = json.loads(path.read_text()).get("source_run") if path.exists() else None
+    return source or Path(run_dir).name
+
+
 def shipped_run(profile: str, name: str, seed: int = 0, root: Path = PRETRAINED_DIR) -> Path | None:
     """The shipped model's folder (a run folder) for ``profile``, ``name`` (a method or a Table 2
     recipe) and training ``seed``, or None where none is shipped."""

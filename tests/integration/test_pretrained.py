@@ -17,7 +17,7 @@ from safediff_core.experiments.table2 import RECIPES
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.safediff import SafeDiffConfig
 from safediff_core.models.weight_encoding import SCALE_SUFFIX, decode_state, encode_state
-from safediff_core.training import TrainConfig, shipped_run, train_planner
+from safediff_core.training import TrainConfig, shipped_run, source_run_name, train_planner
 
 TINY = SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16)
 
@@ -54,6 +54,7 @@ def test_an_exported_model_is_stored_as_int8_and_loads_as_float32(run, shipped):
         assert torch.equal(b, expected[name]), name
     assert (shipped / "train_log.csv").read_text() == (run / "train_log.csv").read_text()
     assert json.loads((shipped / "provenance.json").read_text())["source_run"] == run.name
+    assert source_run_name(shipped) == source_run_name(run) == run.name
     assert shipped_run("quick", "safediff", 0, root=root) == shipped
     assert shipped_run("quick", "safediff", 1, root=root) is None  # another training seed
     assert shipped_run("quick", "safediff_v", 0, root=root) is None
