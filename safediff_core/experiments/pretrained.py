@@ -118,6 +118,7 @@ def export_pretrained(run_dir: Path, name: str, profile: str, seed: int, root: P
             wall_time_s=clock.elapsed,
             produced_by=f"{__name__}.export_pretrained",
             source_run=run_dir.name,
+            source_weights_sha256=meta["weights_sha256"],
             method=method,
             weight_encoding=SHIPPED_ENCODING,
         )
@@ -154,4 +155,16 @@ def refresh_pretrained(
         name: export_pretrained(run, name, profile, seed, root)
         for name, (run, proxy) in runs.items()
         if run_is_complete(run, profile, proxy=proxy, seed=seed)
+        and not _already_shipped(profile, name, run, seed, root)
     }
+
+
+def _already_shipped(profile: str, name: str, run: Path, seed: int, root: Path) -> bool:
+    """The shipped model ``name`` holds ``run``'s selected weights in today's encoding: exporting it
+    again would only rewrite its provenance (a ``make reproduce ONLY=...`` that trained nothing)."""
+    shipped = ShippedModel(profile, name, root)
+    if not shipped.available(seed):
+        return False
+    source = json.loads((Path(run) / "best" / "config.json").read_text())["weights_sha256"]
+    encoding = json.loads((shipped.checkpoint / "config.json").read_text()).get("weight_encoding")
+    return shipped.provenance().get("source_weights_sha256") == source and encoding == SHIPPED_ENCODING

@@ -4,6 +4,7 @@ recorded; and every model committed under ``pretrained/`` does what its ``check.
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 import torch
@@ -59,6 +60,17 @@ def test_an_exported_model_is_stored_as_int8_and_loads_as_float32(run, shipped):
     assert shipped_run("quick", "safediff", 1, root=root) is None  # another training seed
     assert shipped_run("quick", "safediff_v", 0, root=root) is None
     assert check_pretrained("quick", "safediff", root=root) == []
+
+
+def test_a_refresh_skips_a_model_already_shipped_from_the_same_weights(run, shipped, tmp_path):
+    root = shipped.parents[1]
+    assert pretrained._already_shipped("quick", "safediff", run, 0, root)
+    assert not pretrained._already_shipped("quick", "safediff_v", run, 0, root)  # nothing shipped under that name
+    other = tmp_path / "quick" / "safediff"
+    shutil.copytree(shipped, other)
+    provenance = json.loads((other / "provenance.json").read_text())
+    (other / "provenance.json").write_text(json.dumps({**provenance, "source_weights_sha256": "retrained"}))
+    assert not pretrained._already_shipped("quick", "safediff", run, 0, tmp_path)  # the run was trained again
 
 
 def test_the_check_names_each_way_a_model_departs_from_its_record(shipped):
