@@ -199,6 +199,19 @@ def table2_wide(long: pd.DataFrame) -> pd.DataFrame:
     return wide[["cell", "model", *[m for m in TABLE2_METRICS if m in wide.columns]]]
 
 
+def _recovery_words(ahf: pd.Series) -> str:
+    """What the 20% fine-tuning won back, in words: a share only of a drop clear of the intervals
+    (a share of a drop within the noise, 486% say, reads as a result it is not)."""
+    if np.isfinite(ahf["recovered share"]) and ahf["drop clear of the intervals"]:
+        return f", {100 * ahf['recovered share']:.0f}% of the AHF drop recovered."
+    if ahf["drop"] > 0:
+        return (
+            f", {ahf['recovered']:.2f} N below the zero-shot model; the drop was within the intervals, "
+            "so no share of it is given."
+        )
+    return f" (AHF change {ahf['recovered']:.2f} N; there was no drop to recover)."
+
+
 def table2_reading(long: pd.DataFrame, recovery: pd.DataFrame, proxy_demos: int) -> list[str]:
     """The written reading of Table 2: each claim with our numbers and the paper's, generated."""
     value = long.set_index(["recipe", "cell", "metric"])
@@ -229,12 +242,7 @@ def table2_reading(long: pd.DataFrame, recovery: pd.DataFrame, proxy_demos: int)
         if recipe.key in FINE_TUNED_OF and np.isfinite(ahf["real-proxy fine-tuned (20%)"]):
             line += (
                 f" Fine-tuned on 20% ({tuned} demonstrations): {ahf['real-proxy fine-tuned (20%)']:.2f} N / "
-                f"{sur['real-proxy fine-tuned (20%)']:.0f}%"
-                + (
-                    f", {100 * ahf['recovered share']:.0f}% of the AHF drop recovered."
-                    if np.isfinite(ahf["recovered share"])
-                    else f" (AHF change {ahf['recovered']:.2f} N; there was no drop to recover)."
-                )
+                f"{sur['real-proxy fine-tuned (20%)']:.0f}%" + _recovery_words(ahf)
             )
         lines.append(line)
     for claim, (a, b, cell, paper) in {

@@ -7,7 +7,7 @@ import math
 import pandas as pd
 import pytest
 
-from safediff_core.experiments.table2 import ABLATION_CONDITIONS, shift_and_recovery
+from safediff_core.experiments.table2 import ABLATION_CONDITIONS, _recovery_words, shift_and_recovery
 
 NONE, ALL = ABLATION_CONDITIONS[0][0], ABLATION_CONDITIONS[-1][0]
 
@@ -40,3 +40,16 @@ def test_drop_is_against_the_same_door_and_recovery_is_a_share_of_it():
     vt = out.loc[("safediff", "AHF")]
     assert vt["drop"] == pytest.approx(-1.0) and not vt["drop clear of the intervals"]
     assert math.isnan(vt["recovered share"]), "no drop, nothing to recover"
+
+
+def test_the_reading_gives_a_recovered_share_only_of_a_clear_drop():
+    def ahf(drop: float, clear: bool, recovered: float) -> pd.Series:
+        share = recovered / drop if drop > 0 else float("nan")
+        return pd.Series(
+            {"drop": drop, "drop clear of the intervals": clear, "recovered": recovered, "recovered share": share}
+        )
+
+    assert _recovery_words(ahf(4.0, True, 3.0)) == ", 75% of the AHF drop recovered."
+    within = _recovery_words(ahf(0.43, False, 2.08))
+    assert "%" not in within and "2.08 N below the zero-shot model" in within and "within the intervals" in within
+    assert "there was no drop to recover" in _recovery_words(ahf(-0.5, False, -0.3))
