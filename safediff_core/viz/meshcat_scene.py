@@ -226,6 +226,11 @@ def _place_camera(vis, offset_m: tuple[float, float, float]) -> None:
     vis["/Cameras/default/rotated/<object>"].set_property("position", [dx, dz, -dy])
 
 
+DENOISING_CAMERA_OFFSET_M = (-0.12, -0.3, 0.22)
+"""Where the denoising scene's camera starts, from the tool (world frame, m): close enough that the
+plan's 16 states, about 10 cm of arc, fill the view."""
+
+
 def save_denoising_scene(
     arc, tool_position: np.ndarray, intermediates: list[np.ndarray], path: Path, title: str = "DDIM denoising"
 ) -> Path:
@@ -239,20 +244,24 @@ def save_denoising_scene(
     from meshcat.animation import Animation
 
     vis = meshcat.Visualizer(window=RecordingWindow())
-    _draw_arc(vis, arc)
-    vis["tool"].set_object(g.Sphere(0.012), g.MeshLambertMaterial(color=0xFF7A1A))
-    vis["tool"].set_transform(_matrix(tool_position, [0, 0, 0, 1]))
+    # Meshcat's orbit controls look at the world origin, so the scene is shifted to put the tool there:
+    # the camera then frames the plan and turns about it.
+    scene = vis["denoising"]
+    scene.set_transform(_matrix(-np.asarray(tool_position, dtype=float), [0, 0, 0, 1]))
+    _draw_arc(scene, arc)
+    scene["tool"].set_object(g.Sphere(0.012), g.MeshLambertMaterial(color=0xFF7A1A))
+    scene["tool"].set_transform(_matrix(tool_position, [0, 0, 0, 1]))
     horizon = len(intermediates[0])
     for i in range(horizon):
         shade = int(0x1F + (0xC0 - 0x1F) * i / max(horizon - 1, 1))
-        vis["plan"][f"s{i:02d}"].set_object(g.Sphere(0.006), g.MeshLambertMaterial(color=shade << 8 | 0xEB))
+        scene["plan"][f"s{i:02d}"].set_object(g.Sphere(0.006), g.MeshLambertMaterial(color=shade << 8 | 0xEB))
     anim = Animation(default_framerate=2)
     for frame, plan in enumerate(intermediates):
         with anim.at_frame(vis, frame) as f:
-            _place_plan(f, plan)
-    _place_plan(vis, intermediates[0])  # the still scene before the animation plays
+            _place_plan(f["denoising"], plan)
+    _place_plan(scene, intermediates[0])  # the still scene before the animation plays
     vis.set_animation(anim, play=True, repetitions=0)
     vis["/Axes"].set_property("visible", False)
-    vis["/Cameras/default"].set_transform(_matrix(np.asarray(tool_position) - np.array([0.1, 0.0, 0.0]), [0, 0, 0, 1]))
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 0.9, 0.4])
+    vis["/Grid"].set_property("visible", False)
+    _place_camera(vis, DENOISING_CAMERA_OFFSET_M)
     return _write_scene(vis, path, title)
