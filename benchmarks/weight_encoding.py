@@ -12,12 +12,9 @@ import argparse
 import json
 from pathlib import Path
 
-from safediff_core.data.generate import default_dataset_dir
-from safediff_core.experiments.methods import LEARNED_METHODS
-from safediff_core.experiments.table2 import trained_recipe_runs
+from safediff_core.experiments.pretrained import shipped_sources
 from safediff_core.perf.measurement import write_measurement
 from safediff_core.perf.weight_encoding import encoding_comparison, encoding_record_markdown
-from safediff_core.training import run_dir_for
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -25,9 +22,7 @@ if __name__ == "__main__":
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "weight_encoding.json")
     args = parser.parse_args()
-    data = default_dataset_dir(args.artifacts, "quick")
-    runs = {m: run_dir_for(args.artifacts, "quick", m, data) for m in LEARNED_METHODS}
-    runs |= trained_recipe_runs(args.artifacts, "quick")
+    runs = shipped_sources(args.artifacts, "quick")
     missing = [name for name, run in runs.items() if not (run / "best" / "config.json").exists()]
     if missing:
         raise SystemExit(f"no trained run for {', '.join(missing)} under {args.artifacts}: run make reproduce first")

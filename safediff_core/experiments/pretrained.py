@@ -51,11 +51,10 @@ def _check_config(method: str, checkpoint: Path) -> EvalConfig:
     )
 
 
-def measure_check(method: str, checkpoint: Path) -> dict:
-    """What ``checkpoint`` does on the check scenarios: per episode, success and harmful force."""
-    config = _check_config(method, checkpoint)
-    metrics, traces = evaluate(config, progress=False)
-    episodes = [
+def episode_outcomes(traces) -> list[dict]:
+    """Per episode of ``traces``: success and the mean and peak harmful force, the figures a shipped
+    model's check (and ``perf.weight_encoding``'s paired comparison) compares."""
+    return [
         {
             "episode": int(episode),
             "success": bool(trace["success"].iloc[0]),
@@ -64,8 +63,14 @@ def measure_check(method: str, checkpoint: Path) -> dict:
         }
         for episode, trace in traces.groupby("episode")
     ]
+
+
+def measure_check(method: str, checkpoint: Path) -> dict:
+    """What ``checkpoint`` does on the check scenarios: per episode, success and harmful force."""
+    config = _check_config(method, checkpoint)
+    metrics, traces = evaluate(config, progress=False)
     record = {k: v for k, v in config.record().items() if k != "checkpoint"}
-    return {"config": record, "episodes": episodes, "SuR": metrics["SuR"], "AHF": metrics["AHF"]}
+    return {"config": record, "episodes": episode_outcomes(traces), "SuR": metrics["SuR"], "AHF": metrics["AHF"]}
 
 
 def check_deviations(recorded: dict, measured: dict, tolerance_n: float = CHECK_TOLERANCE_N) -> list[str]:
@@ -148,15 +153,21 @@ def refresh_pretrained(
     default."""
     if profile not in SHIPPED_PROFILES or seed != 0:
         return {}
-    data = default_dataset_dir(artifacts_dir, profile, seed)
-    runs = {m: (run_dir_for(artifacts_dir, profile, m, data, seed), False) for m in LEARNED_METHODS}
-    runs |= {key: (run, True) for key, run in trained_recipe_runs(artifacts_dir, profile, seed).items()}
+    proxy_runs = trained_recipe_runs(artifacts_dir, profile, seed)
     return {
         name: export_pretrained(run, name, profile, seed, root)
-        for name, (run, proxy) in runs.items()
-        if run_is_complete(run, profile, proxy=proxy, seed=seed)
+        for name, run in shipped_sources(artifacts_dir, profile, seed).items()
+        if run_is_complete(run, profile, proxy=name in proxy_runs, seed=seed)
         and not _already_shipped(profile, name, run, seed, root)
     }
+
+
+def shipped_sources(artifacts_dir: Path, profile: str, seed: int = 0) -> dict[str, Path]:
+    """Name -> the run folder ``make reproduce`` ships under that name (complete or not): every
+    learned method's main-simulator run and notebook 06's real-proxy trainings."""
+    data = default_dataset_dir(artifacts_dir, profile, seed)
+    runs = {m: run_dir_for(artifacts_dir, profile, m, data, seed) for m in LEARNED_METHODS}
+    return runs | trained_recipe_runs(artifacts_dir, profile, seed)
 
 
 def _already_shipped(profile: str, name: str, run: Path, seed: int, root: Path) -> bool:
@@ -166,5 +177,5 @@ def _already_shipped(profile: str, name: str, run: Path, seed: int, root: Path) 
     if not shipped.available(seed):
         return False
     source = json.loads((Path(run) / "best" / "config.json").read_text())["weights_sha256"]
-    encoding = json.loads((shipped.checkpoint / "config.json").read_text()).get("weight_encoding")
-    return shipped.provenance().get("source_weights_sha256") == source and encoding == SHIPPED_ENCODING
+    provenance = shipped.provenance()
+    return provenance.get("source_weights_sha256") == source and provenance.get("weight_encoding") == SHIPPED_ENCODING

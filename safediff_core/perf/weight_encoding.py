@@ -16,6 +16,7 @@ import pandas as pd
 
 from safediff_core.experiments.evaluate import evaluate
 from safediff_core.experiments.methods import EvalConfig
+from safediff_core.experiments.pretrained import episode_outcomes
 from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
 
 
@@ -24,8 +25,7 @@ def _closed_loop(method: str, checkpoint: Path, episodes: int, seed: int, worker
         method, "test_unseen", episodes, seed=seed, workers=workers, checkpoint=str(checkpoint), batch=20
     )
     metrics, traces = evaluate(config, progress=False)
-    per_episode = traces.groupby("episode").agg(mean_harmful=("harmful_force", "mean"), success=("success", "first"))
-    return metrics, per_episode
+    return metrics, pd.DataFrame(episode_outcomes(traces)).set_index("episode")
 
 
 def encoding_comparison(runs: dict[str, Path], episodes: int = 20, seed: int = 0, workers: int = 2) -> pd.DataFrame:
@@ -42,7 +42,7 @@ def encoding_comparison(runs: dict[str, Path], episodes: int = 20, seed: int = 0
             }
             scored = {k: _closed_loop(method, c, episodes, seed, workers) for k, c in checkpoints.items()}
             (m32, e32), (m8, e8) = scored["float32"], scored["int8"]
-            difference = e8["mean_harmful"] - e32["mean_harmful"]
+            difference = e8["mean_harmful_N"] - e32["mean_harmful_N"]
             rows.append(
                 {
                     "model": name,
