@@ -1,6 +1,7 @@
 """Diffusion training and sampling around a planning network, with ``diffusers`` schedulers.
 
-DDPM for training (``squaredcos_cap_v2``, 100 steps) and DDIM for sampling (10 steps by default),
+DDPM for training (``squaredcos_cap_v2``, 100 steps) and DDIM for sampling (the paper's 10 steps by default;
+the profiles below ``paper`` plan with 2, ``training.recipes.PROFILE_SAMPLE_STEPS``),
 the schedulers of Diffusion Policy and LeRobot; nothing here hand-writes a schedule. Everything works
 in normalised units; the policy maps to and from metres and quaternions.
 

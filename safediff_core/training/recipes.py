@@ -12,10 +12,14 @@ Two recipes (:func:`train_config_for_profile`):
   small learning rate whatever its length.
 
 The network (:func:`model_config_for_profile`) is each method's own, paper-size one at every profile
-except ``smoke``, which trains the same architecture at 13-45 thousand parameters (50-190x fewer)
-and plans with 2 DDIM steps instead of 10 (:func:`diffusion_config_for_profile`): ``smoke`` checks
-that every notebook runs end to end, so its models only have to exercise every layer, and their
-training and planning then cost a fraction of the full-size networks'.
+except ``smoke``, which trains the same architecture at 13-45 thousand parameters (50-190x fewer):
+``smoke`` checks that every notebook runs end to end, so its models only have to exercise every
+layer, and their training and planning then cost a fraction of the full-size networks'. Every profile
+below ``paper`` plans with 2 DDIM steps instead of the paper's 10 (:data:`PROFILE_SAMPLE_STEPS`).
+A CPU-sized SafeDiff (U-Net channels 16-32-64-128, 1.9 M parameters instead of 6.7 M) was tried as
+the ``quick`` default and did not match the paper-size one on 40 unseen doors at 2 DDIM steps
+(training seed 0: 90 % / 5.13 N [4.46, 6.06] against 97.5 % / 3.88 N [3.36, 4.55]), and planned
+only ~25 % faster (a pass at batch 1 is mostly per-operator overhead), so it is not the default.
 """
 
 from __future__ import annotations
@@ -120,15 +124,21 @@ def model_config_for_profile(profile_name: str, method: str) -> PlanIOConfig:
     return default_config(method, base)
 
 
-SMOKE_SAMPLE_STEPS = 2
-"""DDIM steps of the ``smoke`` diffusion models: a plan's cost is its denoising steps, and a small
-network's forward pass is mostly per-operator overhead, so ``smoke`` cuts the steps as well."""
+PROFILE_SAMPLE_STEPS = {"smoke": 2, "quick": 2, "full": 2}
+"""DDIM steps per plan of the diffusion planners below ``paper`` (which keeps the paper's 10).
+
+With clean-plan prediction two steps lose nothing measurable in closed loop and plan 5x faster, so
+they cut the validation rollouts of every training, every evaluation and DAgger's on-policy
+collection. Measured on 40 ``test_unseen`` doors (``benchmarks/results/ddim_steps*.md``): SafeDiff
+V+T 97.5 % / 3.88 N at 2 steps against 97.5 % / 3.99 N at 10 (25 ms against 131 ms a plan);
+UniDoorManip 92.5 % / 3.90 N against 90 % / 4.10 N. One step cost V+T 0.5 N of AHF."""
 
 
 def diffusion_config_for_profile(profile_name: str, method: str) -> DiffusionConfig | None:
-    """The noise schedule and sampler ``method`` trains with at a profile (``None``: the default one,
-    and always for a direct regressor); ``smoke`` samples with :data:`SMOKE_SAMPLE_STEPS` steps."""
-    get_profile(profile_name)
-    if profile_name != "smoke" or not method_spec(method).diffusion:
+    """The noise schedule and sampler ``method`` trains with at a profile: the default schedule with
+    :data:`PROFILE_SAMPLE_STEPS` DDIM steps below ``paper``; ``None`` (the defaults) at ``paper`` and
+    always for a direct regressor."""
+    profile = get_profile(profile_name)
+    if profile.name not in PROFILE_SAMPLE_STEPS or not method_spec(method).diffusion:
         return None
-    return DiffusionConfig(sample_steps=SMOKE_SAMPLE_STEPS)
+    return DiffusionConfig(sample_steps=PROFILE_SAMPLE_STEPS[profile.name])

@@ -1,5 +1,6 @@
 """The network each profile trains: the paper-size one everywhere but ``smoke``, whose small copy of
-every architecture (planning with fewer DDIM steps) still computes a loss and plans."""
+every architecture still computes a loss and plans; below ``paper`` the diffusion planners plan with
+2 DDIM steps."""
 
 from __future__ import annotations
 
@@ -8,9 +9,10 @@ import torch
 from test_models import batch
 
 from safediff_core.errors import ConfigError
+from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import METHOD_SPECS, build_model, default_config
 from safediff_core.training import diffusion_config_for_profile, model_config_for_profile
-from safediff_core.training.recipes import SMOKE_SAMPLE_STEPS
+from safediff_core.training.recipes import PROFILE_SAMPLE_STEPS
 
 
 def parameter_count(model: torch.nn.Module) -> int:
@@ -21,7 +23,11 @@ def parameter_count(model: torch.nn.Module) -> int:
 def test_the_reproduction_profiles_train_each_methods_own_network(profile):
     for method in METHOD_SPECS:
         assert model_config_for_profile(profile, method) == default_config(method)
-        assert diffusion_config_for_profile(profile, method) is None, "the default schedule and sampler"
+        diffusion = diffusion_config_for_profile(profile, method)
+        if profile == "paper" or not METHOD_SPECS[method].diffusion:
+            assert diffusion is None, "the paper's schedule and sampler, or a regressor's none"
+        else:
+            assert diffusion == DiffusionConfig(sample_steps=2), "the paper's schedule, 2 DDIM steps a plan"
 
 
 @pytest.mark.parametrize("method", sorted(METHOD_SPECS))
@@ -36,7 +42,7 @@ def test_the_smoke_network_is_the_same_architecture_far_smaller(method):
     ), "smoke trains on the same windows and cameras as the other profiles"
     diffusion = diffusion_config_for_profile("smoke", method)
     if METHOD_SPECS[method].diffusion:
-        assert diffusion.sample_steps == SMOKE_SAMPLE_STEPS
+        assert diffusion.sample_steps == PROFILE_SAMPLE_STEPS["smoke"]
     else:
         assert diffusion is None, "a regressor has no sampler"
     small, full = build_model(method, config, diffusion), build_model(method, default)
