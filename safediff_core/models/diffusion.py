@@ -17,6 +17,7 @@ predicting ``x_0`` makes every step a direct regression of the plan.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import torch
@@ -93,12 +94,14 @@ class ConditionalDiffusion(nn.Module):
         keep_attention: bool = False,
         return_intermediates: bool = False,
         initial_noise: torch.Tensor | None = None,
+        denoiser: Callable[..., torch.Tensor] | None = None,
     ) -> torch.Tensor | tuple[torch.Tensor, list[torch.Tensor]]:
         """Denoise from Gaussian noise to normalised plans, (B, L, D).
 
         DDIM with ``eta = 0`` is deterministic given its starting noise; ``initial_noise`` (B, L, D)
         fixes that start (the receding-horizon policy reuses one draw per episode), else it is drawn
-        from ``generator``.
+        from ``generator``. ``denoiser`` stands in for the network at every step (a
+        :class:`~safediff_core.models.traced.TracedDenoiser` of it); the conditions are encoded eagerly.
         """
         conditions = self.net.encode_conditions(image, state, force_history)
         b = image.shape[0]
@@ -109,8 +112,9 @@ class ConditionalDiffusion(nn.Module):
         scheduler = self.sample_scheduler
         scheduler.set_timesteps(steps or self.diffusion_config.sample_steps)
         intermediates = [x]
+        net = denoiser or self.net
         for t in scheduler.timesteps:
-            output = self.net(x, t.expand(b).to(image.device), conditions, keep_attention=keep_attention)
+            output = net(x, t.expand(b).to(image.device), conditions, keep_attention=keep_attention)
             x = scheduler.step(output, t, x, generator=generator).prev_sample
             intermediates.append(x)
         return (x, intermediates) if return_intermediates else x

@@ -15,23 +15,26 @@ import torch
 
 from safediff_core.experiments.seed_study import score_checkpoint
 from safediff_core.models.checkpoint import load_checkpoint
+from safediff_core.models.traced import TracedDenoiser
 from safediff_core.perf.measurement import median_ms
 
 DDIM_STEPS = (1, 2, 4, 10)
 
 
-def plan_latency_ms(checkpoint: Path, steps: int, plans: int = 30, threads: int = 2) -> float:
-    """Median time of one plan at batch 1 (``steps`` DDIM steps, ``threads`` torch threads), ms."""
+def plan_latency_ms(checkpoint: Path, steps: int, plans: int = 30, threads: int = 2, traced: bool = False) -> float:
+    """Median time of one plan at batch 1 (``steps`` DDIM steps, ``threads`` torch threads), ms; with
+    ``traced``, through the frozen TorchScript denoiser (:mod:`safediff_core.models.traced`)."""
     model, _, _ = load_checkpoint(Path(checkpoint))
     config = model.model_config
     generator = torch.Generator().manual_seed(0)
     image = torch.rand(1, 3, config.image_size, config.image_size, generator=generator)
     state = torch.randn(1, config.robot_state_dim, generator=generator)
     force = torch.randn(1, config.force_history, 3, generator=generator)
+    denoiser = TracedDenoiser(model.net) if traced else None
     previous = torch.get_num_threads()
     torch.set_num_threads(threads)
     try:
-        return median_ms(lambda: model.sample(image, state, force, steps=steps), plans, warmup=True)
+        return median_ms(lambda: model.sample(image, state, force, steps=steps, denoiser=denoiser), plans, warmup=True)
     finally:
         torch.set_num_threads(previous)
 
@@ -45,11 +48,16 @@ def ddim_step_table(
     seed: int = 0,
     workers: int = 2,
 ) -> pd.DataFrame:
-    """One row per step count: the closed loop on ``episodes`` scenarios of ``split`` and the plan latency."""
+    """One row per step count: the closed loop on ``episodes`` scenarios of ``split`` (eager network)
+    and the plan latency, eager and traced."""
     rows = []
     for k in steps:
         scores = score_checkpoint(Path(checkpoint), method, split, episodes, seed, workers, sample_steps=k)
-        rows.append({"ddim_steps": k, "plan_ms_p50": plan_latency_ms(Path(checkpoint), k), **scores})
+        latency = {
+            "plan_ms_p50": plan_latency_ms(Path(checkpoint), k),
+            "plan_ms_p50_traced": plan_latency_ms(Path(checkpoint), k, traced=True),
+        }
+        rows.append({"ddim_steps": k, **latency, **scores})
     return pd.DataFrame(rows)
 
 
@@ -61,12 +69,14 @@ def ddim_markdown(table: pd.DataFrame) -> str:
         return f"{row[key]:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
 
     lines = [
-        "| DDIM steps | plan ms (p50, batch 1) | SuR (%) | AHF (N) | MHF (N) | failed episodes |",
-        "|---|---|---|---|---|---|",
+        "| DDIM steps | plan ms (p50, batch 1) | traced | SuR (%) | AHF (N) | MHF (N) | failed episodes |",
+        "|---|---|---|---|---|---|---|",
     ]
     for _, row in table.iterrows():
+        traced = f"{row['plan_ms_p50_traced']:.1f}" if "plan_ms_p50_traced" in row else "-"
         lines.append(
-            f"| {row['ddim_steps']} | {row['plan_ms_p50']:.1f} | {cell(row, 'SuR', 0)} | {cell(row, 'AHF', 2)} | "
+            f"| {row['ddim_steps']} | {row['plan_ms_p50']:.1f} | {traced} | {cell(row, 'SuR', 0)} | "
+            f"{cell(row, 'AHF', 2)} | "
             f"{cell(row, 'MHF', 1)} | {row['failed_episodes']} |"
         )
     return "\n".join(lines) + "\n"
@@ -78,7 +88,8 @@ def ddim_record_markdown(record: dict) -> str:
     return (
         f"DDIM steps against the closed loop: `{figures['checkpoint']}` ({figures['method']}), "
         f"{figures['episodes']} {figures['split']} scenarios (base seed {figures['seed']}), 95% scenario-bootstrap "
-        f"intervals; plan latency at batch 1, 2 threads. Commit `{record['git_commit'][:12]}`, "
+        f"intervals (the eager network); plan latency at batch 1, 2 threads, eager and through the "
+        f"traced denoiser. Commit `{record['git_commit'][:12]}`, "
         f"{machine['cpu_count']} cores ({machine['processor']}), {record['wall_time_s']:.0f} s.\n\n"
         + ddim_markdown(pd.DataFrame(figures["rows"]))
     )

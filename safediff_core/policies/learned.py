@@ -13,6 +13,7 @@ from torch import nn
 from safediff_core.errors import ConfigError
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.normalizer import Normalizer
+from safediff_core.models.traced import TracedDenoiser
 from safediff_core.policies.planners import PlannerContext
 
 
@@ -51,6 +52,8 @@ class LearnedPlanner:
         self._generator = torch.Generator().manual_seed(0)
         self._noise: torch.Tensor | None = None
         self._history: deque[np.ndarray] = deque(maxlen=self.horizon)
+        self.denoiser: TracedDenoiser | None = None
+        """The traced denoiser plans go through (:meth:`traced`); ``None``: the eager network."""
 
     @classmethod
     def from_checkpoint(
@@ -98,7 +101,19 @@ class LearnedPlanner:
     def replica(self) -> LearnedPlanner:
         """A planner of its own episode state (noise, ensemble history) sharing this one's model, for
         :func:`plan_batch`."""
-        return LearnedPlanner(self.model, self.normalizer, self.sample_steps, self.ensemble_decay)
+        twin = LearnedPlanner(self.model, self.normalizer, self.sample_steps, self.ensemble_decay)
+        twin.denoiser = self.denoiser
+        return twin
+
+    def traced(self) -> LearnedPlanner:
+        """This planner with its diffusion network's denoiser traced and frozen
+        (:mod:`safediff_core.models.traced`): the same plans to float rounding, a faster pass at batch
+        1. For deployment; evaluations plan with the eager network, whose results repeat bit for bit."""
+        if not self.model.stochastic:
+            raise ConfigError(f"{type(self.model).__name__} is not a diffusion planner: only a denoiser is traced")
+        twin = self.replica()
+        twin.denoiser = TracedDenoiser(self.model.net)
+        return twin
 
     def plan(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         return plan_batch([self], [obs])[0]
@@ -142,7 +157,9 @@ def plan_batch(planners: Sequence[LearnedPlanner], observations: Sequence[dict])
     image, state, force = (torch.cat(parts) for parts in zip(*tensors, strict=True))
     if model.stochastic:
         noise = torch.cat([p.initial_noise for p in planners])
-        normalised = model.sample(image, state, force, steps=planners[0].sample_steps, initial_noise=noise)
+        normalised = model.sample(
+            image, state, force, steps=planners[0].sample_steps, initial_noise=noise, denoiser=planners[0].denoiser
+        )
     else:
         normalised = model.sample(image, state, force)
     batch = normalised.cpu().numpy()

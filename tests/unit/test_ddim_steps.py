@@ -64,11 +64,15 @@ def test_a_checkpoint_keeps_its_parameterisation_and_older_ones_read_as_epsilon(
 def test_the_planner_plans_with_the_step_count_asked_for(tmp_path):
     run = tiny_checkpoint(tmp_path / "run")
     assert LearnedPlanner.from_checkpoint(run, sample_steps=2).sample_steps == 2
-    assert math.isfinite(plan_latency_ms(run, steps=1, plans=2)) and plan_latency_ms(run, steps=1, plans=2) > 0
+    for traced in (False, True):
+        latency = plan_latency_ms(run, steps=1, plans=2, traced=traced)
+        assert math.isfinite(latency) and latency > 0
 
 
 def test_the_step_table_prints_each_interval():
     row = {"ddim_steps": 2, "plan_ms_p50": 3.04, "failed_episodes": 0, "SuR": 87.5, "SuR_ci": [75.0, 97.5]}
     row |= {"AHF": 4.126, "AHF_ci": [3.0, 5.5], "MHF": 9.96, "MHF_ci": [8.0, 12.04]}
-    table = pd.DataFrame([row])
-    assert "| 2 | 3.0 | 88 [75, 98] | 4.13 [3.00, 5.50] | 10.0 [8.0, 12.0] | 0 |" in ddim_markdown(table)
+    older = ddim_markdown(pd.DataFrame([row]))
+    assert "| 2 | 3.0 | - | 88 [75, 98] | 4.13 [3.00, 5.50] | 10.0 [8.0, 12.0] | 0 |" in older, "no traced column"
+    traced = ddim_markdown(pd.DataFrame([row | {"plan_ms_p50_traced": 1.96}]))
+    assert "| 2 | 3.0 | 2.0 | 88 [75, 98] |" in traced
