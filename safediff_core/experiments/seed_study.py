@@ -24,7 +24,11 @@ from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import default_config
 from safediff_core.training.loop import TrainingData, train_planner
-from safediff_core.training.recipes import train_config_for_profile
+from safediff_core.training.recipes import (
+    diffusion_config_for_profile,
+    model_config_for_profile,
+    train_config_for_profile,
+)
 from safediff_core.utils.atomic import atomic_path
 from safediff_core.utils.provenance import git_commit, machine_description
 
@@ -33,8 +37,8 @@ SCORED_METRICS = ("SuR", "AHF", "MHF", "SaR95@5")
 
 @dataclass(frozen=True)
 class StudyRun:
-    """One training run of a study: ``variant`` names a change of the model config (``model_overrides``)
-    and of the diffusion config (``diffusion_overrides``, diffusion methods only)."""
+    """One training run of a study: ``variant`` names a change of the profile's model config
+    (``model_overrides``) and diffusion config (``diffusion_overrides``, diffusion methods only)."""
 
     method: str
     seed: int
@@ -47,13 +51,17 @@ class StudyRun:
     def name(self) -> str:
         return f"{self.method}-{self.variant}-s{self.seed}"
 
-    def model_config(self) -> PlanIOConfig:
-        base = default_config(self.method)
+    def model_config(self, profile: str) -> PlanIOConfig:
+        base = model_config_for_profile(profile, self.method)
         overrides = {k: tuple(v) if isinstance(v, list) else v for k, v in self.model_overrides.items()}
         return default_config(self.method, type(base)(**{**asdict(base), **overrides}))
 
-    def diffusion_config(self) -> DiffusionConfig | None:
-        return DiffusionConfig(**self.diffusion_overrides) if self.diffusion_overrides else None
+    def diffusion_config(self, profile: str) -> DiffusionConfig | None:
+        """The profile's schedule and sampler (what ``make reproduce`` trains with), then the overrides."""
+        base = diffusion_config_for_profile(profile, self.method)
+        if not self.diffusion_overrides:
+            return base
+        return DiffusionConfig(**{**asdict(base or DiffusionConfig()), **self.diffusion_overrides})
 
 
 def score_checkpoint(
@@ -92,7 +100,7 @@ def train_and_score(
 ) -> dict:
     """Train ``run`` at ``profile``'s recipe into ``runs_dir/<name>`` and score ``best/`` and ``last/``."""
     config = train_config_for_profile(profile, seed=run.seed, **run.train_overrides)
-    model_config = run.model_config()
+    model_config = run.model_config(profile)
     start = time.perf_counter()
     report = train_planner(
         TrainingData(Path(dataset_dir)),
@@ -100,7 +108,7 @@ def train_and_score(
         run.method,
         model_config=model_config,
         train_config=config,
-        diffusion_config=run.diffusion_config(),
+        diffusion_config=run.diffusion_config(profile),
         progress=False,
     )
     train_s = time.perf_counter() - start

@@ -9,6 +9,7 @@ import torch
 from test_models import batch
 
 from safediff_core.errors import ConfigError
+from safediff_core.experiments.seed_study import StudyRun
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import METHOD_SPECS, build_model, default_config
 from safediff_core.training import diffusion_config_for_profile, model_config_for_profile
@@ -62,3 +63,15 @@ def test_an_unknown_profile_or_method_is_refused():
         model_config_for_profile("tiny", "safediff")
     with pytest.raises(ConfigError, match="unknown learned method"):
         model_config_for_profile("smoke", "oracle")
+
+
+def test_a_seed_study_trains_what_the_profile_trains_then_its_overrides():
+    plain = StudyRun("safediff", 0)
+    epsilon = StudyRun("safediff", 0, "eps", diffusion_overrides={"prediction_type": "epsilon"})
+    assert plain.diffusion_config("quick") == diffusion_config_for_profile("quick", "safediff")
+    assert epsilon.diffusion_config("quick") == DiffusionConfig(sample_steps=2, prediction_type="epsilon")
+    assert epsilon.diffusion_config("paper") == DiffusionConfig(prediction_type="epsilon")
+    assert StudyRun("shf", 0).diffusion_config("quick") is None
+    assert plain.model_config("smoke") == model_config_for_profile("smoke", "safediff")
+    wider = StudyRun("safediff", 0, "wide", model_overrides={"dims": [32, 64, 128]})
+    assert wider.model_config("quick").dims == (32, 64, 128)
