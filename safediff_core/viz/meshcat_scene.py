@@ -136,6 +136,21 @@ def _place_frame(target, recorder: SceneRecorder, frame: int, scale_m_per_n: flo
             target[name].set_property("scale", s)
 
 
+def _draw_handle(door, door_pose: np.ndarray, grasp_point: np.ndarray, thickness: float) -> None:
+    """A lever handle on the door (its frame): a stem from the panel's face to the grasp point and a
+    10 cm bar across it, so that the scene shows what the tool holds."""
+    import meshcat.geometry as g
+
+    local = np.linalg.solve(door_pose, np.append(grasp_point, 1.0))[:3]  # the grasp point, door frame
+    dark = g.MeshPhongMaterial(color=0x30343A)
+    face = np.sign(local[0]) * 0.5 * thickness
+    stem = abs(local[0] - face)
+    door["handle"]["stem"].set_object(g.Box([stem, 0.018, 0.018]), dark)
+    door["handle"]["stem"].set_transform(_matrix([0.5 * (face + local[0]), local[1], local[2]], [0, 0, 0, 1]))
+    door["handle"]["bar"].set_object(g.Box([0.022, 0.10, 0.022]), dark)
+    door["handle"]["bar"].set_transform(_matrix(local, [0, 0, 0, 1]))
+
+
 def _draw_arc(vis, arc) -> None:
     """The true handle arc over 0-60 degrees as a grey line."""
     import meshcat.geometry as g
@@ -156,11 +171,10 @@ def _write_scene(vis, path: Path, title: str) -> Path:
     return write_text_atomic(path, vis.window.get_scene(title))
 
 
-CAMERA_OFFSET_M = (-1.0, -0.95, 0.85)
-"""Where an episode scene's camera starts (world frame, m). Meshcat's orbit controls look at the world
-origin, the robot's base, whatever the camera frame's transform says; from here, behind the robot, off
-to the side and above, the door's face, the handle and the force arrows are in view as well (checked in
-headless Chromium by ``tests/integration/test_browser.py``)."""
+CAMERA_OFFSET_M = (-0.95, 0.95, 0.45)
+"""Where an episode scene's camera starts, from the middle of the handle's arc (world frame, m): on
+the robot's side of the door, off to the side of the handle, so the door's face, the handle, the arm
+and the force arrows are in view (checked in headless Chromium by ``tests/integration/test_browser.py``)."""
 
 
 def save_episode_scene(
@@ -185,33 +199,39 @@ def save_episode_scene(
     spec = env.door_spec
     scale = env.params.scale
     vis = meshcat.Visualizer(window=RecordingWindow())
+    # Meshcat's orbit controls look at the world origin, so the scene is shifted to put the middle of
+    # the handle's arc there: the camera then frames the door and the handle and turns about them.
+    focus = env.arc.position(0.5 * env.config.goal_angle)
+    scene = vis["episode"]
+    scene.set_transform(_matrix(-focus, [0, 0, 0, 1]))
     mesh_dir = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "meshes"
     grey = g.MeshPhongMaterial(color=0xB0B4BA)
     orange = g.MeshPhongMaterial(color=0xFF7A1A)
     for i in range(8):
         material = orange if i in (0, 7) else grey
-        vis["robot"][f"link_{i}"].set_object(g.StlMeshGeometry.from_file(str(mesh_dir / f"link_{i}.stl")), material)
+        scene["robot"][f"link_{i}"].set_object(g.StlMeshGeometry.from_file(str(mesh_dir / f"link_{i}.stl")), material)
     panel_colour = int(255 * spec.panel_rgb[0]) << 16 | int(255 * spec.panel_rgb[1]) << 8 | int(255 * spec.panel_rgb[2])
-    vis["door"]["panel"].set_object(
+    scene["door"]["panel"].set_object(
         g.Box([spec.thickness * scale, spec.width * scale, spec.height * scale]),
         g.MeshLambertMaterial(color=panel_colour),
     )
-    vis["door"]["panel"].set_transform(
+    scene["door"]["panel"].set_transform(
         _matrix([0.0, spec.side_sign * 0.5 * spec.width * scale, 0.5 * spec.height * scale], [0, 0, 0, 1])
     )
-    vis["floor"].set_object(g.Box([2.5, 2.5, 0.01]), g.MeshLambertMaterial(color=0x9A9EA6))
-    vis["floor"].set_transform(_matrix([0.4, 0.0, -0.005], [0, 0, 0, 1]))
-    _draw_arc(vis, env.arc)
+    _draw_handle(scene["door"], recorder.door_pose[0], env.arc.position(0.0), spec.thickness * scale)
+    scene["floor"].set_object(g.Box([2.5, 2.5, 0.01]), g.MeshLambertMaterial(color=0x9A9EA6))
+    scene["floor"].set_transform(_matrix([0.4, 0.0, -0.005], [0, 0, 0, 1]))
+    _draw_arc(scene, env.arc)
     if planned_arc is not None:
         pts = np.asarray(planned_arc, dtype=np.float32)[:, :3].T
-        vis["plan"].set_object(g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=0x1F6FEB, linewidth=2)))
-    vis["effective"].set_object(g.Cylinder(1.0, 0.006), g.MeshLambertMaterial(color=0x2DA44E))
-    vis["harmful"].set_object(g.Cylinder(1.0, 0.006), g.MeshLambertMaterial(color=0xD1242F))
+        scene["plan"].set_object(g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=0x1F6FEB, linewidth=2)))
+    scene["effective"].set_object(g.Cylinder(1.0, 0.006), g.MeshLambertMaterial(color=0x2DA44E))
+    scene["harmful"].set_object(g.Cylinder(1.0, 0.006), g.MeshLambertMaterial(color=0xD1242F))
     anim = Animation(default_framerate=env.config.control_hz)
     for frame in range(len(recorder.link_poses)):
         with anim.at_frame(vis, frame) as f:
-            _place_frame(f, recorder, frame, force_scale_m_per_n)
-    _place_frame(vis, recorder, 0, force_scale_m_per_n)  # the still scene before the animation plays
+            _place_frame(f["episode"], recorder, frame, force_scale_m_per_n)
+    _place_frame(scene, recorder, 0, force_scale_m_per_n)  # the still scene before the animation plays
     vis.set_animation(anim, play=True, repetitions=0)
     vis["/Axes"].set_property("visible", False)
     vis["/Grid"].set_property("visible", False)
