@@ -4,8 +4,9 @@
 
 Each run trains on the profile's dataset (``artifacts/<profile>/dataset-*``, generated if missing) and
 its selected and last checkpoints are evaluated on 40 ``test_unseen`` scenarios (base seed 0, Table
-1's). Rows accumulate in ``benchmarks/results/seed_study.json`` (a finished run is never redone);
-``seed_study.md`` is rewritten from them (see ``safediff_core.experiments.seed_study``).
+1's; ``--split`` and ``--episodes`` choose others). Rows accumulate in
+``benchmarks/results/seed_study.json`` (a finished run is never redone); ``seed_study.md`` is
+rewritten from them (see ``safediff_core.experiments.seed_study``).
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ if __name__ == "__main__":
     parser.add_argument("--tag", default="", help="appended to the variant's name (a run folder of its own)")
     parser.add_argument("--epochs", type=int, help="instead of the profile's")
     parser.add_argument("--profile", default="quick")
+    parser.add_argument("--split", default="test_unseen", help="the test split each run is scored on")
+    parser.add_argument("--episodes", type=int, default=40, help="scenarios of --split (base seed 0)")
     parser.add_argument("--artifacts", type=Path, default=Path("artifacts"))
     parser.add_argument("--results", type=Path, default=Path(__file__).parent / "results" / "seed_study.json")
     args = parser.parse_args()
@@ -62,5 +65,13 @@ if __name__ == "__main__":
         for method, seeds in [spec.split(":")]
         for seed in seeds.split(",")
     ]
-    rows = run_study(runs, args.results, dataset, args.artifacts / args.profile / "seed_study", profile=args.profile)
+    rows = run_study(
+        runs,
+        args.results,
+        dataset,
+        args.artifacts / args.profile / "seed_study",
+        profile=args.profile,
+        split=args.split,
+        episodes=args.episodes,
+    )
     args.results.with_suffix(".md").write_text(study_markdown(json.loads(args.results.read_text())))
