@@ -171,11 +171,18 @@ def shipped_sources(artifacts_dir: Path, profile: str, seed: int = 0) -> dict[st
 
 
 def _already_shipped(profile: str, name: str, run: Path, seed: int, root: Path) -> bool:
-    """The shipped model ``name`` holds ``run``'s selected weights in today's encoding: exporting it
-    again would only rewrite its provenance (a ``make reproduce ONLY=...`` that trained nothing)."""
+    """The shipped model ``name`` was exported from ``run`` (the folder, whose name fingerprints the
+    recipe, model and sampler) and its selected weights, in today's encoding: exporting it again would
+    only rewrite its provenance (a ``make reproduce ONLY=...`` that trained nothing). The same weights
+    from another run folder are exported again: a changed sampler (DDIM steps) trains bit-identical
+    weights and plans, and records, differently."""
     shipped = ShippedModel(profile, name, root)
     if not shipped.available(seed):
         return False
     source = json.loads((Path(run) / "best" / "config.json").read_text())["weights_sha256"]
     provenance = shipped.provenance()
-    return provenance.get("source_weights_sha256") == source and provenance.get("weight_encoding") == SHIPPED_ENCODING
+    return (
+        provenance.get("source_run") == Path(run).name
+        and provenance.get("source_weights_sha256") == source
+        and provenance.get("weight_encoding") == SHIPPED_ENCODING
+    )

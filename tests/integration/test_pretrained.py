@@ -71,6 +71,8 @@ def test_a_refresh_skips_a_model_already_shipped_from_the_same_weights(run, ship
     provenance = json.loads((other / "provenance.json").read_text())
     (other / "provenance.json").write_text(json.dumps({**provenance, "source_weights_sha256": "retrained"}))
     assert not pretrained._already_shipped("quick", "safediff", run, 0, tmp_path)  # the run was trained again
+    (other / "provenance.json").write_text(json.dumps({**provenance, "source_run": "safediff-othersampler"}))
+    assert not pretrained._already_shipped("quick", "safediff", run, 0, tmp_path), "same weights, another run"
 
 
 def test_the_check_names_each_way_a_model_departs_from_its_record(shipped):
