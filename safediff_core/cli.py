@@ -149,6 +149,7 @@ def _train(args: argparse.Namespace) -> int:
     config = train_config_for_profile(
         args.profile,
         proxy=data.proxy,
+        dagger=data.dagger,
         epochs=args.epochs,
         batch_size=args.batch_size,
         seed=args.seed,

@@ -74,9 +74,8 @@ def dagger(
         config = onpolicy_config(artifacts_dir, profile, executor, seed, r)
         generate(config, progress=progress)
         added = (*added, config.split_dir)
-        run = train_for_profile(
-            TrainingData(Path(dataset_dir), add=added), artifacts_dir, profile, method, seed=seed, progress=progress
-        )
+        data = TrainingData(Path(dataset_dir), init_from=executor, add=added)
+        run = train_for_profile(data, artifacts_dir, profile, method, seed=seed, progress=progress)
         records.append({"round": r + 1, "executor": executor, "onpolicy": config.split_dir, "run": run})
         executor = run
     return records

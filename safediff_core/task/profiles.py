@@ -46,6 +46,9 @@ class Profile:
     onpolicy_episodes: int = 300
     """Closed-loop episodes of a trained model relabelled by the oracle (the ``onpolicy`` split,
     DAgger's aggregated data; see :mod:`safediff_core.data.demonstrator`)."""
+    dagger_epochs: int = 1
+    """Epochs of a DAgger round, which continues the model that collected the round's episodes on
+    the demonstrations plus every on-policy split so far (:mod:`safediff_core.experiments.dagger`)."""
     ablation_trials: int = 20
     """Trials per condition of the real-proxy per-shift ablation (notebook 06): twice Table 2's 10,
     the same trials in every condition."""

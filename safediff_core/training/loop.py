@@ -181,6 +181,11 @@ class TrainingData:
         """Real-proxy data get the real-proxy recipe (see :mod:`safediff_core.training.recipes`)."""
         return get_split(self.split).domain == "real_proxy"
 
+    @property
+    def dagger(self) -> bool:
+        """A trained model continued on added on-policy data: a DAgger round, with its recipe."""
+        return bool(self.add) and self.init_from is not None
+
     def record(self) -> dict:
         """What the run's settings and checkpoints say about the data (besides the dataset folder)."""
         init = str(resolve_checkpoint_dir(Path(self.init_from)).resolve()) if self.init_from is not None else None

@@ -77,17 +77,20 @@ at ``quick`` picked the wrong checkpoint: their ranking of epochs was the revers
 test set's, and a success more or less (12.5 points of SuR) decided it."""
 
 
-def train_config_for_profile(profile_name: str, proxy: bool = False, **overrides) -> TrainConfig:
+def train_config_for_profile(profile_name: str, proxy: bool = False, dagger: bool = False, **overrides) -> TrainConfig:
     """The recipe of a profile: the paper's at ``paper``, the CPU recipe below it; ``overrides`` win.
 
     ``proxy``: the recipe of the real-proxy trainings (Table 2 analogue): ``profile.proxy_epochs``
     epochs over the ~10x smaller data, rolled out every fifth epoch so the rollouts (whose cost does
-    not shrink with the data) stay a fraction of the run.
+    not shrink with the data) stay a fraction of the run. ``dagger``: a DAgger round, which continues
+    a trained model on the aggregated data for ``profile.dagger_epochs``.
     """
     profile = get_profile(profile_name)
     values = {"epochs": profile.train_epochs, "rollout_episodes": ROLLOUT_EPISODES.get(profile.name, 4)}
     if proxy:
         values.update(epochs=profile.proxy_epochs, rollout_every=min(5, profile.proxy_epochs))
+    if dagger:
+        values.update(epochs=profile.dagger_epochs)
     if profile.name != "paper":
         values.update(CPU_RECIPE)
     values.update({k: v for k, v in overrides.items() if v is not None})

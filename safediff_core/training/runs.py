@@ -20,9 +20,9 @@ from safediff_core.training.recipes import (
 from safediff_core.training.shipped import shipped_run
 
 
-def run_is_complete(run_dir: Path, profile: str, proxy: bool = False, seed: int = 0) -> bool:
+def run_is_complete(run_dir: Path, profile: str, proxy: bool = False, seed: int = 0, dagger: bool = False) -> bool:
     """The run has its selected checkpoint and has trained every epoch of the profile's recipe."""
-    epochs = train_config_for_profile(profile, proxy=proxy, seed=seed).epochs
+    epochs = train_config_for_profile(profile, proxy=proxy, dagger=dagger, seed=seed).epochs
     return (Path(run_dir) / "best").exists() and len(read_train_log(run_dir)) >= epochs
 
 
@@ -34,7 +34,7 @@ def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingDa
     recipe never resumes an old one.
     """
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
-    config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
+    config = train_config_for_profile(profile, proxy=data.proxy, dagger=data.dagger, seed=seed)
     model_config = model_config_for_profile(profile, method)
     init = resolve_checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
     key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), dataclasses.asdict(config)]
@@ -55,8 +55,8 @@ def train_for_profile(
     """Train ``method`` with the profile's recipe unless its run is complete; returns the run folder."""
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
     run_dir = run_dir_for(artifacts_dir, profile, method, data, seed)
-    config = train_config_for_profile(profile, proxy=data.proxy, seed=seed)
-    if run_is_complete(run_dir, profile, data.proxy, seed):
+    config = train_config_for_profile(profile, proxy=data.proxy, dagger=data.dagger, seed=seed)
+    if run_is_complete(run_dir, profile, data.proxy, seed, data.dagger):
         return run_dir
     model_config = model_config_for_profile(profile, method)
     diffusion = diffusion_config_for_profile(profile, method)

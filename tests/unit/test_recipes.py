@@ -75,3 +75,23 @@ def test_a_seed_study_trains_what_the_profile_trains_then_its_overrides():
     assert plain.model_config("smoke") == model_config_for_profile("smoke", "safediff")
     wider = StudyRun("safediff", 0, "wide", model_overrides={"dims": [32, 64, 128]})
     assert wider.model_config("quick").dims == (32, 64, 128)
+
+
+def test_a_dagger_round_continues_its_model_with_the_dagger_recipe(tmp_path):
+    from pathlib import Path
+
+    from safediff_core.task.profiles import get_profile
+    from safediff_core.training import TrainingData, train_config_for_profile
+    from safediff_core.training.runs import run_dir_for
+
+    added = (Path("data/onpolicy"),)
+    assert TrainingData(Path("data"), init_from=Path("bc"), add=added).dagger
+    assert not TrainingData(Path("data"), add=added).dagger, "added data without a model to continue"
+    assert not TrainingData(Path("data"), init_from=Path("bc")).dagger, "a fine-tune without on-policy data"
+    assert train_config_for_profile("quick", dagger=True).epochs == get_profile("quick").dagger_epochs
+    assert train_config_for_profile("quick").epochs == get_profile("quick").train_epochs
+    (tmp_path / "bc" / "best").mkdir(parents=True)
+    scratch = run_dir_for(tmp_path, "quick", "safediff", TrainingData(tmp_path / "data", add=added))
+    continued = TrainingData(tmp_path / "data", init_from=tmp_path / "bc", add=added)
+    warm = run_dir_for(tmp_path, "quick", "safediff", continued)
+    assert scratch != warm
