@@ -9,8 +9,9 @@ state, and ours can: the oracle's plan is a function of the observation and the 
 
 1. roll the trained model out on seen doors (the ``onpolicy`` split: its own scenarios, never a test
    scenario), executing its plans and recording the oracle's label at every tick;
-2. train the same method, with the same recipe and epochs, on the demonstrations plus those
-   relabelled episodes.
+2. continue training the model that drove those episodes on the demonstrations plus every round's
+   relabelled episodes, for ``Profile.dagger_epochs`` (1 at ``quick``): the learner of round ``r``
+   starts where round ``r - 1`` ended, as the data of round ``r`` starts from the data before it.
 
 Round ``r`` executes the model of round ``r - 1`` and adds its episodes to every earlier round's.
 """
