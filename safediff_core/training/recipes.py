@@ -18,8 +18,9 @@ layer, and their training and planning then cost a fraction of the full-size net
 below ``paper`` plans with 2 DDIM steps instead of the paper's 10 (:data:`PROFILE_SAMPLE_STEPS`).
 A CPU-sized SafeDiff (U-Net channels 16-32-64-128, 1.9 M parameters instead of 6.7 M) was tried as
 the ``quick`` default and did not match the paper-size one on 40 unseen doors at 2 DDIM steps
-(training seed 0: 90 % / 5.13 N [4.46, 6.06] against 97.5 % / 3.88 N [3.36, 4.55]), and planned
-only ~25 % faster (a pass at batch 1 is mostly per-operator overhead), so it is not the default.
+(training seed 0: 90 % / 5.13 N [4.46, 6.06] against 97.5 % / 3.88 N [3.36, 4.55]), and a pass at
+batch 1 took 8.3 ms (beside another job) against 11.7 ms (mostly per-operator overhead), so it is
+not the default.
 """
 
 from __future__ import annotations
