@@ -1,7 +1,9 @@
 """Named scales of every experiment, so that each notebook and command takes one ``--profile``.
 
 ``smoke`` is what CI runs (minutes on 2 cores), ``quick`` is the default of ``make reproduce``,
-``full`` a long CPU run, ``paper`` the paper's sizes. Later stages (dataset, training) read their
+``full`` ``quick``'s data and training scored on more scenarios from three training seeds of
+every learned method (``benchmarks/seed_table.py``, under 2 hours on 2 cores), ``paper`` the
+paper's sizes. Later stages (dataset, training) read their
 sizes from the same profile; which field sizes which split is the split table's
 (:mod:`safediff_core.task.splits`).
 """
@@ -30,12 +32,12 @@ class Profile:
     """Default worker processes."""
     train_epochs: int
     """Training epochs of the learned planners (the paper: 500). At ``quick`` one epoch is ~450
-    steps of batch 64: ~5 minutes on 2 cores for the CPU-sized SafeDiff with its 40 validation
-    rollouts, longer for the paper-size one. ``quick`` trains 2: with clean-plan prediction,
+    steps of batch 64; SafeDiff V+T trains its two in ~5 minutes on 2 cores, its 40 validation
+    rollouts per epoch included. ``quick`` and ``full`` train 2: with clean-plan prediction,
     SafeDiff V+T scored the same on 40 unseen doors after 1 and 3 epochs (85-95% / 4.7-5.9 N and
     90% / 5.05 N; ``benchmarks/results/seed_study.md`` and ``recipe_study.md``); the second epoch
     is the margin for the baselines. Haptic-ACT may need more: 70% at 2 epochs, 85% at 6 (one seed
-    each, ``seed_study.md``)."""
+    each, ``seed_study.md``). ``full`` spends its time on scenarios and training seeds instead."""
     proxy_demos: int = 110
     """Real-proxy demonstrations on the proxy's seen door (the paper: 110 real ones)."""
     proxy_trials: int = 10
@@ -52,6 +54,9 @@ class Profile:
     ablation_trials: int = 20
     """Trials per condition of the real-proxy per-shift ablation (notebook 06): twice Table 2's 10,
     the same trials in every condition."""
+    train_seeds: tuple[int, ...] = (0,)
+    """Training seeds of every learned method in the seed table (``benchmarks/seed_table.py``): one
+    training run is one draw, so ``full`` scores three."""
     eval_batch: int = 20
     """Environments each evaluation worker runs in lockstep, their plans one model batch (the
     notebooks' evaluations of learned methods; the non-learned planners run one at a time). A
@@ -90,16 +95,17 @@ PROFILES: dict[str, Profile] = {
     "full": Profile(
         "full",
         eval_episodes=150,
-        train_episodes=4000,
+        train_episodes=1000,
         test_seen_episodes=500,
         test_unseen_episodes=500,
         workers=2,
-        train_epochs=30,
+        train_epochs=2,
         proxy_demos=110,
         proxy_trials=50,
         proxy_epochs=60,
         onpolicy_episodes=1200,
         ablation_trials=100,
+        train_seeds=(0, 1, 2),
     ),
     "paper": Profile(
         "paper",

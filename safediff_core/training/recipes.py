@@ -72,10 +72,11 @@ class TrainConfig:
 
 
 CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}
-ROLLOUT_EPISODES = {"smoke": 2, "quick": 40, "full": 60, "paper": 100}
+ROLLOUT_EPISODES = {"smoke": 2, "quick": 40, "full": 40, "paper": 100}
 """Closed-loop validation episodes per epoch (run in lockstep, planned in one batch). Four, then eight
 at ``quick`` picked the wrong checkpoint: their ranking of epochs was the reverse of the 40-scenario
-test set's, and a success more or less (12.5 points of SuR) decided it."""
+test set's, and a success more or less (12.5 points of SuR) decided it. ``full`` keeps ``quick``'s
+40, so that its training is ``quick``'s recipe."""
 
 
 def train_config_for_profile(profile_name: str, proxy: bool = False, dagger: bool = False, **overrides) -> TrainConfig:

@@ -1,0 +1,35 @@
+"""Table 1 over training seeds at a profile: every learned method trained from each of its seeds.
+
+    python benchmarks/seed_table.py --profile full
+
+Trains every learned method from the profile's training seeds (``full``: 0, 1, 2) on the profile's
+dataset (generated if missing; finished trainings are reused from ``artifacts/<profile>/runs``),
+scores each selected checkpoint and the non-learned references on the profile's scenarios of both
+test splits (``full``: 150 each, base seed 0), and writes ``benchmarks/results/seed_table_<profile>.json``
+after every evaluation (an interrupted run resumes) and ``.md`` at the end
+(see ``safediff_core.experiments.seed_table``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from safediff_core.experiments.seed_table import SeedTableConfig, run_seed_table, seed_table_markdown
+from safediff_core.utils.atomic import write_text_atomic
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--profile", default="full")
+    parser.add_argument("--seeds", type=int, nargs="+", help="training seeds instead of the profile's")
+    parser.add_argument("--episodes", type=int, help="scenarios per split instead of the profile's")
+    parser.add_argument("--artifacts", type=Path, default=Path("artifacts"))
+    parser.add_argument("--results", type=Path, help="default: benchmarks/results/seed_table_<profile>.json")
+    args = parser.parse_args()
+    config = SeedTableConfig(args.profile, seeds=tuple(args.seeds) if args.seeds else None, episodes=args.episodes)
+    results = args.results or Path(__file__).parent / "results" / f"seed_table_{args.profile}.json"
+    start = time.perf_counter()
+    rows = run_seed_table(config, args.artifacts, results)
+    write_text_atomic(results.with_suffix(".md"), seed_table_markdown(rows, wall_s=time.perf_counter() - start))
+    print(f"{len(rows)} rows in {results} ({(time.perf_counter() - start) / 60:.1f} min)")
