@@ -42,9 +42,13 @@ class Profile:
     """Real-proxy demonstrations on the proxy's seen door (the paper: 110 real ones)."""
     proxy_trials: int = 10
     """Trials per cell of the Table 2 analogue (the paper: 10)."""
-    proxy_epochs: int = 30
+    proxy_epochs: int = 15
     """Epochs of the real-proxy trainings: 110 demonstrations are a tenth of ``quick``'s data, so an
-    epoch is a tenth as long."""
+    epoch is a tenth as long. ``quick`` trains 15: in the 30-epoch runs of commit 8f7f67b the
+    validation rollouts (40 proxy scenarios, every fifth epoch) had levelled off by then (SafeDiff
+    on the proxy alone 1.38 N at epoch 15 and 1.35 N at 30, See-Hear-Feel 1.33 and 1.26 N, the two
+    fine-tuned models 1.74 and 1.53 N, 4.13 and 3.93 N), and the four trainings took 21 of
+    ``make reproduce``'s 71.5 minutes."""
     onpolicy_episodes: int = 300
     """Closed-loop episodes of a trained model relabelled by the oracle (the ``onpolicy`` split,
     DAgger's aggregated data; see :mod:`safediff_core.data.demonstrator`)."""
@@ -90,7 +94,6 @@ PROFILES: dict[str, Profile] = {
         train_epochs=2,
         proxy_demos=110,
         proxy_trials=10,
-        proxy_epochs=30,
     ),
     "full": Profile(
         "full",

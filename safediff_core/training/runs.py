@@ -11,6 +11,8 @@ from pathlib import Path
 
 from safediff_core.data.generate import PREVIEW_EPISODES, ensure_dataset
 from safediff_core.models.checkpoint import resolve_checkpoint_dir
+from safediff_core.task.profiles import get_profile
+from safediff_core.task.splits import get_split
 from safediff_core.training.loop import TrainingData, train_planner
 from safediff_core.training.recipes import (
     diffusion_config_for_profile,
@@ -31,7 +33,9 @@ def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingDa
 
     The fingerprint covers the dataset folder, split, fraction and initial checkpoint, the model and
     the training recipe, so notebooks 02 and 03 (and the benchmark) share one run, and a changed
-    recipe never resumes an old one.
+    recipe never resumes an old one. A split that holds fewer episodes than the profile's (the
+    preview a fast-path DAgger round trains on) adds its count, so its run is never taken for one
+    trained on the whole split.
     """
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
     config = train_config_for_profile(profile, proxy=data.proxy, dagger=data.dagger, seed=seed)
@@ -45,8 +49,17 @@ def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingDa
         key += [data.split, data.fraction, init]
     if data.add:
         key += [f"{Path(f).parent.name}/{Path(f).name}" for f in data.add]
+    held, split = _held_episodes(data), get_split(data.split)
+    if held is not None and split.size_field is not None and held < split.size(get_profile(profile)):
+        key.append({"episodes": held})
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
     return Path(artifacts_dir) / profile / "runs" / f"{method}-{digest}"
+
+
+def _held_episodes(data: TrainingData) -> int | None:
+    """Episodes the training split's ``generation.json`` records (``None`` before it is written)."""
+    record = Path(data.dataset_dir) / data.split / "generation.json"
+    return json.loads(record.read_text()).get("episodes") if record.exists() else None
 
 
 def train_for_profile(

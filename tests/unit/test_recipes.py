@@ -95,3 +95,34 @@ def test_a_dagger_round_continues_its_model_with_the_dagger_recipe(tmp_path):
     continued = TrainingData(tmp_path / "data", init_from=tmp_path / "bc", add=added)
     warm = run_dir_for(tmp_path, "quick", "safediff", continued)
     assert scratch != warm
+
+
+def test_a_run_on_a_preview_of_the_demonstrations_is_never_the_whole_splits_run(tmp_path):
+    import json
+
+    from safediff_core.task.profiles import get_profile
+    from safediff_core.training.runs import run_dir_for
+
+    record = tmp_path / "data" / "train" / "generation.json"
+    record.parent.mkdir(parents=True)
+    whole = get_profile("quick").train_episodes
+    names = {}
+    for held in (whole, 48):
+        record.write_text(json.dumps({"split": "train", "episodes": held}))
+        names[held] = run_dir_for(tmp_path, "quick", "safediff", tmp_path / "data").name
+    record.unlink()
+    assert names[whole] == run_dir_for(tmp_path, "quick", "safediff", tmp_path / "data").name, (
+        "the whole split keeps the folder name it had before previews were told apart"
+    )
+    assert names[48] != names[whole]
+
+
+def test_full_trains_quicks_recipe_from_three_seeds_on_more_scenarios():
+    from safediff_core.task.profiles import get_profile
+    from safediff_core.training import train_config_for_profile
+
+    quick, full = get_profile("quick"), get_profile("full")
+    assert train_config_for_profile("full") == train_config_for_profile("quick")
+    assert full.train_episodes == quick.train_episodes
+    assert full.eval_episodes > quick.eval_episodes
+    assert len(full.train_seeds) == 3 and quick.train_seeds == (0,)

@@ -1,0 +1,79 @@
+"""The seed table: aggregation across training seeds on hand-made rows, and a resumable run."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from safediff_core.experiments.seed_table import (
+    REPORTED,
+    SeedTableConfig,
+    row_key,
+    run_seed_table,
+    seed_gaps,
+    seed_table_markdown,
+    seed_table_summary,
+)
+
+MACHINE = {"processor": "x86_64", "cpu_count": 2}
+
+
+def _row(method: str, seed: int | None, split: str, sur: float, ahf: float) -> dict:
+    scores = {key: 50.0 for key in REPORTED} | {"SuR": sur, "AHF": ahf}
+    return {
+        "key": row_key(method, seed, split),
+        "method": method,
+        "seed": seed,
+        "split": split,
+        "profile": "full",
+        "episodes": 150,
+        "scenario_seed": 0,
+        "failed_episodes": 0,
+        **scores,
+        **{f"{key}_ci": [value - 1, value + 1] for key, value in scores.items()},
+        "eval_seconds": 1.0,
+        "commit": "0123456789abcdef",
+        "machine": MACHINE,
+    }
+
+
+ROWS = [
+    _row("oracle", None, "test_unseen", 100.0, 1.0),
+    *(_row("safediff", s, "test_unseen", sur, 4.0 + s) for s, sur in enumerate((90.0, 80.0, 70.0))),
+    *(_row("safediff_v", s, "test_unseen", sur, 5.0) for s, sur in enumerate((60.0, 85.0, 40.0))),
+]
+
+
+def test_the_summary_is_the_mean_and_range_over_training_seeds():
+    summary = seed_table_summary(ROWS).loc["test_unseen"]
+    assert summary.loc["safediff", ("SuR", "mean")] == pytest.approx(80.0)
+    assert summary.loc["safediff", ("SuR", "min")] == 70.0 and summary.loc["safediff", ("SuR", "max")] == 90.0
+    assert summary.loc["safediff", ("AHF", "mean")] == pytest.approx(5.0)
+    assert summary.loc["safediff", ("seeds", "")] == 3
+    assert summary.loc["oracle", ("seeds", "")] == 0, "a non-learned method has no training seed"
+
+
+def test_the_gap_pairs_seed_i_with_seed_i():
+    gaps = seed_gaps(ROWS, "safediff", "safediff_v", "test_unseen")
+    assert gaps["gap"].tolist() == [30.0, -5.0, 30.0]
+
+
+def test_the_markdown_shows_the_spread_and_the_papers_numbers_labelled():
+    text = seed_table_markdown(ROWS)
+    assert "80.0 (70.0-90.0)" in text
+    assert "81.0 / 5.08" in text and "the paper's" in text
+    assert "| 1 | 80.0 | 85.0 | -5.0 |" in text
+
+
+def test_a_seed_table_resumes_without_redoing_an_evaluation(tmp_path, monkeypatch):
+    config = SeedTableConfig("smoke", methods=("oracle",), episodes=2)
+    results = tmp_path / "table.json"
+    rows = run_seed_table(config, tmp_path / "artifacts", results, progress=False)
+    assert [r["key"] for r in rows] == ["oracle-test_seen", "oracle-test_unseen"]
+    assert json.loads(results.read_text()) == json.loads(json.dumps(rows))
+
+    import safediff_core.experiments.seed_table as module
+
+    monkeypatch.setattr(module, "evaluate_once", lambda *a, **k: pytest.fail("re-evaluated a finished row"))
+    assert run_seed_table(config, tmp_path / "artifacts", results, progress=False) == json.loads(results.read_text())
