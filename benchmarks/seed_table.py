@@ -6,8 +6,8 @@ Trains every learned method from the profile's training seeds (``full``: 0, 1, 2
 dataset (generated if missing; finished trainings are reused from ``artifacts/<profile>/runs``),
 scores each selected checkpoint and the non-learned references on the profile's scenarios of both
 test splits (``full``: 150 each, base seed 0), and writes ``benchmarks/results/seed_table_<profile>.json``
-after every evaluation (an interrupted run resumes) and ``.md`` at the end
-(see ``safediff_core.experiments.seed_table``).
+after every evaluation (an interrupted run resumes), and ``.md`` and ``.png`` (every seed's SuR and
+AHF with its interval, the paper's beside them) at the end (see ``safediff_core.experiments.seed_table``).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from pathlib import Path
 
 from safediff_core.experiments.seed_table import SeedTableConfig, run_seed_table, seed_table_markdown
 from safediff_core.utils.atomic import write_text_atomic
+from safediff_core.viz.benchmark_plots import plot_seed_table
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -32,4 +33,5 @@ if __name__ == "__main__":
     start = time.perf_counter()
     rows = run_seed_table(config, args.artifacts, results)
     write_text_atomic(results.with_suffix(".md"), seed_table_markdown(rows, wall_s=time.perf_counter() - start))
+    plot_seed_table(rows).savefig(results.with_suffix(".png"), dpi=110)
     print(f"{len(rows)} rows in {results} ({(time.perf_counter() - start) / 60:.1f} min)")

@@ -180,3 +180,54 @@ def plot_shift_ablation(long: pd.DataFrame, home: dict[str, dict[str, float]], l
     axes[0, 0].legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     return fig
+
+
+def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF")) -> plt.Figure:
+    """The seed table (:mod:`safediff_core.experiments.seed_table`) per split and metric: one dot per
+    training seed with its 95% scenario-bootstrap interval, a bar at the mean across seeds, and the
+    paper's value as a black tick. The spread of the dots is what one training run cannot show."""
+    from safediff_core.experiments.paper_tables import paper_table1
+
+    flat = pd.DataFrame(rows)
+    splits = [s for s in ("test_seen", "test_unseen") if s in set(flat["split"])]
+    methods = list(dict.fromkeys(flat["method"]))
+    colours = method_colours(methods)
+    paper = paper_table1().set_index(["method", "split"])
+    fig, axes = plt.subplots(len(splits), len(metrics), figsize=(4.2 * len(metrics), 3.2 * len(splits)), squeeze=False)
+    for r, split in enumerate(splits):
+        for c, metric in enumerate(metrics):
+            ax = axes[r, c]
+            for i, method in enumerate(methods):
+                runs = flat[(flat["split"] == split) & (flat["method"] == method)]
+                values = runs[metric].to_numpy(float)
+                ax.bar(i, np.nanmean(values), color=colours[method], alpha=0.35, width=0.7)
+                offsets = np.linspace(-0.2, 0.2, len(runs)) if len(runs) > 1 else np.zeros(1)
+                for dx, (_, run) in zip(offsets, runs.iterrows(), strict=True):
+                    low, high = run[f"{metric}_ci"]
+                    ax.errorbar(
+                        i + dx,
+                        run[metric],
+                        yerr=[[run[metric] - low], [high - run[metric]]],
+                        fmt="o",
+                        ms=3,
+                        color=colours[method],
+                        capsize=1.5,
+                        lw=0.8,
+                    )
+                if (method, split) in paper.index:
+                    ax.scatter(i, paper.loc[(method, split), metric], marker="_", s=220, color="black", zorder=3)
+            ax.set_xticks(range(len(methods)), [SHORT_LABELS.get(m, m) for m in methods], rotation=60, ha="right")
+            ax.tick_params(axis="x", labelsize=7)
+            percent = metric.startswith(("SuR", "SaR"))
+            if percent:
+                ax.set_ylim(0, 105)
+            ax.set_ylabel("%" if percent else "N", fontsize=8)
+            ax.set_title(f"{metric} · {split}", fontsize=9)
+    handles = [
+        plt.Line2D([], [], marker="o", ls="", color="grey", label="one training seed, 95% scenario interval"),
+        plt.Rectangle((0, 0), 1, 1, color="grey", alpha=0.35, label="mean across seeds"),
+        plt.Line2D([], [], marker="_", ms=12, ls="", color="black", label="the paper's value (Table 1)"),
+    ]
+    fig.legend(handles=handles, fontsize=8, loc="upper center", ncol=3, frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    return fig

@@ -66,6 +66,17 @@ def test_the_markdown_shows_the_spread_and_the_papers_numbers_labelled():
     assert "| 1 | 80.0 | 85.0 | -5.0 |" in text
 
 
+def test_the_plot_has_a_panel_per_split_and_metric_and_a_dot_per_seed():
+    from safediff_core.viz.benchmark_plots import plot_seed_table
+
+    fig = plot_seed_table(ROWS)
+    sur = fig.axes[0]
+    assert len(fig.axes) == 2 and sur.get_title() == "SuR · test_unseen"
+    assert len(sur.patches) == 3, "one bar (the mean over seeds) per method"
+    dots = [line for line in sur.lines if line.get_marker() == "o"]
+    assert len(dots) == 7
+
+
 def test_a_seed_table_resumes_without_redoing_an_evaluation(tmp_path, monkeypatch):
     config = SeedTableConfig("smoke", methods=("oracle",), episodes=2)
     results = tmp_path / "table.json"
