@@ -30,6 +30,8 @@ from safediff_core.training.runs import read_train_log, run_dir_for, run_is_comp
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
+RESULTS_DIR = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
+"""Where ``benchmarks/seed_table.py`` keeps its tables (committed, with each row's commit and machine)."""
 SPLITS = ("test_seen", "test_unseen")
 REPORTED = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@10")
 """The metrics of the seed table (a subset of Table 1's columns)."""
@@ -63,6 +65,13 @@ class SeedTableConfig:
             for method in self.methods
             for seed in (self.training_seeds if method in LEARNED_METHODS else (None,))
         ]
+
+
+def committed_seed_table(profile: str = "full") -> list[dict] | None:
+    """The rows of the committed seed table at ``profile`` (``None`` if none was committed): what a
+    notebook shows instead of re-running the study, which takes over an hour and a half on 2 cores."""
+    path = RESULTS_DIR / f"seed_table_{profile}.json"
+    return json.loads(path.read_text()) if path.exists() else None
 
 
 def row_key(method: str, seed: int | None, split: str) -> str:
