@@ -139,8 +139,10 @@ def test_rollouts_every_k_epochs_select_among_rolled_out_epochs(dataset, tmp_pat
     assert report["best"]["epoch"] in rolled
     with (tmp_path / "run" / "train_log.csv").open() as f:
         assert len(list(csv.DictReader(f))) == 3
+    from safediff_core.task.profiles import get_profile
+
     proxy = train_config_for_profile("quick", proxy=True)
-    assert proxy.epochs == 30 and proxy.rollout_every == 5
+    assert proxy.epochs == get_profile("quick").proxy_epochs and proxy.rollout_every == 5
 
 
 def test_on_policy_data_are_the_models_own_states_labelled_by_the_oracle(dataset, tmp_path):
