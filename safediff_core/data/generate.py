@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from safediff_core.data.index import build_index, write_dataset_card
+from safediff_core.data.index import build_index, read_generation, write_dataset_card
 from safediff_core.data.storage import (
     FORMAT_VERSION,
     CorruptShardError,
@@ -360,8 +360,7 @@ def ensure_dataset(
             )
         if episodes < config.n_episodes:
             config = dataclasses.replace(config, episodes=episodes)
-    record = config.split_dir / "generation.json"
-    if record.exists() and json.loads(record.read_text()).get("episodes", 0) > config.n_episodes:
+    if read_generation(config.split_dir).get("episodes", 0) > config.n_episodes:
         return out  # a preview of a split that is already whole
     generate(config, progress=progress)
     return out

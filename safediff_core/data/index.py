@@ -63,6 +63,13 @@ def _describe(series: pd.Series) -> str:
     return f"{series.min():.3g} / {series.mean():.3g} / {series.max():.3g}"
 
 
+def read_generation(split_dir: Path) -> dict:
+    """A split's ``generation.json`` (what generated or imported it, how many episodes), ``{}`` before
+    the split is complete."""
+    record = Path(split_dir) / "generation.json"
+    return json.loads(record.read_text()) if record.exists() else {}
+
+
 def write_dataset_card(dataset_dir: Path) -> Path:
     """Write ``DATASET.md`` next to the data: sizes, distributions, how it was made."""
     dataset_dir = Path(dataset_dir)
@@ -80,9 +87,7 @@ def write_dataset_card(dataset_dir: Path) -> Path:
     splits = []
     for split_dir in sorted(p for p in dataset_dir.iterdir() if (p / "episodes.parquet").exists()):
         index = pd.read_parquet(split_dir / "episodes.parquet")
-        generation = (
-            json.loads((split_dir / "generation.json").read_text()) if (split_dir / "generation.json").exists() else {}
-        )
+        generation = read_generation(split_dir)
         size = sum(f.stat().st_size for f in split_dir.rglob("*") if f.is_file()) / 1e6
         lines.append(
             f"| {split_dir.name} | {len(index)} | {int(index.steps.sum())} | {index.shard.nunique()} | "

@@ -19,7 +19,7 @@ import pandas as pd
 
 from safediff_core.experiments.evaluate import evaluate
 from safediff_core.experiments.methods import EvalConfig
-from safediff_core.experiments.table1 import bootstrap_intervals
+from safediff_core.experiments.table1 import interval_scores
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import default_config
@@ -80,12 +80,7 @@ def score_checkpoint(
         sample_steps=sample_steps,
     )
     metrics, traces = evaluate(config, progress=False)
-    intervals = bootstrap_intervals(traces).set_index("metric")
-    out = {"failed_episodes": len(metrics.get("errors", {}))}
-    for key in SCORED_METRICS:
-        out[key] = float(intervals.loc[key, "value"])
-        out[f"{key}_ci"] = [float(intervals.loc[key, "low"]), float(intervals.loc[key, "high"])]
-    return out
+    return {"failed_episodes": len(metrics.get("errors", {})), **interval_scores(traces, SCORED_METRICS)}
 
 
 def train_and_score(

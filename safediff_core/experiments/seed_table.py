@@ -24,15 +24,15 @@ from safediff_core.data.generate import ensure_dataset
 from safediff_core.experiments.evaluate import evaluate_once
 from safediff_core.experiments.methods import LEARNED_METHODS, METHOD_LABELS, REFERENCE_METHODS, EvalConfig
 from safediff_core.experiments.paper_tables import paper_table1
-from safediff_core.experiments.table1 import bootstrap_intervals
+from safediff_core.experiments.table1 import interval_scores
 from safediff_core.task.profiles import get_profile
+from safediff_core.task.splits import TEST_SPLITS
 from safediff_core.training.runs import read_train_log, run_dir_for, run_is_complete, train_for_profile
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
 """Where ``benchmarks/seed_table.py`` keeps its tables (committed, with each row's commit and machine)."""
-SPLITS = ("test_seen", "test_unseen")
 REPORTED = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@10")
 """The metrics of the seed table (a subset of Table 1's columns)."""
 
@@ -78,15 +78,6 @@ def row_key(method: str, seed: int | None, split: str) -> str:
     return f"{method}-s{seed}-{split}" if seed is not None else f"{method}-{split}"
 
 
-def _scores(traces: pd.DataFrame) -> dict:
-    intervals = bootstrap_intervals(traces).set_index("metric")
-    out = {}
-    for key in REPORTED:
-        out[key] = float(intervals.loc[key, "value"])
-        out[f"{key}_ci"] = [float(intervals.loc[key, "low"]), float(intervals.loc[key, "high"])]
-    return out
-
-
 def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, progress: bool = True) -> list[dict]:
     """Train, evaluate and record every (method, seed, split) of ``config`` missing from ``results``.
 
@@ -99,20 +90,18 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
     done = {row["key"] for row in rows}
     profile = get_profile(config.profile)
     data = None
-    units = config.units()
-    for method, seed in tqdm(units, desc="seed table", disable=not progress):
-        if all(row_key(method, seed, split) in done for split in SPLITS):
+    for method, seed in tqdm(config.units(), desc="seed table", disable=not progress):
+        if all(row_key(method, seed, split) in done for split in TEST_SPLITS):
             continue
         start = time.perf_counter()
         run = None
         if seed is not None:
             data = data or ensure_dataset(artifacts_dir, config.profile, progress=progress)
-            trained_before = run_is_complete(
-                run_dir_for(artifacts_dir, config.profile, method, data, seed), config.profile, seed=seed
-            )
+            run_dir = run_dir_for(artifacts_dir, config.profile, method, data, seed)
+            trained_before = run_is_complete(run_dir, config.profile, seed=seed)
             run = train_for_profile(data, artifacts_dir, config.profile, method, seed=seed, progress=progress)
         train_s = time.perf_counter() - start
-        for split in SPLITS:
+        for split in TEST_SPLITS:
             key = row_key(method, seed, split)
             if key in done:
                 continue
@@ -138,7 +127,7 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
                 "episodes": config.scenarios,
                 "scenario_seed": config.scenario_seed,
                 "failed_episodes": len(metrics.get("errors", {})),
-                **_scores(traces),
+                **interval_scores(traces, REPORTED),
                 "eval_seconds": round(time.perf_counter() - eval_start, 1),
                 "commit": commit,
                 "machine": machine_description(),
@@ -149,7 +138,7 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
                     run=run.name,
                     train_seconds=round(float(log["seconds"].iloc[-1]), 1),
                     trained_in_this_call=not trained_before,
-                    train_wall_s_this_call=round(train_s, 1) if split == SPLITS[0] else 0.0,
+                    train_wall_s_this_call=round(train_s, 1) if split == TEST_SPLITS[0] else 0.0,
                 )
             rows.append(row)
             done.add(key)

@@ -40,6 +40,17 @@ def bootstrap_intervals(
     return pd.DataFrame(rows)
 
 
+def interval_scores(traces: pd.DataFrame, metrics: tuple[str, ...]) -> dict:
+    """``metrics`` of ``traces`` with their 95% scenario-bootstrap intervals, as a flat record:
+    ``<metric>`` (the value on all episodes) and ``<metric>_ci`` ([low, high])."""
+    intervals = bootstrap_intervals(traces).set_index("metric")
+    out = {}
+    for key in metrics:
+        out[key] = float(intervals.loc[key, "value"])
+        out[f"{key}_ci"] = [float(intervals.loc[key, "low"]), float(intervals.loc[key, "high"])]
+    return out
+
+
 def benchmark_table(
     traces: dict[tuple[str, str], pd.DataFrame],
     resamples: int = 1000,

@@ -122,6 +122,10 @@ SPLITS: dict[str, Split] = {
 """Every split by name (the order is the command line's)."""
 
 
+TEST_SPLITS = ("test_seen", "test_unseen")
+"""The two test splits every benchmark table reports: doors seen in training and doors never seen."""
+
+
 def get_split(name: str) -> Split:
     """Split lookup with an error that lists the valid names."""
     if name not in SPLITS:

@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 from safediff_core.data.generate import PREVIEW_EPISODES, ensure_dataset
+from safediff_core.data.index import read_generation
 from safediff_core.models.checkpoint import resolve_checkpoint_dir
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.splits import get_split
@@ -49,17 +50,11 @@ def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingDa
         key += [data.split, data.fraction, init]
     if data.add:
         key += [f"{Path(f).parent.name}/{Path(f).name}" for f in data.add]
-    held, split = _held_episodes(data), get_split(data.split)
+    held, split = read_generation(Path(data.dataset_dir) / data.split).get("episodes"), get_split(data.split)
     if held is not None and split.size_field is not None and held < split.size(get_profile(profile)):
         key.append({"episodes": held})
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
     return Path(artifacts_dir) / profile / "runs" / f"{method}-{digest}"
-
-
-def _held_episodes(data: TrainingData) -> int | None:
-    """Episodes the training split's ``generation.json`` records (``None`` before it is written)."""
-    record = Path(data.dataset_dir) / data.split / "generation.json"
-    return json.loads(record.read_text()).get("episodes") if record.exists() else None
 
 
 def train_for_profile(

@@ -7,6 +7,8 @@ import numpy as np
 import pandas as pd
 
 from safediff_core.experiments.methods import SHORT_LABELS
+from safediff_core.experiments.paper_tables import paper_table1
+from safediff_core.task.splits import TEST_SPLITS
 from safediff_core.viz.style import method_colours
 
 
@@ -186,10 +188,8 @@ def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF"))
     """The seed table (:mod:`safediff_core.experiments.seed_table`) per split and metric: one dot per
     training seed with its 95% scenario-bootstrap interval, a bar at the mean across seeds, and the
     paper's value as a black tick. The spread of the dots is what one training run cannot show."""
-    from safediff_core.experiments.paper_tables import paper_table1
-
     flat = pd.DataFrame(rows)
-    splits = [s for s in ("test_seen", "test_unseen") if s in set(flat["split"])]
+    splits = [s for s in TEST_SPLITS if s in set(flat["split"])]
     methods = list(dict.fromkeys(flat["method"]))
     colours = method_colours(methods)
     paper = paper_table1().set_index(["method", "split"])
