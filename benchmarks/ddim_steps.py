@@ -21,13 +21,16 @@ if __name__ == "__main__":
     parser.add_argument("--method", default="safediff")
     parser.add_argument("--steps", type=int, nargs="+", default=list(DDIM_STEPS))
     parser.add_argument("--episodes", type=int, default=40)
+    parser.add_argument("--threads", type=int, default=1, help="torch threads while timing plans")
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "ddim_steps.json")
     args = parser.parse_args()
 
     def measure() -> dict:
-        table = ddim_step_table(args.checkpoint, args.method, tuple(args.steps), episodes=args.episodes)
+        table = ddim_step_table(
+            args.checkpoint, args.method, tuple(args.steps), episodes=args.episodes, threads=args.threads
+        )
         rows = json.loads(table.to_json(orient="records"))
-        where = {"split": "test_unseen", "episodes": args.episodes, "seed": 0}
+        where = {"split": "test_unseen", "episodes": args.episodes, "seed": 0, "threads": args.threads}
         return {"checkpoint": str(args.checkpoint), "method": args.method, **where, "rows": rows}
 
     write_measurement(args.out, measure, ddim_record_markdown)

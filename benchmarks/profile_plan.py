@@ -1,4 +1,4 @@
-"""Where SafeDiff's plan latency goes: profile, kernel floor, weights, traced-and-frozen network.
+"""Where SafeDiff's plan latency goes: profile, kernel floor, weights, the network captured as a graph.
 
 Writes ``benchmarks/results/plan_profile.json`` and ``.md`` (see ``safediff_core.perf.plan_profile``).
 """

@@ -22,8 +22,9 @@ from torch import nn
 from safediff_core.models.common import Conditions
 
 
-class _FlatDenoiser(nn.Module):
-    """``net(noisy, step, Conditions)`` with the conditions as plain tensors, which tracing needs."""
+class FlatDenoiser(nn.Module):
+    """``net(noisy, step, Conditions)`` with the conditions as plain tensors, which graph capture
+    (tracing, ``torch.compile``) needs."""
 
     def __init__(self, net: nn.Module) -> None:
         super().__init__()
@@ -59,5 +60,5 @@ class TracedDenoiser:
         with torch.no_grad(), warnings.catch_warnings():
             # the tracer warns about Python values taken from shapes; the graph is per shape anyway
             warnings.simplefilter("ignore", torch.jit.TracerWarning)
-            traced = torch.jit.trace(_FlatDenoiser(self.net).eval(), inputs, check_trace=False)
+            traced = torch.jit.trace(FlatDenoiser(self.net).eval(), inputs, check_trace=False)
             return torch.jit.optimize_for_inference(torch.jit.freeze(traced))

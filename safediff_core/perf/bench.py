@@ -26,6 +26,11 @@ from safediff_core.utils.provenance import git_commit, machine_description
 
 BENCH_DOOR = 4
 BENCH_SEED = 11
+PLAN_NOTE = (
+    "plans are timed at the quick profile's DDIM steps; `plan_ms_*` at batch 1 on one thread through the "
+    "deployment path (a diffusion planner's traced denoiser), `eager` the same plan without it, batch 32 "
+    "eager on 2 threads, as evaluations plan"
+)
 MODEL_NOTE = (
     "model figures use SafeDiff at its default size with untrained weights: the cost of a plan does not "
     "depend on the weights' values"
@@ -176,32 +181,48 @@ def model_inputs(batch: int):
     )
 
 
-def _plan_latency(model, plans: int) -> dict[str, float]:
+def _plan_latency(model, plans: int, steps: int, threads: int) -> dict[str, float]:
+    """Batch 1 on one thread through the deployment path (a diffusion model's traced denoiser) and
+    eager; batch 32 eager on ``threads`` threads, per environment (how evaluations plan)."""
+    import torch
+
+    from safediff_core.models.traced import TracedDenoiser
+
+    def plan(inputs, denoiser=None):
+        return model.sample(*inputs, steps=steps, denoiser=denoiser) if model.stochastic else model.sample(*inputs)
+
+    traced = TracedDenoiser(model.net) if model.stochastic else None
     single = model_inputs(1)
-    model.sample(*single)  # warm-up
-    latencies = sorted(_timed(lambda: model.sample(*single), plans))
+    torch.set_num_threads(1)
+    plan(single, traced)  # warm-up (and the trace)
+    latencies = sorted(_timed(lambda: plan(single, traced), plans))
+    eager = statistics.median(_timed(lambda: plan(single), plans))
+    torch.set_num_threads(threads)
     batched = model_inputs(32)
-    per_env = statistics.median(_timed(lambda: model.sample(*batched), max(2, plans // 10))) / 32
+    per_env = statistics.median(_timed(lambda: plan(batched), max(2, plans // 10))) / 32
     return {
         "plan_ms_p50": 1e3 * latencies[len(latencies) // 2],
         "plan_ms_p90": 1e3 * latencies[int(0.9 * (len(latencies) - 1))],
+        "plan_ms_p50_eager": 1e3 * eager,
         "plan_ms_batch32_per_env": 1e3 * per_env,
     }
 
 
 def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
-    """Plan latency (DDIM 10 for the diffusion methods) at batch 1 and per environment at batch 32
-    for SafeDiff and, suffixed with the method's name, every baseline; SafeDiff's training throughput."""
+    """Plan latency at ``quick``'s DDIM steps (:data:`~safediff_core.training.recipes.PROFILE_SAMPLE_STEPS`)
+    for SafeDiff and, suffixed with the method's name, every baseline (:func:`_plan_latency`);
+    SafeDiff's training throughput on ``threads`` threads."""
     import torch
 
     from safediff_core.experiments.methods import LEARNED_METHODS
     from safediff_core.models.registry import build_model
+    from safediff_core.training.recipes import PROFILE_SAMPLE_STEPS
 
-    torch.set_num_threads(threads)
     out: dict[str, float] = {}
     for method in LEARNED_METHODS:
         torch.manual_seed(0)
-        figures = _plan_latency(build_model(method).eval(), plans if method == "safediff" else max(5, plans // 2))
+        repeats = plans if method == "safediff" else max(5, plans // 2)
+        figures = _plan_latency(build_model(method).eval(), repeats, PROFILE_SAMPLE_STEPS["quick"], threads)
         out.update(figures if method == "safediff" else {f"{k}_{method}": v for k, v in figures.items()})
     torch.manual_seed(0)
     model = build_model("safediff").train()
@@ -314,7 +335,7 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
     figures.update(measure_closed_loop(episodes=1 if quick else 2, batch=2 if quick else 32))
     record = {
         "figures": figures,
-        "notes": {"model": MODEL_NOTE},
+        "notes": {"model": MODEL_NOTE, "plan": PLAN_NOTE},
         "pending": {},
         "targets": {
             "episode_s": "<= 0.2",
@@ -348,8 +369,8 @@ TABLE_ROWS = (
     ("frame_ms", "ms", None, None, None, ""),
     ("generate_eps_per_s_2w", "episodes/s", "generate_eps_per_s_1w", "1 worker", "generate_speedup_2w", ""),
     ("paper_profile_projected_hours", "h", None, None, None, ""),
-    ("plan_ms_p50", "ms", "plan_ms_batch32_per_env", "batch 32, per env (ms)", None, "<= 10 ms"),
-    ("plan_ms_p90", "ms", None, None, None, ""),
+    ("plan_ms_p50", "ms", "plan_ms_p50_eager", "eager (ms)", None, "<= 10 ms"),
+    ("plan_ms_p90", "ms", "plan_ms_batch32_per_env", "batch 32, per env (ms)", None, ""),
     *(
         (f"plan_ms_p50_{m}", "ms", f"plan_ms_batch32_per_env_{m}", "batch 32, per env (ms)", None, "")
         for m in ("safediff_v", "unidoormanip", "shf", "haptic_act")
@@ -385,5 +406,5 @@ def bench_markdown(record: dict) -> str:
         reference = f"{ref_label}: {f[ref]:.3g}" if ref in f else ""
         ratio_text = f"{f[ratio]:.2f}" if ratio in f else ""
         lines.append(f"| `{key}` | {f[key]:.3g} {unit} | {reference} | {ratio_text} | {target} |")
-    lines += ["", f"Note: {record['notes']['model']}."]
+    lines += ["", *(f"Note: {note}." for note in record["notes"].values())]
     return "\n".join(lines) + "\n"

@@ -51,16 +51,19 @@ def ddim_step_table(
     episodes: int = 40,
     seed: int = 0,
     workers: int = 2,
+    threads: int = 1,
 ) -> pd.DataFrame:
     """One row per step count: the closed loop on ``episodes`` scenarios of ``split`` (eager network)
-    and the plan latency, eager and traced."""
+    and the plan latency with ``threads`` torch threads, eager and traced. One thread is the faster
+    at batch 1 on 2 cores: a second thread's synchronisation per small operator costs more than its
+    share of the arithmetic saves (``benchmarks/results/plan_profile.md`` times both)."""
     model, _, _ = load_checkpoint(Path(checkpoint))
     rows = []
     for k in steps:
         scores = score_checkpoint(Path(checkpoint), method, split, episodes, seed, workers, sample_steps=k)
         latency = {
-            "plan_ms_p50": _model_latency_ms(model, k),
-            "plan_ms_p50_traced": _model_latency_ms(model, k, traced=True),
+            "plan_ms_p50": _model_latency_ms(model, k, threads=threads),
+            "plan_ms_p50_traced": _model_latency_ms(model, k, threads=threads, traced=True),
         }
         rows.append({"ddim_steps": k, **latency, **scores})
     return pd.DataFrame(rows)
@@ -87,14 +90,19 @@ def ddim_markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _threads(n: int) -> str:
+    return "1 thread" if n == 1 else f"{n} threads"
+
+
 def ddim_record_markdown(record: dict) -> str:
-    """The markdown of a record written by ``benchmarks/ddim_steps.py`` (figures, commit, machine)."""
+    """The markdown of a record written by ``benchmarks/ddim_steps.py`` (figures, commit, machine);
+    records from before ``threads`` was written were timed with 2."""
     figures, machine = record["figures"], record["machine"]
     return (
         f"DDIM steps against the closed loop: `{figures['checkpoint']}` ({figures['method']}), "
         f"{figures['episodes']} {figures['split']} scenarios (base seed {figures['seed']}), 95% scenario-bootstrap "
-        f"intervals (the eager network); plan latency at batch 1, 2 threads, eager and through the "
-        f"traced denoiser. Commit `{record['git_commit'][:12]}`, "
+        f"intervals (the eager network); plan latency at batch 1, {_threads(figures.get('threads', 2))}, "
+        f"eager and through the traced denoiser. Commit `{record['git_commit'][:12]}`, "
         f"{machine['cpu_count']} cores ({machine['processor']}), {record['wall_time_s']:.0f} s.\n\n"
         + ddim_markdown(pd.DataFrame(figures["rows"]))
     )

@@ -48,15 +48,16 @@ def test_bench_quick_writes_every_key(tmp_path):
 
 def test_plan_profile_accounts_for_the_plan(tmp_path):
     """The profile's parts are consistent: kernels are a part of a forward pass, ten forward passes
-    (plus encoding) are about a plan, and the frozen network computes the same noise."""
+    (plus encoding) are about a plan, and the traced network computes the same noise (Inductor's
+    minute of compiling is left to the benchmark run)."""
     from safediff_core.perf.plan_profile import write_plan_profile
 
-    record = write_plan_profile(tmp_path / "plan_profile.json", threads=1, repeats=3)
+    record = write_plan_profile(tmp_path / "plan_profile.json", threads=1, repeats=3, inductor=False)
     f = record["figures"]
     assert 0 < f["kernel_ms_per_forward"] < f["profiled_ms_per_forward"]
     assert f["ops_per_forward"] > 100 and f["weights_mb"] > 10
     assert 0.5 * f["plan_ms"] < f["sample_steps"] * f["forward_ms"] + f["encode_ms"] < 2.0 * f["plan_ms"]
-    assert f["frozen_max_abs_diff"] < 1e-4
+    assert f["torchscript_max_abs_diff"] < 1e-4 and "inductor_forward_ms" not in f
     assert "| plan (eager) |" in (tmp_path / "plan_profile.md").read_text()
 
 

@@ -14,7 +14,7 @@ from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
 from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.safediff import SafeDiffConfig
-from safediff_core.perf.ddim_steps import ddim_markdown, plan_latency_ms
+from safediff_core.perf.ddim_steps import ddim_markdown, ddim_record_markdown, plan_latency_ms
 from safediff_core.policies.learned import LearnedPlanner
 
 TINY = {"dims": (8, 16), "image_size": 32, "image_embed_dim": 16, "step_embed_dim": 16, "force_token_dim": 16}
@@ -76,3 +76,15 @@ def test_the_step_table_prints_each_interval():
     assert "| 2 | 3.0 | - | 88 [75, 98] | 4.13 [3.00, 5.50] | 10.0 [8.0, 12.0] | 0 |" in older, "no traced column"
     traced = ddim_markdown(pd.DataFrame([row | {"plan_ms_p50_traced": 1.96}]))
     assert "| 2 | 3.0 | 2.0 | 88 [75, 98] |" in traced
+
+
+def test_the_record_names_the_thread_count_it_was_timed_with():
+    row = {"ddim_steps": 1, "plan_ms_p50": 16.6, "plan_ms_p50_traced": 9.8, "failed_episodes": 0}
+    row |= {key: 1.0 for key in ("SuR", "AHF", "MHF")} | {f"{key}_ci": [0.5, 1.5] for key in ("SuR", "AHF", "MHF")}
+    figures = {"checkpoint": "run", "method": "safediff", "split": "test_unseen", "episodes": 40, "seed": 0}
+    record = {"figures": figures | {"rows": [row]}, "git_commit": "0" * 40, "wall_time_s": 1.0}
+    record["machine"] = {"cpu_count": 2, "processor": "x86_64"}
+    assert "batch 1, 2 threads," in ddim_record_markdown(record), "records before the field were timed with 2"
+    record["figures"]["threads"] = 1
+    assert "batch 1, 1 thread," in ddim_record_markdown(record)
+    assert "| 1 | 16.6 | 9.8 |" in ddim_record_markdown(record)
