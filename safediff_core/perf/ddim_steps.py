@@ -56,7 +56,7 @@ def ddim_step_table(
     """One row per step count: the closed loop on ``episodes`` scenarios of ``split`` (eager network)
     and the plan latency with ``threads`` torch threads, eager and traced. One thread is the faster
     at batch 1 on 2 cores: a second thread's synchronisation per small operator costs more than its
-    share of the arithmetic saves (``benchmarks/results/plan_profile.md`` times both)."""
+    share of the arithmetic saves (``benchmarks/results/ddim_steps_2threads.md`` against ``ddim_steps.md``)."""
     model, _, _ = load_checkpoint(Path(checkpoint))
     rows = []
     for k in steps:
