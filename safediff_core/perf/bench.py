@@ -181,23 +181,21 @@ def model_inputs(batch: int):
     )
 
 
-def _plan_latency(model, plans: int, steps: int, threads: int) -> dict[str, float]:
+def _plan_latency(model, plans: int, steps: int) -> dict[str, float]:
     """Batch 1 on one thread through the deployment path (a diffusion model's traced denoiser) and
-    eager; batch 32 eager on ``threads`` threads, per environment (how evaluations plan)."""
-    import torch
-
+    eager; batch 32 eager on the caller's threads, per environment (how evaluations plan)."""
     from safediff_core.models.traced import TracedDenoiser
+    from safediff_core.perf.measurement import torch_threads
 
     def plan(inputs, denoiser=None):
         return model.sample(*inputs, steps=steps, denoiser=denoiser) if model.stochastic else model.sample(*inputs)
 
     traced = TracedDenoiser(model.net) if model.stochastic else None
     single = model_inputs(1)
-    torch.set_num_threads(1)
-    plan(single, traced)  # warm-up (and the trace)
-    latencies = sorted(_timed(lambda: plan(single, traced), plans))
-    eager = statistics.median(_timed(lambda: plan(single), plans))
-    torch.set_num_threads(threads)
+    with torch_threads(1):
+        plan(single, traced)  # warm-up (and the trace)
+        latencies = sorted(_timed(lambda: plan(single, traced), plans))
+        eager = statistics.median(_timed(lambda: plan(single), plans))
     batched = model_inputs(32)
     per_env = statistics.median(_timed(lambda: plan(batched), max(2, plans // 10))) / 32
     return {
@@ -210,19 +208,20 @@ def _plan_latency(model, plans: int, steps: int, threads: int) -> dict[str, floa
 
 def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
     """Plan latency at ``quick``'s DDIM steps (:data:`~safediff_core.training.recipes.PROFILE_SAMPLE_STEPS`)
-    for SafeDiff and, suffixed with the method's name, every baseline (:func:`_plan_latency`);
-    SafeDiff's training throughput on ``threads`` threads."""
+    for SafeDiff and, suffixed with the method's name, every baseline (:func:`_plan_latency`; batch 32
+    on ``threads`` threads); SafeDiff's training throughput on ``threads`` threads."""
     import torch
 
     from safediff_core.experiments.methods import LEARNED_METHODS
     from safediff_core.models.registry import build_model
     from safediff_core.training.recipes import PROFILE_SAMPLE_STEPS
 
+    torch.set_num_threads(threads)
     out: dict[str, float] = {}
     for method in LEARNED_METHODS:
         torch.manual_seed(0)
         repeats = plans if method == "safediff" else max(5, plans // 2)
-        figures = _plan_latency(build_model(method).eval(), repeats, PROFILE_SAMPLE_STEPS["quick"], threads)
+        figures = _plan_latency(build_model(method).eval(), repeats, PROFILE_SAMPLE_STEPS["quick"])
         out.update(figures if method == "safediff" else {f"{k}_{method}": v for k, v in figures.items()})
     torch.manual_seed(0)
     model = build_model("safediff").train()

@@ -16,7 +16,7 @@ import torch
 from safediff_core.experiments.seed_study import score_checkpoint
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.traced import TracedDenoiser
-from safediff_core.perf.measurement import median_ms
+from safediff_core.perf.measurement import median_ms, torch_threads
 
 DDIM_STEPS = (1, 2, 4, 10)
 
@@ -35,12 +35,8 @@ def _model_latency_ms(model, steps: int, plans: int = 30, threads: int = 2, trac
     state = torch.randn(1, config.robot_state_dim, generator=generator)
     force = torch.randn(1, config.force_history, 3, generator=generator)
     denoiser = TracedDenoiser(model.net) if traced else None
-    previous = torch.get_num_threads()
-    torch.set_num_threads(threads)
-    try:
+    with torch_threads(threads):
         return median_ms(lambda: model.sample(image, state, force, steps=steps, denoiser=denoiser), plans, warmup=True)
-    finally:
-        torch.set_num_threads(previous)
 
 
 def ddim_step_table(

@@ -88,3 +88,15 @@ def test_the_record_names_the_thread_count_it_was_timed_with():
     record["figures"]["threads"] = 1
     assert "batch 1, 1 thread," in ddim_record_markdown(record)
     assert "| 1 | 16.6 | 9.8 |" in ddim_record_markdown(record)
+
+
+def test_plans_are_timed_on_the_threads_asked_for_and_the_count_comes_back():
+    import torch
+
+    from safediff_core.perf.measurement import torch_threads
+
+    before = torch.get_num_threads()
+    with pytest.raises(RuntimeError), torch_threads(1):
+        assert torch.get_num_threads() == 1
+        raise RuntimeError("a timing that fails")
+    assert torch.get_num_threads() == before
