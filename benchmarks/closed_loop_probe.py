@@ -2,7 +2,7 @@
 
     python benchmarks/closed_loop_probe.py RUN_DIR [--split test_unseen] [--episodes 20]
 
-Runs the variants of ``safediff_core.experiments.closed_loop_probe`` (force zeroed, zero start
+Runs the variants of ``safediff_core.studies.closed_loop_probe`` (force zeroed, zero start
 noise, oracle orientation, several states executed per plan) on the same scenarios and writes
 ``benchmarks/results/closed_loop_probe-<run>.{json,md}`` with the commit and the machine.
 """
@@ -14,7 +14,7 @@ import json
 import time
 from pathlib import Path
 
-from safediff_core.experiments.closed_loop_probe import closed_loop_probe
+from safediff_core.studies.closed_loop_probe import closed_loop_probe
 from safediff_core.utils.atomic import write_json_atomic, write_text_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 

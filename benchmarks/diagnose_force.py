@@ -1,5 +1,5 @@
 """Does the force history tell a planner where the safe states are? The linear force probe of
-``safediff_core.experiments.diagnosis`` on demonstrations with the rigid and with the compliant grasp.
+``safediff_core.studies.diagnosis`` on demonstrations with the rigid and with the compliant grasp.
 
 Writes ``benchmarks/results/force_probe.json`` and ``.md`` (commit, machine, wall time).
 """
@@ -9,8 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from safediff_core.experiments.diagnosis import grasp_probe, grasp_probe_markdown
 from safediff_core.perf.measurement import write_measurement
+from safediff_core.studies.diagnosis import grasp_probe, grasp_probe_markdown
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)

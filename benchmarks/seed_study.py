@@ -6,7 +6,7 @@ Each run trains on the profile's dataset (``artifacts/<profile>/dataset-*``, gen
 its selected and last checkpoints are evaluated on 40 ``test_unseen`` scenarios (base seed 0, Table
 1's; ``--split`` and ``--episodes`` choose others). Rows accumulate in
 ``benchmarks/results/seed_study.json`` (a finished run is never redone); ``seed_study.md`` is
-rewritten from them (see ``safediff_core.experiments.seed_study``).
+rewritten from them (see ``safediff_core.studies.seed_study``).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 
 from safediff_core.data.generate import GenerateConfig, default_dataset_dir, generate
-from safediff_core.experiments.seed_study import StudyRun, run_study, study_markdown
+from safediff_core.studies.seed_study import StudyRun, run_study, study_markdown
 
 CPU_NET = {"dims": [32, 64, 128]}
 VARIANTS = {

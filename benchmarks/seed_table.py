@@ -7,7 +7,7 @@ dataset (generated if missing; finished trainings are reused from ``artifacts/<p
 scores each selected checkpoint and the non-learned references on the profile's scenarios of both
 test splits (``full``: 150 each, base seed 0), and writes ``benchmarks/results/seed_table_<profile>.json``
 after every evaluation (an interrupted run resumes), and ``.md`` and ``.png`` (every seed's SuR and
-AHF with its interval, the paper's beside them) at the end (see ``safediff_core.experiments.seed_table``).
+AHF with its interval, the paper's beside them) at the end (see ``safediff_core.studies.seed_table``).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import argparse
 import time
 from pathlib import Path
 
-from safediff_core.experiments.seed_table import RESULTS_DIR, SeedTableConfig, run_seed_table, seed_table_markdown
+from safediff_core.studies.seed_table import SeedTableConfig, run_seed_table, seed_table_markdown, seed_table_path
 from safediff_core.utils.atomic import write_text_atomic
 from safediff_core.viz.benchmark_plots import plot_seed_table
 
@@ -29,7 +29,7 @@ if __name__ == "__main__":
     parser.add_argument("--results", type=Path, help="default: benchmarks/results/seed_table_<profile>.json")
     args = parser.parse_args()
     config = SeedTableConfig(args.profile, seeds=tuple(args.seeds) if args.seeds else None, episodes=args.episodes)
-    results = args.results or RESULTS_DIR / f"seed_table_{args.profile}.json"
+    results = args.results or seed_table_path(args.profile)
     start = time.perf_counter()
     rows = run_seed_table(config, args.artifacts, results)
     write_text_atomic(results.with_suffix(".md"), seed_table_markdown(rows, wall_s=time.perf_counter() - start))

@@ -12,17 +12,19 @@ import argparse
 import json
 from pathlib import Path
 
-from safediff_core.experiments.pretrained import shipped_sources
+from safediff_core.paths import ProjectPaths
 from safediff_core.perf.measurement import write_measurement
 from safediff_core.perf.weight_encoding import encoding_comparison, encoding_record_markdown
+from safediff_core.studies.table2 import shipped_sources
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--artifacts", type=Path, default=Path(__file__).parents[1] / "artifacts")
+    parser.add_argument("--artifacts", type=Path, default=ProjectPaths.find().artifacts)
     parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "weight_encoding.json")
+    parser.add_argument("--out", type=Path, default=ProjectPaths.find().benchmark_results / "weight_encoding.json")
     args = parser.parse_args()
-    runs = shipped_sources(args.artifacts, "quick")
+    main_runs, proxy_runs = shipped_sources(args.artifacts, "quick")
+    runs = {**main_runs, **proxy_runs}
     missing = [name for name, run in runs.items() if not (run / "best" / "config.json").exists()]
     if missing:
         raise SystemExit(f"no trained run for {', '.join(missing)} under {args.artifacts}: run make reproduce first")

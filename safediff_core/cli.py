@@ -15,7 +15,9 @@ import time
 from pathlib import Path
 
 from safediff_core.errors import ConfigError, SafeDiffError
-from safediff_core.experiments.methods import LEARNED_METHODS, METHODS, EvalConfig, get_method
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.paths import ROOT_VARIABLE, ProjectPaths
+from safediff_core.task.methods import LEARNED_METHODS, METHODS, get_method
 from safediff_core.task.profiles import PROFILES, get_profile
 from safediff_core.task.splits import SPLITS, splits_with_role
 from safediff_core.utils.atomic import ensure_output_folder
@@ -24,7 +26,17 @@ from safediff_core.utils.atomic import ensure_output_folder
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m safediff_core", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    ev = sub.add_parser("evaluate", help="run a method on a scenario set; writes metrics.json and traces.parquet")
+    rooted = argparse.ArgumentParser(add_help=False)
+    rooted.add_argument(
+        "--root",
+        type=Path,
+        default=None,
+        help=f"the project checkout (artifacts/, pretrained/, notebooks/); default ${ROOT_VARIABLE}, "
+        "else the checkout the working directory lies in",
+    )
+    ev = sub.add_parser(
+        "evaluate", parents=[rooted], help="run a method on a scenario set; writes metrics.json and traces.parquet"
+    )
     ev.add_argument("--method", required=True, help=f"one of {', '.join(METHODS)}")
     ev.add_argument("--split", required=True, help=f"one of {', '.join(SPLITS)}")
     ev.add_argument("--episodes", type=int, default=None, help="scenarios to run (default: the profile's)")
@@ -34,6 +46,11 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--hinge-noise", type=float, default=0.03, help="geometric planner's hinge error (m)")
     ev.add_argument("--lateral-offset", type=float, default=0.0, help="geometric planner's target offset (m)")
     ev.add_argument("--checkpoint", default=None, help="run directory of a trained model")
+    ev.add_argument(
+        "--pretrained",
+        action="store_true",
+        help="plan with the shipped model of --method at --profile (pretrained/ under --root)",
+    )
     ev.add_argument("--workers", type=int, default=None, help="worker processes (default: the profile's)")
     ev.add_argument("--batch", type=int, default=1, help="environments per worker planned in one batch (learned)")
     ev.add_argument("--out", required=True, type=Path, help="output directory")
@@ -79,6 +96,7 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="tiny version (seconds), for tests")
     nb = sub.add_parser(
         "notebooks",
+        parents=[rooted],
         help="run every notebook with papermill, training every model, then ship the models (make reproduce)",
     )
     nb.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
@@ -87,8 +105,28 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _shipped_checkpoint(args: argparse.Namespace) -> str:
+    """``--pretrained``: the shipped model of ``--method`` at ``--profile`` below the project root."""
+    if args.checkpoint is not None:
+        raise ConfigError("give --checkpoint or --pretrained, not both")
+    if not get_method(args.method).learned:
+        raise ConfigError(f"{args.method!r} is a non-learned planner: it has no shipped model")
+    from safediff_core.shipping import SHIPPED_PROFILES, ShippedModel
+
+    paths = ProjectPaths.find(args.root)
+    model = ShippedModel(args.profile, args.method, paths.pretrained)
+    if not model.available(seed=0):
+        raise ConfigError(
+            f"no shipped model {args.method!r} at profile {args.profile!r} under {paths.pretrained} "
+            f"(shipped profiles: {', '.join(SHIPPED_PROFILES)}; set --root or {ROOT_VARIABLE} to the checkout)"
+        )
+    return str(model.checkpoint)
+
+
 def _evaluate(args: argparse.Namespace) -> int:
     profile = get_profile(args.profile)
+    if args.pretrained:
+        args.checkpoint = _shipped_checkpoint(args)
     config = EvalConfig(
         method=args.method,
         split=args.split,
@@ -102,7 +140,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         batch=args.batch,
     )
     ensure_output_folder(args.out)
-    from safediff_core.experiments.evaluate import evaluate, write_results  # loads the simulator
+    from safediff_core.evaluation.evaluate import evaluate, write_results  # loads the simulator
 
     start = time.perf_counter()
     metrics, traces = evaluate(config)
@@ -217,13 +255,17 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{key:32s} {value:.3f}")
             return 0
         if args.command == "notebooks":
-            from safediff_core.experiments.pretrained import refresh_pretrained
-            from safediff_core.utils.notebook_runner import REPO_ROOT, run_all
+            from safediff_core.shipping import refresh_pretrained
+            from safediff_core.studies.table2 import shipped_sources
+            from safediff_core.utils.notebook_runner import run_all
 
             get_profile(args.profile)
-            run_all(args.profile, args.seed, only=args.only)
-            for method, folder in refresh_pretrained(REPO_ROOT / "artifacts", args.profile, args.seed).items():
-                print(f"shipped {method}: {folder.relative_to(REPO_ROOT)}")
+            paths = ProjectPaths.find(args.root)
+            run_all(args.profile, args.seed, only=args.only, paths=paths)
+            main_runs, proxy_runs = shipped_sources(paths.artifacts, args.profile, args.seed)
+            shipped = refresh_pretrained(main_runs, proxy_runs, args.profile, args.seed, paths.pretrained)
+            for method, folder in shipped.items():
+                print(f"shipped {method}: {folder.relative_to(paths.root)}")
             return 0
     except SafeDiffError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -19,10 +19,10 @@ cover the states a closed loop of that model visits, which demonstrations alone 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
+from safediff_core.data.schema import Demonstration
 from safediff_core.errors import ConfigError
 from safediff_core.policies import OraclePlanner, PlannerContext
 from safediff_core.policies.planners import ArcFollowerConfig, Planner
@@ -74,29 +74,6 @@ def perturbed_action(label_state: np.ndarray, offset: np.ndarray, rotation: np.n
     if angle > 0.0:
         action[3:] = quat_multiply(quat_from_axis_angle(rotation / angle, angle), action[3:])
     return action
-
-
-@dataclass
-class Demonstration:
-    """One recorded episode at the 10 Hz policy rate: what the planner saw, what it should plan,
-    what was executed and what force that produced. ``T`` ticks, ``L`` label horizon."""
-
-    params: EpisodeParams
-    images: np.ndarray  # (T, H, W, 3) uint8, the camera before the tick's action
-    states: np.ndarray  # (T, 27) float32, robot state before the action
-    force_histories: np.ndarray  # (T, K, 3) float32, force readings before the action
-    door_angles: np.ndarray  # (T,) float32, rad, before the action
-    labels: np.ndarray  # (T, L, 7) float32, the next L safe states (the training target)
-    actions: np.ndarray  # (T, 7) float32, the executed (perturbed) target
-    offsets: np.ndarray  # (T, 3) float32, perturbation offset included in the action, m
-    harmful: np.ndarray  # (T,) float32, harmful force after the tick, N
-    effective: np.ndarray  # (T,) float32, effective force after the tick, N
-    failure: str | None = None
-    meta: dict = field(default_factory=dict)
-
-    @property
-    def length(self) -> int:
-        return len(self.states)
 
 
 def record_demonstration(

@@ -35,6 +35,7 @@ from safediff_core.data.storage import (
     write_shard,
 )
 from safediff_core.errors import ConfigError
+from safediff_core.paths import dataset_dir
 from safediff_core.policies.planners import ArcFollowerConfig
 from safediff_core.sim.doors import get_door
 from safediff_core.sim.env import EnvConfig
@@ -44,6 +45,7 @@ from safediff_core.task.scenarios import Scenario, scenario_set
 from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.locks import folder_lock
+from safediff_core.utils.threads import torch_threads
 
 
 @dataclass(frozen=True)
@@ -169,7 +171,13 @@ def _episode_record(scenario: Scenario, demo, shard: int) -> dict:
 
 
 def run_shard(task: ShardTask) -> tuple[int, int]:
-    """Generate and write one shard; returns (shard index, episodes). Runs in a worker."""
+    """Generate and write one shard; returns (shard index, episodes). Runs in a worker, planning an
+    executor's states on one torch thread (the workers share the cores)."""
+    with torch_threads(1):
+        return _run_shard(task)
+
+
+def _run_shard(task: ShardTask) -> tuple[int, int]:
     from safediff_core.data.demonstrator import record_demonstration
     from safediff_core.sim.env import DoorOpeningEnv
 
@@ -177,7 +185,7 @@ def run_shard(task: ShardTask) -> tuple[int, int]:
     if task.executor is not None:
         from safediff_core.policies.learned import LearnedPlanner
 
-        executor = LearnedPlanner.from_checkpoint(Path(task.executor), threads=1)
+        executor = LearnedPlanner.from_checkpoint(Path(task.executor))
     env = DoorOpeningEnv(task.env_config)
     try:
         demos, records = [], []
@@ -338,7 +346,7 @@ def default_dataset_dir(artifacts_dir: Path, profile: str, seed: int = 0, split:
     """
     fingerprint = GenerateConfig(split=split, out=Path("."), profile=profile, seed=seed).fingerprint()
     name = f"dataset-{fingerprint[:8]}" if split == "train" else f"dataset-{split}-{fingerprint[:8]}"
-    return Path(artifacts_dir) / profile / name
+    return dataset_dir(artifacts_dir, profile, name)
 
 
 PREVIEW_EPISODES = 48

@@ -44,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from safediff_core.data.demonstrator import Demonstration
+from safediff_core.data.schema import Demonstration
 from safediff_core.data.storage import DatasetError, read_shard, shard_name, write_shard
 from safediff_core.sim.randomization import EpisodeParams
 from safediff_core.utils.atomic import atomic_path, write_json_atomic

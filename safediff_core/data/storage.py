@@ -13,28 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from safediff_core.data.demonstrator import Demonstration
+from safediff_core.data.schema import FORMAT_VERSION, STEP_ARRAYS, Demonstration
 from safediff_core.errors import SafeDiffError
 from safediff_core.utils.atomic import atomic_path
-
-FORMAT_VERSION = 4
-"""Bumped whenever what a shard holds changes; older shards are refused, never misread. 3: every chunk
-is stored (:data:`EVERY_CHUNK`), so a missing one is detected. 4: the demonstrations' perturbation
-cycles turn the orientation too."""
-
-STEP_ARRAYS: dict[str, str] = {
-    "images": "uint8",
-    "states": "float32",
-    "force_histories": "float32",
-    "door_angles": "float32",
-    "labels": "float32",
-    "actions": "float32",
-    "offsets": "float32",
-    "harmful": "float32",
-    "effective": "float32",
-}
-"""Per-step arrays of a shard and their dtypes (shapes in :class:`~safediff_core.data.demonstrator.Demonstration`)."""
-
 
 EVERY_CHUNK = {"write_empty_chunks": True}
 """zarr leaves out a chunk that holds only the fill value (an episode without perturbation has all-zero

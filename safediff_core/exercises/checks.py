@@ -161,10 +161,10 @@ def check_bootstrap_interval(bootstrap_interval: Callable) -> None:
 
 def check_recovery_time(recovery_time: Callable) -> None:
     """``recovery_time(t, harmful, onset, end, threshold) -> seconds or NaN`` against
-    ``experiments.disturbance.recovery_times`` (the definition of notebook 05's section 4)."""
+    ``studies.disturbance.recovery_times`` (the definition of notebook 05's section 4)."""
     import pandas as pd
 
-    from safediff_core.experiments.disturbance import recovery_times
+    from safediff_core.studies.disturbance import recovery_times
 
     t = np.round(np.arange(0.0, 2.0, 0.1), 10)
     calm = np.ones_like(t)
@@ -242,10 +242,10 @@ def check_measured_forces(measured_forces: Callable) -> None:
 
 def check_claim_verdict(claim_verdict: Callable) -> None:
     """``claim_verdict(ours, theirs, lower_is_better) -> (holds, clearly)`` for two (value, low, high)
-    triples, against ``experiments.table1.compare_methods`` on random intervals."""
+    triples, against ``studies.table1.compare_methods`` on random intervals."""
     import pandas as pd
 
-    from safediff_core.experiments.table1 import compare_methods
+    from safediff_core.studies.table1 import compare_methods
 
     assert tuple(claim_verdict((3.0, 2.5, 3.5), (5.0, 4.0, 6.0), True)) == (True, True), "lower AHF, intervals apart"
     assert tuple(claim_verdict((3.0, 2.5, 4.5), (5.0, 4.0, 6.0), True)) == (True, False), (

@@ -35,7 +35,7 @@ class PlanIOConfig:
     """The parts of the robot state the network reads (:data:`ROBOT_STATE_PARTS`); the paper's model
     reads all 27 values. Leaving out ``orientation`` and ``q`` (which fix the tool's orientation by
     forward kinematics) removes the copycat channel through which a closed loop's heading error feeds
-    back into the next plan (see :mod:`safediff_core.experiments.closed_loop_probe`)."""
+    back into the next plan (see :mod:`safediff_core.studies.closed_loop_probe`)."""
     force_history: int = 8
     """K: force readings per window (one token each for the methods that read force)."""
     image_size: int = 64

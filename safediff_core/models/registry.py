@@ -1,7 +1,9 @@
 """Every learned method by name: its config class, how its model is built, and its fixed settings.
 
 The one place that knows which network a method name means, so that training, checkpoints, the
-policy and the CLI treat all learned methods alike.
+policy and the CLI treat all learned methods alike. What describes a method (labels, colour, its smoke
+size) is its record in ``task.methods``; a new learned method adds its record there and its network
+here with :func:`register_network`.
 """
 
 from __future__ import annotations
@@ -44,7 +46,15 @@ METHOD_SPECS: dict[str, MethodSpec] = {
     "shf": MethodSpec(SHFConfig, regressor=SeeHearFeelRegressor),
     "haptic_act": MethodSpec(HapticACTConfig, regressor=HapticACT),
 }
-"""The trainable methods (the learned rows of ``experiments.methods.METHODS``)."""
+"""The network of every learned method of ``task.methods.METHODS``, by its name."""
+
+
+def register_network(name: str, spec: MethodSpec) -> MethodSpec:
+    """Register the network of the learned method ``name`` (refused if one is registered)."""
+    if name in METHOD_SPECS:
+        raise ConfigError(f"learned method {name!r} already has a network")
+    METHOD_SPECS[name] = spec
+    return spec
 
 
 def method_spec(method: str) -> MethodSpec:

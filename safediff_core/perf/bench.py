@@ -23,6 +23,7 @@ from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
 from safediff_core.task.profiles import PROFILES
 from safediff_core.utils.atomic import write_json_atomic, write_text_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
+from safediff_core.utils.threads import set_process_threads
 
 BENCH_DOOR = 4
 BENCH_SEED = 11
@@ -185,7 +186,7 @@ def _plan_latency(model, plans: int, steps: int) -> dict[str, float]:
     """Batch 1 on one thread through the deployment path (a diffusion model's traced denoiser) and
     eager; batch 32 eager on the caller's threads, per environment (how evaluations plan)."""
     from safediff_core.models.traced import TracedDenoiser
-    from safediff_core.perf.measurement import torch_threads
+    from safediff_core.utils.threads import torch_threads
 
     def plan(inputs, denoiser=None):
         return model.sample(*inputs, steps=steps, denoiser=denoiser) if model.stochastic else model.sample(*inputs)
@@ -212,11 +213,11 @@ def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
     on ``threads`` threads); SafeDiff's training throughput on ``threads`` threads."""
     import torch
 
-    from safediff_core.experiments.methods import LEARNED_METHODS
     from safediff_core.models.registry import build_model
+    from safediff_core.task.methods import LEARNED_METHODS
     from safediff_core.training.recipes import PROFILE_SAMPLE_STEPS
 
-    torch.set_num_threads(threads)
+    set_process_threads(threads)
     out: dict[str, float] = {}
     for method in LEARNED_METHODS:
         torch.manual_seed(0)
@@ -288,7 +289,8 @@ def measure_closed_loop(episodes: int = 2, batch: int = 32) -> dict[str, float]:
     try:
         normalizer = Normalizer([-1.0] * 27, [1.0] * 27, [-1.0] * 7, [1.0] * 7, [50.0] * 3)
         save_checkpoint(folder, ConditionalDiffusion(SafeDiffConfig()), "safediff", normalizer)
-        planner = _PlanThenFollowOracle(LearnedPlanner.from_checkpoint(folder, threads=2))
+        set_process_threads(2)
+        planner = _PlanThenFollowOracle(LearnedPlanner.from_checkpoint(folder))
         ticks = 0
         start = time.perf_counter()
         for scenario in scenario_set("test_unseen", episodes):

@@ -13,10 +13,11 @@ from pathlib import Path
 import pandas as pd
 import torch
 
-from safediff_core.experiments.seed_study import score_checkpoint
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.traced import TracedDenoiser
-from safediff_core.perf.measurement import median_ms, torch_threads
+from safediff_core.perf.measurement import median_ms
+from safediff_core.studies.seed_study import score_checkpoint
+from safediff_core.utils.threads import torch_threads
 
 DDIM_STEPS = (1, 2, 4, 10)
 

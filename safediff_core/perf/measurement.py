@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 
 from safediff_core.utils.atomic import write_json_atomic, write_text_atomic
@@ -26,19 +25,6 @@ def median_ms(fn: Callable[[], object], repeats: int, warmup: bool = False) -> f
         fn()
         times.append(time.perf_counter() - start)
     return 1e3 * statistics.median(times)
-
-
-@contextmanager
-def torch_threads(threads: int) -> Iterator[None]:
-    """Run the block with ``threads`` torch threads, then restore the previous count."""
-    import torch
-
-    previous = torch.get_num_threads()
-    torch.set_num_threads(threads)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(previous)
 
 
 def write_measurement(out_path: Path, measure: Callable[[], dict], markdown: Callable[[dict], str]) -> dict:

@@ -24,6 +24,7 @@ import torch
 
 from safediff_core.models.traced import FlatDenoiser, TracedDenoiser
 from safediff_core.perf.measurement import median_ms, write_measurement
+from safediff_core.utils.threads import set_process_threads
 
 KERNEL_OPS = ("aten::addmm", "aten::mm", "aten::bmm", "aten::_slow_conv2d_forward", "aten::slow_conv_transpose2d")
 """Operators that do the arithmetic; everything else is layout, normalisation, activation, bookkeeping."""
@@ -40,7 +41,7 @@ def profile_plan(threads: int = 2, repeats: int = 30, inductor: bool = True) -> 
     from safediff_core.perf.bench import model_inputs
     from safediff_core.training.recipes import PROFILE_SAMPLE_STEPS
 
-    torch.set_num_threads(threads)
+    set_process_threads(threads)
     torch.manual_seed(0)
     model = build_model("safediff").eval()
     image, state, force = model_inputs(1)

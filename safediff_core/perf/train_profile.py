@@ -23,6 +23,7 @@ from pathlib import Path
 import torch
 
 from safediff_core.perf.measurement import median_ms, write_measurement
+from safediff_core.utils.threads import set_process_threads
 
 IDENTITY_STEPS = 3
 """Optimiser steps after which two variants' parameters are compared bit for bit."""
@@ -67,7 +68,7 @@ def profile_training(threads: int = 2, batch_size: int | None = None, repeats: i
 
     recipe = train_config_for_profile("quick")
     batch_size = batch_size or recipe.batch_size
-    torch.set_num_threads(threads)
+    set_process_threads(threads)
     torch.manual_seed(0)
     model = build_model("safediff").train()
     initial = copy.deepcopy(model.state_dict())
@@ -124,7 +125,7 @@ def profile_training(threads: int = 2, batch_size: int | None = None, repeats: i
     out["fused_adamw_bit_identical"] = _bit_identical(reference, fused_params)
     out["fused_optimizer_ms"] = median_ms(fused.step, repeats, warmup=True)
     if threads > 1:
-        torch.set_num_threads(1)
+        set_process_threads(1)
         try:
             one_model, one_optimizer = fresh()
             out["one_thread_bit_identical"] = _bit_identical(
@@ -133,7 +134,7 @@ def profile_training(threads: int = 2, batch_size: int | None = None, repeats: i
             model.load_state_dict(initial)
             out["one_thread_samples_per_s"] = batch_size / median_ms(full_step, repeats, warmup=True) * 1e3
         finally:
-            torch.set_num_threads(threads)
+            set_process_threads(threads)
         out["two_processes_samples_per_s_bound"] = 2 * out["one_thread_samples_per_s"]
     return out
 

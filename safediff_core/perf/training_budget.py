@@ -18,6 +18,7 @@ from pathlib import Path
 import torch
 
 from safediff_core.perf.measurement import median_ms, write_measurement
+from safediff_core.utils.threads import set_process_threads
 
 STEPS = 8
 """Optimiser steps timed per method (after one untimed step)."""
@@ -30,8 +31,8 @@ def training_budget(dataset_dir: Path, profile: str = "quick", methods: tuple[st
 
     from safediff_core.data.index import load_index
     from safediff_core.data.windows import WindowDataset, split_episodes
-    from safediff_core.experiments.methods import LEARNED_METHODS
     from safediff_core.models.registry import build_model
+    from safediff_core.task.methods import LEARNED_METHODS
     from safediff_core.training import (
         assemble_batch,
         diffusion_config_for_profile,
@@ -41,7 +42,7 @@ def training_budget(dataset_dir: Path, profile: str = "quick", methods: tuple[st
     from safediff_core.training.loop import RolloutScorer, validation_loss
 
     recipe = train_config_for_profile(profile)
-    torch.set_num_threads(recipe.threads)
+    set_process_threads(recipe.threads)
     device = torch.device("cpu")
     start = time.perf_counter()
     train_ids, val_ids = split_episodes(load_index(dataset_dir, "train"), recipe.val_fraction, recipe.seed)

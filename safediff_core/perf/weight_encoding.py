@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from safediff_core.experiments.evaluate import evaluate
-from safediff_core.experiments.methods import EvalConfig
-from safediff_core.experiments.pretrained import episode_outcomes
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.evaluate import evaluate
 from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
+from safediff_core.shipping import episode_outcomes
 
 
 def _closed_loop(method: str, checkpoint: Path, episodes: int, seed: int, workers: int) -> tuple[dict, pd.DataFrame]:

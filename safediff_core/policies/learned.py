@@ -57,13 +57,13 @@ class LearnedPlanner:
 
     @classmethod
     def from_checkpoint(
-        cls, run_dir: Path, method: str | None = None, sample_steps: int | None = None, threads: int = 2
+        cls, run_dir: Path, method: str | None = None, sample_steps: int | None = None
     ) -> LearnedPlanner:
-        """Load ``run_dir`` (refused if it holds another method) and plan with ``threads`` CPU threads.
+        """Load ``run_dir`` (refused if it holds another method). Loading sets no torch state: the
+        caller chooses the threads its plans run on (``utils.threads``).
 
         Haptic-ACT checkpoints plan with their configured temporal ensembling.
         """
-        torch.set_num_threads(threads)
         model, normalizer, _ = load_checkpoint(run_dir, expected_method=method)
         return cls.for_model(model, normalizer, sample_steps)
 

@@ -54,7 +54,7 @@ class Profile:
     DAgger's aggregated data; see :mod:`safediff_core.data.demonstrator`)."""
     dagger_epochs: int = 1
     """Epochs of a DAgger round, which continues the model that collected the round's episodes on
-    the demonstrations plus every on-policy split so far (:mod:`safediff_core.experiments.dagger`)."""
+    the demonstrations plus every on-policy split so far (:mod:`safediff_core.studies.dagger`)."""
     ablation_trials: int = 20
     """Trials per condition of the real-proxy per-shift ablation (notebook 06): twice Table 2's 10,
     the same trials in every condition."""

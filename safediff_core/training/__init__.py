@@ -1,5 +1,5 @@
 """Training of every learned method: the loop (:mod:`.loop`), the recipes per profile
-(:mod:`.recipes`) and the run folders the notebooks share (:mod:`.runs`)."""
+(:mod:`.recipes`) and the run folders (:mod:`.runs`). Shipped models are :mod:`safediff_core.shipping`'s."""
 
 from safediff_core.training.loop import TRAIN_STATE_FILE, TrainingData, assemble_batch, train_planner
 from safediff_core.training.recipes import (
@@ -8,15 +8,7 @@ from safediff_core.training.recipes import (
     model_config_for_profile,
     train_config_for_profile,
 )
-from safediff_core.training.runs import (
-    notebook_dataset,
-    notebook_runs,
-    pick_shipped,
-    read_train_log,
-    run_dir_for,
-    train_for_profile,
-)
-from safediff_core.training.shipped import shipped_run, source_run_name
+from safediff_core.training.runs import read_train_log, run_dir_for, train_for_profile
 
 __all__ = [
     "TRAIN_STATE_FILE",
@@ -25,13 +17,8 @@ __all__ = [
     "assemble_batch",
     "diffusion_config_for_profile",
     "model_config_for_profile",
-    "notebook_dataset",
-    "notebook_runs",
-    "pick_shipped",
     "read_train_log",
     "run_dir_for",
-    "shipped_run",
-    "source_run_name",
     "train_config_for_profile",
     "train_for_profile",
     "train_planner",

@@ -54,6 +54,7 @@ from safediff_core.task.splits import get_split
 from safediff_core.training.recipes import TrainConfig
 from safediff_core.utils.atomic import atomic_path
 from safediff_core.utils.locks import folder_lock
+from safediff_core.utils.threads import torch_threads
 
 TRAIN_STATE_FILE = "training_state.pt"
 ROLLOUT_BATCH = 20
@@ -276,7 +277,8 @@ def train_planner(
     resumes after its last finished epoch; a run directory of other settings is refused, and so is one
     another live training holds (:func:`~safediff_core.utils.locks.folder_lock`).
     """
-    with folder_lock(Path(out_dir), f"train {method}"):
+    train_config = train_config or TrainConfig()
+    with folder_lock(Path(out_dir), f"train {method}"), torch_threads(train_config.threads):
         return _train(data, Path(out_dir), method, model_config, train_config, diffusion_config, progress)
 
 
@@ -295,7 +297,6 @@ def _train(
     train_config = train_config or TrainConfig()
     model_config = default_config(method, model_config)
     torch.manual_seed(train_config.seed)
-    torch.set_num_threads(train_config.threads)
     device = _device()
     init = _load_init(data.init_from, method, model_config) if data.init_from is not None else None
     windows = _load_windows(data, train_config, init)

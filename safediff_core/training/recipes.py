@@ -32,6 +32,7 @@ from safediff_core.errors import ConfigError
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import default_config, method_spec
+from safediff_core.task.methods import get_method
 from safediff_core.task.profiles import get_profile
 
 
@@ -99,33 +100,12 @@ def train_config_for_profile(profile_name: str, proxy: bool = False, dagger: boo
     return TrainConfig(**values)
 
 
-SMOKE_IMAGE = {"image_channels": (8, 8, 8, 8), "image_embed_dim": 16}
-SMOKE_UNET = {**SMOKE_IMAGE, "dims": (8, 16), "step_embed_dim": 16}
-SMOKE_NETWORKS: dict[str, dict] = {
-    "safediff": {**SMOKE_UNET, "force_token_dim": 16},
-    "safediff_v": {**SMOKE_UNET, "force_token_dim": 16},
-    "unidoormanip": SMOKE_UNET,
-    "shf": {**SMOKE_IMAGE, "model_dim": 16, "heads": 2, "layers": 1},
-    "haptic_act": {
-        **SMOKE_IMAGE,
-        "model_dim": 16,
-        "heads": 2,
-        "encoder_layers": 1,
-        "decoder_layers": 1,
-        "cvae_layers": 1,
-        "latent_dim": 8,
-    },
-}
-"""The ``smoke`` networks: every method's architecture (the same layers, attention and conditioning) at
-13-45 thousand parameters. Fields not named keep the method's defaults (inputs, horizon, force history)."""
-
-
 def model_config_for_profile(profile_name: str, method: str) -> PlanIOConfig:
     """The network ``method`` trains at a profile: the method's own config, shrunk at ``smoke``."""
     get_profile(profile_name)
     base = method_spec(method).config_class()
     if profile_name == "smoke":
-        base = dataclasses.replace(base, **SMOKE_NETWORKS[method])
+        base = dataclasses.replace(base, **get_method(method).smoke_network)
     return default_config(method, base)
 
 

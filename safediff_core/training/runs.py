@@ -1,6 +1,6 @@
-"""Run folders of the notebooks and ``make reproduce``: what a run trains on, where its folder is (named
-by a fingerprint of everything that shapes the result), training it once per profile, and the
-notebooks' choice between a shipped model and training one (:func:`pick_shipped`, :func:`notebook_runs`)."""
+"""Run folders of the notebooks and ``make reproduce``: where a run's folder is (named by a fingerprint
+of everything that shapes the result) and training it once per profile. The notebooks' choice between a
+shipped model and a run trained here is :mod:`safediff_core.shipping`'s."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import hashlib
 import json
 from pathlib import Path
 
-from safediff_core.data.generate import PREVIEW_EPISODES, ensure_dataset
 from safediff_core.data.index import read_generation
 from safediff_core.models.checkpoint import resolve_checkpoint_dir
+from safediff_core.paths import runs_dir
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.splits import get_split
 from safediff_core.training.loop import TrainingData, train_planner
@@ -20,7 +20,6 @@ from safediff_core.training.recipes import (
     model_config_for_profile,
     train_config_for_profile,
 )
-from safediff_core.training.shipped import shipped_run
 
 
 def run_is_complete(run_dir: Path, profile: str, proxy: bool = False, seed: int = 0, dagger: bool = False) -> bool:
@@ -54,7 +53,7 @@ def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingDa
     if held is not None and split.size_field is not None and held < split.size(get_profile(profile)):
         key.append({"episodes": held})
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
-    return Path(artifacts_dir) / profile / "runs" / f"{method}-{digest}"
+    return runs_dir(artifacts_dir, profile) / f"{method}-{digest}"
 
 
 def train_for_profile(
@@ -78,42 +77,3 @@ def read_train_log(run_dir: Path):
 
     path = Path(run_dir) / "train_log.csv"
     return pd.read_csv(path) if path.exists() else pd.DataFrame()
-
-
-def pick_shipped(profile: str, name: str, seed: int, use_pretrained: bool) -> Path | None:
-    """The shipped model ``name`` (a method or a Table 2 recipe) where ``use_pretrained`` and one is
-    shipped for ``profile`` and training ``seed``, else None (the caller trains it). Prints which,
-    so a reader knows whether the numbers below come from shipped weights."""
-    shipped = shipped_run(profile, name, seed) if use_pretrained else None
-    if shipped is not None:
-        print(f"{name}: shipped model {shipped.parent.name}/{shipped.name} (use_pretrained=False trains it here)")
-    elif use_pretrained:
-        print(f"{name}: no shipped model at profile {profile!r}, seed {seed}: training it")
-    return shipped
-
-
-def notebook_runs(
-    methods: list[str] | tuple[str, ...],
-    artifacts_dir: Path,
-    profile: str,
-    seed: int = 0,
-    use_pretrained: bool = True,
-    progress: bool = True,
-) -> dict[str, Path]:
-    """Each method's run folder for a notebook: the shipped model (:func:`pick_shipped`) or a run
-    trained here with the profile's recipe (the training dataset is generated first if needed)."""
-    runs, data = {}, None
-    for method in methods:
-        runs[method] = pick_shipped(profile, method, seed, use_pretrained)
-        if runs[method] is None:
-            data = data or ensure_dataset(artifacts_dir, profile, seed, progress=progress)
-            runs[method] = train_for_profile(data, artifacts_dir, profile, method, seed=seed, progress=progress)
-    return runs
-
-
-def notebook_dataset(artifacts_dir: Path, profile: str, seed: int = 0, use_pretrained: bool = True) -> Path:
-    """The training dataset a notebook shows demonstrations of: whole when its models are trained
-    here, its first :data:`PREVIEW_EPISODES` when they are shipped (seconds instead of minutes; the
-    same episodes, which a later training completes into the whole set)."""
-    shipped = use_pretrained and shipped_run(profile, "safediff", seed) is not None
-    return ensure_dataset(artifacts_dir, profile, seed, episodes=PREVIEW_EPISODES if shipped else None, progress=False)

@@ -2,7 +2,7 @@
 
 ``make reproduce`` calls this at ``quick``: executed copies go to ``artifacts/<profile>/executed/``
 and figures to ``figures/``; every model is trained from scratch (``use_pretrained=False``), and
-the command line then ships the trained runs (``experiments.pretrained.refresh_pretrained``). The tests call
+the command line then ships the trained runs (``shipping.refresh_pretrained``). The tests call
 :func:`run_notebook` at ``smoke`` with a temporary figures directory, so a test run never
 overwrites the committed figures.
 """
@@ -13,14 +13,17 @@ import time
 from pathlib import Path
 
 from safediff_core.errors import ConfigError
-
-REPO_ROOT = Path(__file__).resolve().parents[2]
-NOTEBOOK_DIR = REPO_ROOT / "notebooks"
+from safediff_core.paths import ProjectPaths, profile_dir
 
 
-def notebook_paths() -> list[Path]:
-    """The sequenced notebooks (``NN_name.ipynb``), in order."""
-    return sorted(p for p in NOTEBOOK_DIR.glob("[0-9][0-9]_*.ipynb"))
+def notebook_paths(paths: ProjectPaths | None = None) -> list[Path]:
+    """The sequenced notebooks (``NN_name.ipynb``) of the project at ``paths`` (default: the found
+    root), in order."""
+    paths = paths or ProjectPaths.find()
+    found = sorted(p for p in paths.notebooks.glob("[0-9][0-9]_*.ipynb"))
+    if not found:
+        raise ConfigError(f"no notebooks under {paths.notebooks}: run from the checkout or pass --root / SAFEDIFF_ROOT")
+    return found
 
 
 def run_notebook(
@@ -61,31 +64,36 @@ def run_notebook(
     return out
 
 
-def select_notebooks(only: list[str] | None = None) -> list[Path]:
+def select_notebooks(only: list[str] | None = None, paths: ProjectPaths | None = None) -> list[Path]:
     """The sequenced notebooks, or those whose two-digit number is in ``only`` (in order).
 
     A long ``make reproduce`` can then run in parts (``--only 00 01 02``, later ``--only 03 ...``):
     the runs and evaluations of earlier notebooks are reused by fingerprint.
     """
-    paths = notebook_paths()
+    notebooks = notebook_paths(paths)
     if only is None:
-        return paths
-    numbers = {p.name[:2] for p in paths}
+        return notebooks
+    numbers = {p.name[:2] for p in notebooks}
     unknown = sorted(set(only) - numbers)
     if unknown:
         raise ConfigError(f"no notebook numbered {', '.join(unknown)}: choose from {', '.join(sorted(numbers))}")
-    return [p for p in paths if p.name[:2] in only]
+    return [p for p in notebooks if p.name[:2] in only]
 
 
 def run_all(
-    profile: str, seed: int = 0, figures_dir: Path | None = None, only: list[str] | None = None
+    profile: str,
+    seed: int = 0,
+    figures_dir: Path | None = None,
+    only: list[str] | None = None,
+    paths: ProjectPaths | None = None,
 ) -> list[tuple[str, float]]:
-    """Run every notebook (or those of ``only``) in order, each training its models instead of
-    using the shipped ones; returns (name, seconds) per notebook."""
-    artifacts = REPO_ROOT / "artifacts"
-    figures = figures_dir or REPO_ROOT / "figures"
+    """Run every notebook (or those of ``only``) of the project at ``paths`` in order, each training
+    its models instead of using the shipped ones; returns (name, seconds) per notebook."""
+    paths = paths or ProjectPaths.find()
+    artifacts = paths.artifacts
+    figures = figures_dir or paths.figures
     timings = []
-    for path in select_notebooks(only):
+    for path in select_notebooks(only, paths):
         start = time.perf_counter()
         run_notebook(
             path,
@@ -93,7 +101,7 @@ def run_all(
             seed=seed,
             figures_dir=figures,
             artifacts_dir=artifacts,
-            executed_dir=artifacts / profile / "executed",
+            executed_dir=profile_dir(artifacts, profile) / "executed",
             use_pretrained=False,
         )
         timings.append((path.name, time.perf_counter() - start))

@@ -6,8 +6,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from safediff_core.experiments.methods import SHORT_LABELS
-from safediff_core.experiments.paper_tables import paper_table1
+from safediff_core.studies.paper_tables import paper_table1
+from safediff_core.task.methods import SHORT_LABELS
 from safediff_core.task.splits import TEST_SPLITS
 from safediff_core.viz.style import method_colours
 
@@ -17,7 +17,7 @@ def plot_benchmark_bars(
     metrics: tuple[str, ...] = ("SuR", "AHF", "MHF", "SaR95@10", "SaR80@10"),
     paper: pd.DataFrame | None = None,
 ) -> plt.Figure:
-    """``long`` from :func:`safediff_core.experiments.table1.benchmark_table`; ``paper`` (optional) adds the
+    """``long`` from :func:`safediff_core.studies.table1.benchmark_table`; ``paper`` (optional) adds the
     paper's value of each (method, split) as a black tick, labelled as the paper's."""
     splits = sorted(long["split"].unique())
     methods = list(dict.fromkeys(long["method"]))
@@ -151,7 +151,7 @@ def plot_ours_vs_paper(
 
 
 def plot_shift_ablation(long: pd.DataFrame, home: dict[str, dict[str, float]], labels: dict[str, str]) -> plt.Figure:
-    """The per-shift ablation (``safediff_core.experiments.table2.shift_ablation``): per model (column) and
+    """The per-shift ablation (``safediff_core.studies.table2.shift_ablation``): per model (column) and
     metric (row), each condition's value with its 95% interval; the dashed line is the same model on
     the main simulator's ``test_seen`` (``home[recipe][metric]``)."""
     recipes = list(dict.fromkeys(long["recipe"]))
@@ -185,7 +185,7 @@ def plot_shift_ablation(long: pd.DataFrame, home: dict[str, dict[str, float]], l
 
 
 def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF")) -> plt.Figure:
-    """The seed table (:mod:`safediff_core.experiments.seed_table`) per split and metric: one dot per
+    """The seed table (:mod:`safediff_core.studies.seed_table`) per split and metric: one dot per
     training seed with its 95% scenario-bootstrap interval, a bar at the mean across seeds, and the
     paper's value as a black tick. The spread of the dots is what one training run cannot show."""
     flat = pd.DataFrame(rows)

@@ -127,7 +127,7 @@ def test_a_bad_executor_is_one_line_and_leaves_no_split_folder(tmp_path):
 
 
 def test_failed_episodes_make_the_evaluation_exit_nonzero_and_are_counted(tmp_path, monkeypatch, capsys):
-    import safediff_core.experiments.evaluate as evaluate_module
+    import safediff_core.evaluation.evaluate as evaluate_module
     from safediff_core.cli import main
 
     real = evaluate_module.evaluate

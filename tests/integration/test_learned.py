@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from safediff_core.data.generate import GenerateConfig, generate
-from safediff_core.experiments.methods import LEARNED_METHODS
+from safediff_core.task.methods import LEARNED_METHODS
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
@@ -168,8 +168,8 @@ def test_a_batched_plan_is_each_planners_own_plan(dataset, tmp_path, method):
         for a, b in zip(batched, single, strict=True):
             assert np.allclose(a, b, atol=1e-5)
     if method == "haptic_act":  # and through evaluate: 3 scenarios on 2 lockstep environments
-        from safediff_core.experiments.evaluate import evaluate
-        from safediff_core.experiments.methods import EvalConfig
+        from safediff_core.evaluation.config import EvalConfig
+        from safediff_core.evaluation.evaluate import evaluate
 
         checkpoint = str(tmp_path / "run" / "best")
         config = EvalConfig(method=method, split="test_seen", episodes=3, checkpoint=checkpoint, batch=2)
@@ -201,7 +201,7 @@ def test_lockstep_episodes_are_the_single_episodes(tmp_path):
 
 
 def test_closed_loop_probe_replaces_one_part_of_the_policy(dataset, tmp_path):
-    from safediff_core.experiments.closed_loop_probe import Variant, closed_loop_probe, open_loop_errors
+    from safediff_core.studies.closed_loop_probe import Variant, closed_loop_probe, open_loop_errors
     from safediff_core.training import TrainConfig, train_planner
 
     train_planner(dataset, tmp_path / "run", train_config=TrainConfig(epochs=1, rollout_episodes=0), progress=False)

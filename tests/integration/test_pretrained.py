@@ -8,17 +8,17 @@ import shutil
 
 import pytest
 import torch
+from safediff_core.experiments import pretrained
 from safetensors.torch import load_file
 
 from safediff_core.data.generate import GenerateConfig, generate
-from safediff_core.experiments import pretrained
-from safediff_core.experiments.methods import LEARNED_METHODS
-from safediff_core.experiments.pretrained import check_deviations, check_pretrained, export_pretrained
-from safediff_core.experiments.table2 import RECIPES
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.safediff import SafeDiffConfig
 from safediff_core.models.weight_encoding import SCALE_SUFFIX, decode_state, encode_state
-from safediff_core.training import TrainConfig, shipped_run, source_run_name, train_planner
+from safediff_core.shipping import check_deviations, check_pretrained, export_pretrained, shipped_run, source_run_name
+from safediff_core.studies.table2 import RECIPES
+from safediff_core.task.methods import LEARNED_METHODS
+from safediff_core.training import TrainConfig, train_planner
 
 TINY = SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16)
 

@@ -9,12 +9,15 @@ own outputs (by their ``NN_`` prefix) are checked, and notebook 08 reports on al
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 
-from safediff_core.utils.notebook_runner import REPO_ROOT, notebook_paths, run_notebook
+from safediff_core.paths import ProjectPaths
+from safediff_core.utils.notebook_runner import notebook_paths, run_notebook
 
-NOTEBOOKS = notebook_paths()
+REPO_ROOT = Path(__file__).resolve().parents[2]
+NOTEBOOKS = notebook_paths(ProjectPaths(REPO_ROOT))
 
 
 def test_notebooks_are_numbered_in_sequence_and_listed_in_the_readme():

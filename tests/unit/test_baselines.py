@@ -36,7 +36,7 @@ def sample(model, data: dict[str, torch.Tensor]) -> torch.Tensor:
 
 
 def test_every_learned_method_is_registered():
-    from safediff_core.experiments.methods import LEARNED_METHODS
+    from safediff_core.task.methods import LEARNED_METHODS
 
     assert set(METHOD_SPECS) == set(LEARNED_METHODS)
 

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 from test_metrics import make_trace
 
-from safediff_core.experiments.table1 import benchmark_table, bootstrap_intervals, claims_table, wide_with_intervals
+from safediff_core.studies.table1 import benchmark_table, bootstrap_intervals, claims_table, wide_with_intervals
 from safediff_core.task.metrics import metrics_from_episodes, metrics_over_draws, summarize_episodes
 
 
@@ -45,8 +45,8 @@ def test_claims_say_clearly_only_when_intervals_separate():
 
 
 def test_a_claim_that_notebooks_03_and_04_both_check_counts_once(tmp_path):
-    from safediff_core.experiments.report import claims_summary
-    from safediff_core.experiments.table1 import q1_claims
+    from safediff_core.studies.report import claims_summary
+    from safediff_core.studies.table1 import q1_claims
 
     levels = {"safediff": 2.0, "safediff_v": 3.0, "geometric": 9.0, "shf": 1.0}
     traces = {(m, "test_unseen"): traces_of([level] * 4) for m, level in levels.items()}
@@ -69,7 +69,7 @@ def test_wide_table_shows_value_and_interval():
 
 
 def test_recovery_time_counts_from_the_onset_until_back_under_the_threshold():
-    from safediff_core.experiments.disturbance import recovery_times
+    from safediff_core.studies.disturbance import recovery_times
 
     t = np.round(np.arange(1, 31) * 0.1, 1)  # 0.1 .. 3.0 s
     harmful = np.full(t.shape, 2.0)
@@ -106,7 +106,7 @@ def test_each_resample_scores_what_the_episode_metrics_give_on_its_episodes():
 
 
 def test_the_success_rule_exempts_forces_during_impulses_only():
-    from safediff_core.experiments.disturbance import success_rule_table
+    from safediff_core.studies.disturbance import success_rule_table
 
     trace = make_trace(0, [2.0] * 8 + [30.0, 30.0] + [3.0] * 10, 40.0)  # 30 N only while pushed
     trace["disturbed"] = [False] * 8 + [True, True] + [False] * 10
@@ -117,8 +117,8 @@ def test_the_success_rule_exempts_forces_during_impulses_only():
 
 
 def test_the_q2_verdict_needs_the_lowest_disturbed_force_and_the_best_success():
-    from safediff_core.experiments.disturbance import q2_reading
-    from safediff_core.experiments.methods import LEARNED_METHODS, REFERENCE_METHODS
+    from safediff_core.studies.disturbance import q2_reading
+    from safediff_core.task.methods import LEARNED_METHODS, REFERENCE_METHODS
 
     def long(ahf: dict[str, float], sur: dict[str, float]) -> pd.DataFrame:
         rows = []

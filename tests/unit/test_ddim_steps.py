@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from safediff_core.errors import ConfigError
-from safediff_core.experiments.methods import EvalConfig
+from safediff_core.evaluation.config import EvalConfig
 from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
 from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
@@ -93,7 +93,7 @@ def test_the_record_names_the_thread_count_it_was_timed_with():
 def test_plans_are_timed_on_the_threads_asked_for_and_the_count_comes_back():
     import torch
 
-    from safediff_core.perf.measurement import torch_threads
+    from safediff_core.utils.threads import torch_threads
 
     before = torch.get_num_threads()
     with pytest.raises(RuntimeError), torch_threads(1):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from safediff_core.experiments.diagnosis import Offsets, force_probe, in_arc_frame, ridge_r2
+from safediff_core.studies.diagnosis import Offsets, force_probe, in_arc_frame, ridge_r2
 
 
 def test_ridge_r2_is_one_for_a_linear_target_and_zero_for_noise():

@@ -122,8 +122,8 @@ def test_shift_groups_cover_every_shift_one_group_at_a_time():
 
 
 def test_evaluation_with_one_shift_runs_the_proxy_doors_in_that_domain():
-    from safediff_core.experiments.evaluate import make_env_config
-    from safediff_core.experiments.methods import EvalConfig
+    from safediff_core.evaluation.config import EvalConfig
+    from safediff_core.evaluation.evaluate import make_env_config
 
     config = make_env_config(EvalConfig(method="oracle", split="proxy_seen", episodes=1, shifts=("force sensor",)))
     assert config.door_ids == PROXY_SEEN_DOOR_IDS

@@ -14,19 +14,23 @@ import safediff_core
 PACKAGE_DIR = Path(safediff_core.__file__).parent
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("safediff_core", "errors", "utils"),
+    ("safediff_core", "errors", "paths", "utils"),
     ("sim",),
     ("task",),
     ("models",),
     ("policies",),
     ("data",),
     ("training",),
-    ("experiments",),
+    ("evaluation",),
+    ("shipping",),
+    ("studies",),
     ("perf", "viz", "exercises"),
     ("cli", "__main__"),
 )
-"""Bottom first: the plumbing, the simulator, what is run and scored, networks, planners, data,
-training, the paper's experiments, performance, figures and the course's graded exercises, the command line."""
+"""Bottom first: the plumbing and the project's folders, the simulator, what is run and scored (the method
+records among it), networks, planners, data, training, the evaluation engine, shipped models, the studies
+(the paper's tables and the probes), performance, figures and the course's graded exercises, the command
+line."""
 
 
 def module_name(path: Path) -> str:
@@ -112,3 +116,26 @@ def test_the_checker_sees_lazy_and_relative_imports():
     found = imports_of(source, "safediff_core.data.generate")
     assert found == {"safediff_core.training", "safediff_core.models.checkpoint"}
     assert layer_of("safediff_core.training") > layer_of("safediff_core.data.generate")
+
+
+DATA_BELOW_THE_SIMULATOR = ("safediff_core.data.schema", "safediff_core.data.storage", "safediff_core.data.index")
+"""The modules that read a dataset: the record, the shard schema, the shards and the episode index."""
+
+
+def reachable(module: str, edges: dict[str, set[str]]) -> set[str]:
+    seen, todo = set(), [module]
+    while todo:
+        for dep in edges.get(todo.pop(), ()):
+            if dep not in seen:
+                seen.add(dep)
+                todo.append(dep)
+    return seen
+
+
+def test_the_data_layer_imports_no_simulator_and_no_planner():
+    """Reading recorded data needs neither: a robot's imported recordings are read without PyBullet."""
+    edges = graph()
+    for module in DATA_BELOW_THE_SIMULATOR:
+        below = reachable(module, edges)
+        offending = sorted(m for m in below if m.split(".")[1] in ("sim", "policies"))
+        assert not offending, f"{module} imports {offending}"

@@ -50,16 +50,18 @@ def test_an_interactive_run_writes_figures_outside_the_committed_tree():
     ``artifacts/``; only ``make reproduce`` passes the repository's ``figures/``."""
     import json
 
-    from safediff_core.utils.notebook_runner import NOTEBOOK_DIR, REPO_ROOT, notebook_paths
+    from safediff_core.paths import ProjectPaths
+    from safediff_core.utils.notebook_runner import notebook_paths
 
-    for path in notebook_paths():
+    paths = ProjectPaths(ROOT)
+    for path in notebook_paths(paths):
         cells = json.loads(path.read_text())["cells"]
         parameters = next(c for c in cells if c["cell_type"] == "code")
         values: dict = {}
         exec("".join(parameters["source"]), values)  # the parameters cell is plain assignments
-        figures = (NOTEBOOK_DIR / values["figures_dir"]).resolve()
-        assert figures.is_relative_to(REPO_ROOT / "artifacts"), f"{path.name}: figures_dir {values['figures_dir']}"
-        assert not figures.is_relative_to(REPO_ROOT / "figures"), path.name
+        figures = (paths.notebooks / values["figures_dir"]).resolve()
+        assert figures.is_relative_to(paths.artifacts), f"{path.name}: figures_dir {values['figures_dir']}"
+        assert not figures.is_relative_to(paths.figures), path.name
 
 
 def test_every_notebook_closes_with_a_summary_its_readings_then_its_exercises():
@@ -102,3 +104,38 @@ def test_a_notebook_that_uses_models_offers_the_shipped_ones_and_opens_with_its_
         if "notebook_runs(" in code:
             assert values.get("use_pretrained") is True, f"{path.name}: use_pretrained = True in its parameters"
         assert "train_for_profile(DATA" not in code, f"{path.name}: trains its base models without the shipped path"
+
+
+def test_every_package_path_the_notebooks_name_resolves():
+    """A module, class or function the notebooks' prose names (``safediff_core.x.y``, dotted or as a
+    file path) exists, so moving code cannot leave a student a dead pointer."""
+    import importlib
+    import json
+
+    named = set()
+    for path in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")):
+        for cell in json.loads(path.read_text())["cells"]:
+            if cell["cell_type"] == "markdown":
+                text = "".join(cell["source"])
+                named |= {(path.name, m) for m in re.findall(r"safediff_core(?:\.\w+)+", text)}
+                named |= {
+                    (path.name, "safediff_core." + m.replace("/", "."))
+                    for m in re.findall(r"safediff_core/([\w/]+)\.py", text)
+                }
+    assert named, "the notebooks name package paths"
+    dead = []
+    for notebook, dotted in sorted(named):
+        parts = dotted.split(".")
+        for split in range(len(parts), 0, -1):
+            try:
+                target = importlib.import_module(".".join(parts[:split]))
+            except ImportError:
+                continue
+            for attribute in parts[split:]:
+                target = getattr(target, attribute, None)
+            break
+        else:
+            target = None
+        if target is None:
+            dead.append(f"{notebook}: {dotted}")
+    assert not dead, "\n".join(dead)

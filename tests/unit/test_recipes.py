@@ -9,9 +9,9 @@ import torch
 from test_models import batch
 
 from safediff_core.errors import ConfigError
-from safediff_core.experiments.seed_study import StudyRun
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import METHOD_SPECS, build_model, default_config
+from safediff_core.studies.seed_study import StudyRun
 from safediff_core.training import diffusion_config_for_profile, model_config_for_profile
 from safediff_core.training.recipes import PROFILE_SAMPLE_STEPS
 

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from safediff_core.experiments.seed_table import (
+from safediff_core.studies.seed_table import (
     REPORTED,
     SeedTableConfig,
     row_key,
@@ -84,15 +84,15 @@ def test_a_seed_table_resumes_without_redoing_an_evaluation(tmp_path, monkeypatc
     assert [r["key"] for r in rows] == ["oracle-test_seen", "oracle-test_unseen"]
     assert json.loads(results.read_text()) == json.loads(json.dumps(rows))
 
-    import safediff_core.experiments.seed_table as module
+    import safediff_core.studies.seed_table as module
 
     monkeypatch.setattr(module, "evaluate_once", lambda *a, **k: pytest.fail("re-evaluated a finished row"))
     assert run_seed_table(config, tmp_path / "artifacts", results, progress=False) == json.loads(results.read_text())
 
 
 def test_the_committed_full_table_covers_every_method_seed_and_split():
-    from safediff_core.experiments.methods import LEARNED_METHODS, REFERENCE_METHODS
-    from safediff_core.experiments.seed_table import committed_seed_table
+    from safediff_core.studies.seed_table import committed_seed_table
+    from safediff_core.task.methods import LEARNED_METHODS, REFERENCE_METHODS
     from safediff_core.task.profiles import get_profile
     from safediff_core.task.splits import TEST_SPLITS
 

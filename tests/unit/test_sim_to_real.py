@@ -7,7 +7,7 @@ import math
 import pandas as pd
 import pytest
 
-from safediff_core.experiments.table2 import ABLATION_CONDITIONS, _recovery_words, shift_and_recovery
+from safediff_core.studies.table2 import ABLATION_CONDITIONS, _recovery_words, shift_and_recovery
 
 NONE, ALL = ABLATION_CONDITIONS[0][0], ABLATION_CONDITIONS[-1][0]
 

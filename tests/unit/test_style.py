@@ -11,10 +11,12 @@ import numpy as np
 import pandas as pd
 from matplotlib.colors import rgb_to_hsv, to_rgb
 
-from safediff_core.experiments.methods import METHODS
+from safediff_core.task.methods import METHODS, base_method
 from safediff_core.viz.benchmark_plots import plot_recovery
 from safediff_core.viz.figures import plot_force_traces
-from safediff_core.viz.style import FALLBACK_COLOUR, METHOD_COLOURS, base_method, method_colours
+from safediff_core.viz.style import FALLBACK_COLOUR, method_colours
+
+METHOD_COLOURS = {name: record.colour for name, record in METHODS.items()}
 
 
 def test_every_method_has_its_own_colour_whatever_else_is_plotted():

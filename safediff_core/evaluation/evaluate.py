@@ -19,21 +19,19 @@ from pathlib import Path
 import pandas as pd
 from tqdm.auto import tqdm
 
-from safediff_core.experiments.methods import EvalConfig, get_method
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.planners import evaluation_threads, make_planner
 from safediff_core.policies import Planner, run_episode
 from safediff_core.policies.rollout import TRACE_COLUMNS, run_episodes_lockstep
 from safediff_core.sim.domains import partial_domain
 from safediff_core.sim.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
+from safediff_core.task.methods import get_method
 from safediff_core.task.metrics import compute_metrics
 from safediff_core.task.scenarios import Scenario, scenario_set
 from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import atomic_path, write_json_atomic
 from safediff_core.utils.parallel import map_resilient
-
-
-def make_planner(config: EvalConfig) -> Planner:
-    """Build the planner of ``config.method`` (the method table's builder)."""
-    return get_method(config.method).build(config)
+from safediff_core.utils.threads import set_process_threads, torch_threads
 
 
 def make_env_config(config: EvalConfig) -> EnvConfig:
@@ -57,6 +55,11 @@ def _init_worker(config: EvalConfig) -> None:
     size = config.lockstep
     _worker_envs = [DoorOpeningEnv(make_env_config(config)) for _ in range(size)]
     _worker_planners = [planner] + [planner.replica() for _ in range(size - 1)]
+
+
+def _init_pool_worker(config: EvalConfig) -> None:
+    set_process_threads(evaluation_threads(config))
+    _init_worker(config)
 
 
 def _close_worker() -> None:
@@ -97,20 +100,21 @@ def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFr
     results: list[tuple[int, pd.DataFrame | None, str | None]] = []
     bar = tqdm(total=len(scenarios), desc=f"{config.method}/{config.split}", disable=not progress)
     if config.workers == 1:
-        _init_worker(config)
-        try:
-            for chunk in chunks:
-                results.extend(_run_chunk(chunk))
-                bar.update(len(chunk))
-        finally:
-            _close_worker()
+        with torch_threads(evaluation_threads(config)):
+            _init_worker(config)
+            try:
+                for chunk in chunks:
+                    results.extend(_run_chunk(chunk))
+                    bar.update(len(chunk))
+            finally:
+                _close_worker()
     else:
         os.environ.setdefault("OMP_NUM_THREADS", "1")
         outcomes = map_resilient(
             _run_chunk,
             chunks,
             config.workers,
-            _init_worker,
+            _init_pool_worker,
             (config,),
             on_done=lambda outcome: bar.update(len(chunks[outcome.index])),
         )

@@ -23,12 +23,14 @@ import numpy as np
 import pandas as pd
 
 from safediff_core.data.generate import default_dataset_dir
-from safediff_core.experiments.evaluate import evaluate_once
-from safediff_core.experiments.methods import EvalConfig
-from safediff_core.experiments.table1 import benchmark_table
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.shipping import pick_shipped
 from safediff_core.sim.domains import SHIFT_GROUPS
+from safediff_core.studies.table1 import benchmark_table
+from safediff_core.task.methods import LEARNED_METHODS
 from safediff_core.task.profiles import Profile
-from safediff_core.training import TrainingData, pick_shipped, run_dir_for, train_for_profile
+from safediff_core.training import TrainingData, run_dir_for, train_for_profile
 
 
 @dataclass(frozen=True)
@@ -121,6 +123,15 @@ def trained_recipe_runs(artifacts_dir: Path, profile: str, seed: int = 0) -> dic
     return runs
 
 
+def shipped_sources(artifacts_dir: Path, profile: str, seed: int = 0) -> tuple[dict[str, Path], dict[str, Path]]:
+    """The run folders ``make reproduce`` ships (complete or not), as (main-simulator runs by method,
+    real-proxy runs by Table 2 recipe): every learned method's run of the notebooks and notebook 06's
+    trainings (:func:`trained_recipe_runs`)."""
+    data = default_dataset_dir(artifacts_dir, profile, seed)
+    main = {m: run_dir_for(artifacts_dir, profile, m, data, seed) for m in LEARNED_METHODS}
+    return main, trained_recipe_runs(artifacts_dir, profile, seed)
+
+
 def table2(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, seed: int = 0) -> pd.DataFrame:
     """Long table: one row per (recipe, cell, metric) with value and 95% bootstrap interval over trials."""
     labels = {r.key: r for r in RECIPES}
@@ -192,7 +203,7 @@ def as_benchmark_long(long: pd.DataFrame) -> pd.DataFrame:
 
 def table2_wide(long: pd.DataFrame) -> pd.DataFrame:
     """``value [low, high]`` per (cell, model), the Table 2 columns."""
-    from safediff_core.experiments.table1 import wide_with_intervals
+    from safediff_core.studies.table1 import wide_with_intervals
 
     wide = wide_with_intervals(as_benchmark_long(long)).rename(columns={"split": "cell"})
     wide.insert(1, "model", wide.pop("method").map(model_label))

@@ -26,7 +26,8 @@ import pandas as pd
 from safediff_core.data.generate import GenerateConfig, generate
 from safediff_core.data.index import load_index
 from safediff_core.data.storage import read_shard
-from safediff_core.experiments.table1 import compare_methods
+from safediff_core.paths import dataset_dir
+from safediff_core.studies.table1 import compare_methods
 from safediff_core.task.profiles import get_profile
 from safediff_core.training import TrainingData, train_for_profile
 
@@ -45,7 +46,7 @@ def onpolicy_config(
     covers the executing model's weights: another model's episodes are another dataset)."""
     base_seed = seed + round_index * ROUND_SEED_STRIDE
     probe = GenerateConfig(split="onpolicy", out=Path("."), profile=profile, seed=base_seed, executor=executor_run)
-    out = Path(artifacts_dir) / profile / f"dataset-onpolicy-{probe.fingerprint()[:8]}"
+    out = dataset_dir(artifacts_dir, profile, f"dataset-onpolicy-{probe.fingerprint()[:8]}")
     return GenerateConfig(
         split="onpolicy",
         out=out,

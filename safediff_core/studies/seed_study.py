@@ -17,12 +17,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from safediff_core.experiments.evaluate import evaluate
-from safediff_core.experiments.methods import EvalConfig
-from safediff_core.experiments.table1 import interval_scores
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.evaluate import evaluate
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import default_config
+from safediff_core.studies.table1 import interval_scores
 from safediff_core.training.loop import TrainingData, train_planner
 from safediff_core.training.recipes import (
     diffusion_config_for_profile,

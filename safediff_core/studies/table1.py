@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from safediff_core.experiments.methods import METHOD_LABELS
+from safediff_core.task.methods import METHOD_LABELS
 from safediff_core.task.metrics import MetricsConfig, metrics_from_episodes, metrics_over_draws, summarize_episodes
 
 TABLE_COLUMNS = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@5", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15")

@@ -21,18 +21,25 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from safediff_core.data.generate import ensure_dataset
-from safediff_core.experiments.evaluate import evaluate_once
-from safediff_core.experiments.methods import LEARNED_METHODS, METHOD_LABELS, REFERENCE_METHODS, EvalConfig
-from safediff_core.experiments.paper_tables import paper_table1
-from safediff_core.experiments.table1 import interval_scores
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.paths import ProjectPaths, eval_dir
+from safediff_core.studies.paper_tables import paper_table1
+from safediff_core.studies.table1 import interval_scores
+from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS, REFERENCE_METHODS
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.splits import TEST_SPLITS
 from safediff_core.training.runs import read_train_log, run_dir_for, run_is_complete, train_for_profile
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
-RESULTS_DIR = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
-"""Where ``benchmarks/seed_table.py`` keeps its tables (committed, with each row's commit and machine)."""
+
+def seed_table_path(profile: str, results_dir: Path | None = None) -> Path:
+    """Where ``benchmarks/seed_table.py`` keeps a profile's table (committed, with each row's commit and
+    machine): ``results_dir``, else the project's ``benchmarks/results``."""
+    return Path(results_dir or ProjectPaths.find().benchmark_results) / f"seed_table_{profile}.json"
+
+
 REPORTED = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@10")
 """The metrics of the seed table (a subset of Table 1's columns)."""
 
@@ -67,10 +74,10 @@ class SeedTableConfig:
         ]
 
 
-def committed_seed_table(profile: str = "full") -> list[dict] | None:
+def committed_seed_table(profile: str = "full", results_dir: Path | None = None) -> list[dict] | None:
     """The rows of the committed seed table at ``profile`` (``None`` if none was committed): what a
     notebook shows instead of re-running the study, which takes over an hour and a half on 2 cores."""
-    path = RESULTS_DIR / f"seed_table_{profile}.json"
+    path = seed_table_path(profile, results_dir)
     return json.loads(path.read_text()) if path.exists() else None
 
 
@@ -116,7 +123,7 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
                 batch=profile.eval_batch,
                 checkpoint=str(run / "best") if run is not None else None,
             )
-            out_dir = artifacts_dir / config.profile / "eval" / f"seeds-{key}"
+            out_dir = eval_dir(artifacts_dir, config.profile) / f"seeds-{key}"
             metrics, traces = evaluate_once(eval_config, out_dir, progress)
             row = {
                 "key": key,

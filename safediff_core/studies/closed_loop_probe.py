@@ -31,6 +31,7 @@ from safediff_core.policies import OraclePlanner
 from safediff_core.policies.learned import LearnedPlanner, plan_batch
 from safediff_core.policies.planners import ArcFollowerConfig, PlannerContext
 from safediff_core.sim.transforms import quat_conjugate, quat_multiply
+from safediff_core.utils.threads import torch_threads
 
 
 @dataclass(frozen=True)
@@ -79,7 +80,7 @@ class ProbePlanner(LearnedPlanner):
         return image, state, torch.zeros_like(force) if self.variant.zero_force else force
 
     def _finish(self, normalised: np.ndarray, obs) -> np.ndarray:
-        from safediff_core.experiments.diagnosis import in_arc_frame
+        from safediff_core.studies.diagnosis import in_arc_frame
 
         plan = super()._finish(normalised, obs)
         oracle = self._oracle.plan(obs)
@@ -114,14 +115,22 @@ def closed_loop_probe(
     seed: int = 0,
     variants: tuple[Variant, ...] = VARIANTS,
 ) -> pd.DataFrame:
-    """Every variant on the same ``episodes`` scenarios of ``split``; one metrics row per variant."""
+    """Every variant on the same ``episodes`` scenarios of ``split``; one metrics row per variant,
+    planned on two torch threads."""
+    base = LearnedPlanner.from_checkpoint(Path(checkpoint))
+    with torch_threads(2):
+        return _probe_variants(base, split, episodes, seed, variants)
+
+
+def _probe_variants(
+    base: LearnedPlanner, split: str, episodes: int, seed: int, variants: tuple[Variant, ...]
+) -> pd.DataFrame:
     from safediff_core.policies.rollout import run_episodes_lockstep
     from safediff_core.sim.env import DoorOpeningEnv
     from safediff_core.task.metrics import compute_metrics
     from safediff_core.task.scenarios import scenario_set
     from safediff_core.task.splits import get_split
 
-    base = LearnedPlanner.from_checkpoint(Path(checkpoint))
     scenarios = scenario_set(split, episodes, seed)
     envs = [DoorOpeningEnv(get_split(split).env_config()) for _ in range(min(episodes, 20))]
     rows = []
@@ -152,8 +161,8 @@ def open_loop_errors(
     start noise per window, ``seed``), in the same terms as the closed-loop rows: what the fit looks
     like where the validation loss measures it."""
     from safediff_core.data.windows import WindowDataset
-    from safediff_core.experiments.diagnosis import in_arc_frame
     from safediff_core.models.checkpoint import load_checkpoint
+    from safediff_core.studies.diagnosis import in_arc_frame
     from safediff_core.training.loop import assemble_batch
 
     model, normalizer, _ = load_checkpoint(Path(checkpoint))

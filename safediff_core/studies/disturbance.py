@@ -2,7 +2,7 @@
 
 What success means under impulses (:func:`success_rule_table`), how fast the force comes back after
 each impulse (:func:`recovery_times`, :func:`recovery_summary`) and the generated reading of the
-claim (:func:`q2_reading`), all from the evaluation traces (``experiments.evaluate``) of the calm and
+claim (:func:`q2_reading`), all from the evaluation traces (``evaluation.evaluate``) of the calm and
 the disturbed runs.
 """
 
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from safediff_core.experiments.methods import LEARNED_METHODS, METHOD_LABELS
+from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS
 from safediff_core.task.metrics import MetricsConfig, summarize_episodes
 
 RECOVERY_THRESHOLD_N = 5.0

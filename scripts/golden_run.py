@@ -1,0 +1,118 @@
+"""The golden run: generate, train one epoch and evaluate a few scenarios at ``smoke``, then print a
+SHA-256 for every shard array, weight tensor, trace and metrics file.
+
+A change that is meant to leave behaviour alone (a move of code, a new config field at its default, a
+pure speed-up) must print the same digests before and after, on the same machine::
+
+    git stash && python scripts/golden_run.py --out /tmp/before > before.txt && git stash pop
+    python scripts/golden_run.py --out /tmp/after > after.txt && diff before.txt after.txt
+
+It drives the command line (``python -m safediff_core``) and reads what it wrote with zarr, safetensors
+and pandas directly, so it needs no import path of the package and works across a reorganisation.
+Arrays are digested by their decoded values (dtype, shape and bytes), not their file bytes, so a change
+of storage format that keeps every value keeps its digest. Across machine types PyBullet's solver
+differs in the last bits; compare digests on one machine only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import zarr
+from safetensors.numpy import load_file
+
+SMOKE = ("--profile", "smoke")
+EVALUATIONS = (
+    ("oracle", "test_unseen", False),
+    ("geometric", "test_unseen", False),
+    ("admittance", "test_unseen", False),
+    ("oracle", "test_unseen", True),
+    ("safediff", "test_unseen", False),
+    ("safediff", "test_unseen", True),
+)
+"""(method, split, disturbed) of every evaluation; the learned one plans with the golden run's model."""
+VOLATILE_METRICS = ("wall_time_s",)
+"""Metrics keys that are not results (how long it took)."""
+LOCAL_CONFIG = ("checkpoint",)
+"""Keys of the recorded evaluation config that name this machine's folders."""
+
+
+def digest_array(values: np.ndarray) -> str:
+    """SHA-256 of an array's dtype, shape and values; an object array (strings, None) by its values'
+    text, since its bytes are pointers."""
+    if values.dtype == object:
+        return hashlib.sha256(json.dumps([None if v is None else str(v) for v in values]).encode()).hexdigest()
+    values = np.ascontiguousarray(values)
+    header = f"{values.dtype.str}{values.shape}".encode()
+    return hashlib.sha256(header + values.tobytes()).hexdigest()
+
+
+def shard_digests(split_dir: Path) -> Iterator[tuple[str, str]]:
+    for shard in sorted(split_dir.glob("shard_*.zarr")):
+        group = zarr.open_group(str(shard), mode="r")
+        for name in sorted(group.array_keys()):
+            yield f"{split_dir.name}/{shard.name}/{name}", digest_array(group[name][...])
+
+
+def weight_digests(run_dir: Path) -> Iterator[tuple[str, str]]:
+    for file in sorted(run_dir.rglob("*.safetensors")):
+        tensors = load_file(str(file))
+        for name in sorted(tensors):
+            yield f"{file.relative_to(run_dir)}:{name}", digest_array(tensors[name])
+
+
+def trace_digests(eval_dir: Path) -> Iterator[tuple[str, str]]:
+    traces = pd.read_parquet(eval_dir / "traces.parquet")
+    for column in traces.columns:
+        yield f"{eval_dir.name}/traces:{column}", digest_array(traces[column].to_numpy())
+    metrics = json.loads((eval_dir / "metrics.json").read_text())
+    kept = {k: v for k, v in metrics.items() if k not in VOLATILE_METRICS}
+    kept["config"] = {k: v for k, v in kept.get("config", {}).items() if k not in LOCAL_CONFIG}
+    yield f"{eval_dir.name}/metrics", hashlib.sha256(json.dumps(kept, sort_keys=True).encode()).hexdigest()
+
+
+def cli(*args: str) -> None:
+    subprocess.run([sys.executable, "-m", "safediff_core", *args], check=True, stdout=subprocess.DEVNULL)
+
+
+def golden_run(out: Path, episodes: int) -> list[tuple[str, str]]:
+    """Run the pipeline into ``out`` (resumable: finished stages are reused) and return its digests."""
+    data, run = out / "data", out / "run"
+    cli("generate", *SMOKE, "--split", "train", "--episodes", "8", "--workers", "1", "--out", str(data))
+    if not (run / "best").exists():
+        cli("train", "--method", "safediff", *SMOKE, "--data", str(data), "--epochs", "1", "--out", str(run))
+    digests = [*shard_digests(data / "train"), *weight_digests(run)]
+    for method, split, disturbed in EVALUATIONS:
+        name = f"{method}_{split}" + ("_disturbed" if disturbed else "")
+        target = out / "eval" / name
+        if not (target / "metrics.json").exists():
+            extra = ["--disturbance"] if disturbed else []
+            extra += ["--checkpoint", str(run / "best")] if method == "safediff" else []
+            cli(
+                "evaluate", "--method", method, "--split", split, *SMOKE, "--episodes", str(episodes),
+                "--workers", "1", *extra, "--out", str(target),
+            )  # fmt: skip
+        digests += trace_digests(target)
+    return digests
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True, help="working folder (reused if it exists)")
+    parser.add_argument("--episodes", type=int, default=2, help="scenarios per evaluation")
+    args = parser.parse_args(argv)
+    for name, digest in golden_run(args.out, args.episodes):
+        print(f"{digest}  {name}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
