@@ -17,7 +17,7 @@ from pathlib import Path
 from safediff_core.errors import ConfigError, SafeDiffError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.paths import ROOT_VARIABLE, ProjectPaths
-from safediff_core.task.methods import LEARNED_METHODS, METHODS, get_method
+from safediff_core.task.methods import METHODS, get_method, learned_methods
 from safediff_core.task.profiles import PROFILES, get_profile
 from safediff_core.task.splits import SPLITS, splits_with_role
 from safediff_core.utils.atomic import ensure_output_folder
@@ -65,7 +65,7 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--episodes-per-shard", type=int, default=16)
     gen.add_argument("--executor", type=Path, default=None, help="onpolicy split: run directory of the executed model")
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
-    tr.add_argument("--method", required=True, help=f"one of {', '.join(LEARNED_METHODS)}")
+    tr.add_argument("--method", required=True, help=f"one of {', '.join(learned_methods())}")
     tr.add_argument(
         "--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets epochs, recipe and network)"
     )
@@ -165,7 +165,7 @@ def _train(args: argparse.Namespace) -> int:
     if not get_method(args.method).learned:
         raise ConfigError(
             f"{args.method!r} is a non-learned planner and needs no training: "
-            f"trainable are {', '.join(LEARNED_METHODS)}"
+            f"trainable are {', '.join(learned_methods())}"
         )
     training_splits = splits_with_role("train")
     if args.split not in training_splits:

@@ -95,10 +95,8 @@ def dataset_dir(artifacts_dir: Path, profile: str, name: str) -> Path:
 
 def relative_to_root(path: Path | str, root: Path | None = None) -> str:
     """``path`` as recorded in a file that travels (a shipped config, a results table): relative to the
-    project root where it lies below it, else its own name; never a machine's absolute path."""
+    project root where it lies below it (``artifacts/quick/dataset-...``), so the record names no
+    machine's checkout; a path outside the root is kept whole, since nothing shorter names it."""
     path = Path(path).resolve()
     base = project_root(root)
-    try:
-        return path.relative_to(base).as_posix()
-    except ValueError:
-        return path.name
+    return path.relative_to(base).as_posix() if path.is_relative_to(base) else str(path)

@@ -31,7 +31,7 @@ class MethodSpec:
     fixed: dict[str, Any] = dataclasses.field(default_factory=dict)
     """Config fields the method name pins (``safediff_v`` = SafeDiff with ``tactile=False``)."""
     regressor: type[nn.Module] | None = None
-    """The direct regressor's class; ``None`` = a diffusion method (noise predictor sampled with DDIM,
+    """The direct regressor's class; ``None`` = a diffusion method (a denoiser sampled with DDIM,
     its network built by ``config.build_net()``)."""
 
     @property

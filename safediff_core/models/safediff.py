@@ -100,7 +100,8 @@ class TactileCalibrationModule(nn.Module):
 
 
 class SafeDiffNet(nn.Module):
-    """The noise-prediction network: (noisy states, step, conditions) -> predicted noise, (B, L, D)."""
+    """The denoiser: (noisy states, step, conditions) -> the clean plan or the noise, as the diffusion
+    config's ``prediction_type`` says (every diffusion method predicts the clean plan by default), (B, L, D)."""
 
     def __init__(self, config: SafeDiffConfig) -> None:
         super().__init__()

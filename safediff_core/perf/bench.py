@@ -1,4 +1,4 @@
-"""Performance figures, each measured next to its reference in the same run (issue #7).
+"""Performance figures, each measured next to its reference in the same run.
 
 Absolute times depend on the machine; the ratios (our environment step against a bare physics
 step of the same scene, generation with 2 workers against 1) are what carries over. Model figures

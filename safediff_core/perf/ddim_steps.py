@@ -8,6 +8,7 @@ intervals) next to the median plan latency at batch 1, the figure a 10 Hz contro
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pandas as pd
@@ -15,6 +16,7 @@ import torch
 
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.traced import TracedDenoiser
+from safediff_core.paths import relative_to_root
 from safediff_core.perf.measurement import median_ms
 from safediff_core.studies.seed_study import score_checkpoint
 from safediff_core.utils.threads import torch_threads
@@ -64,6 +66,17 @@ def ddim_step_table(
         }
         rows.append({"ddim_steps": k, **latency, **scores})
     return pd.DataFrame(rows)
+
+
+def ddim_step_record(
+    checkpoint: Path, method: str, steps: tuple[int, ...] = DDIM_STEPS, episodes: int = 40, threads: int = 1
+) -> dict:
+    """:func:`ddim_step_table` on ``episodes`` ``test_unseen`` scenarios (base seed 0) as the record
+    ``benchmarks/ddim_steps.py`` writes (the checkpoint relative to the project root)."""
+    table = ddim_step_table(checkpoint, method, tuple(steps), episodes=episodes, threads=threads)
+    rows = json.loads(table.to_json(orient="records"))
+    where = {"split": "test_unseen", "episodes": episodes, "seed": 0, "threads": threads}
+    return {"checkpoint": relative_to_root(checkpoint), "method": method, **where, "rows": rows}
 
 
 def ddim_markdown(table: pd.DataFrame) -> str:

@@ -1,4 +1,4 @@
-"""Where SafeDiff's plan latency goes (issue #7): the evidence behind the ``plan_ms_p50`` target.
+"""Where SafeDiff's plan latency goes: the evidence behind the ``plan_ms_p50`` target.
 
 A plan is ``sample_steps`` sequential forward passes of the noise network at batch 1. This module
 measures, in one run on the current machine, what bounds one forward pass:

@@ -1,4 +1,4 @@
-"""Where SafeDiff's training time goes (issue #7): the evidence behind the ``make reproduce`` target.
+"""Where SafeDiff's training time goes: the evidence behind the ``make reproduce`` target.
 
 ``make reproduce`` at ``quick`` spends most of its time training (fourteen runs over notebooks 02-07),
 so its time is bound by the cost of one optimiser step. This module measures one step the way

@@ -33,12 +33,9 @@ from safediff_core.sim.arc import DoorArc
 
 @dataclass(frozen=True)
 class AdmittanceConfig:
-    """Gains of the adaptive planner, chosen on 24 ``val`` scenarios (never on test), 3 cm hinge error.
-
-    Measured there (SuR / AHF / MHF): these defaults 100% / 0.91 / 3.09 N; the fit held at the prior
-    (``prior_weight`` 1, admittance only) 100% / 3.74 / 5.72; fit without admittance (gain 0,
-    ``prior_weight`` 1e-5) 100% / 2.21 / 9.08; neither (the geometric planner) 25% / 19.4 / 39.3.
-    """
+    """Gains of the adaptive planner, chosen on 24 ``val`` scenarios (never on test), 3 cm hinge error;
+    the defaults against admittance alone, the fit alone and neither are in
+    ``benchmarks/results/design_decisions.md`` ("Admittance gains")."""
 
     gain: float = 0.5
     """Fraction of the measured harmful displacement ``F_harmful / K`` relieved per call."""
@@ -53,8 +50,7 @@ class AdmittanceConfig:
     prior_weight: float = 1e-3
     """Weight of the prior hinge in the circle fit, relative to one travelled point. Along the radial
     direction a short arc hardly constrains its centre (the radius absorbs the shift), so the prior
-    keeps early fits sane; weaker priors (1e-5, 0) let the first few centimetres swing the arc
-    (MHF 7 N)."""
+    keeps early fits sane; weaker priors (1e-5, 0) let the first few centimetres swing the arc."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gain <= 1 or not 0 <= self.leak < 1:

@@ -25,16 +25,15 @@ class LearnedPlanner:
 
     Diffusion methods: one starting noise is drawn per episode (from the episode's seed) and reused
     at every replan. DDIM (eta = 0) is then a deterministic, smooth function of the observation, so
-    consecutive plans agree. With a fresh draw per plan the first planned state jumped by 5-15 mm
-    from tick to tick and the impedance controller turned the jumps into force spikes (SafeDiff,
-    quick profile, 12 unseen scenarios: AHF 29.7 N with fresh noise, 17.9 N with one draw per
-    episode).
+    consecutive plans agree. With a fresh draw per plan the first planned state jumped from tick to
+    tick and the impedance controller turned the jumps into force spikes ("Start noise per episode"
+    in ``benchmarks/results/design_decisions.md``).
 
     ``ensemble_decay`` (Haptic-ACT's temporal ensembling; None = off): the executed first state is
     the weighted mean of what every still-overlapping plan (the newest included) said about this
     tick; ordered oldest first, the ``j``-th weighs ``exp(-ensemble_decay * j)``, as in ACT.
-    Averaging overlapping SafeDiff plans this way was worse (AHF 39 N vs 17.9 N, same scenarios),
-    so only ACT, whose method it is, uses it.
+    Averaging overlapping SafeDiff plans this way was worse (same record), so only ACT, whose method
+    it is, uses it.
     """
 
     def __init__(

@@ -67,7 +67,7 @@ class ArcFollowerConfig:
     no hidden commanded phase or clock. That matters for learning from it: a demonstrator with
     internal state (an integrated phase, a time ramp) produces labels the observation does not
     determine, and a policy with force input then learns to read that hidden state back from the
-    pulling force, a feedback loop once it acts on its own forces (issue #4's evidence).
+    pulling force, a feedback loop once it acts on its own forces.
     """
 
     horizon: int = 16
@@ -78,15 +78,13 @@ class ArcFollowerConfig:
     ramp_deg: float = 8.0
     """Lead and desired speed ramp up linearly over this much door opening."""
     ramp_floor: float = 0.6
-    """Fraction of the full lead and speed at the closed door, so that the door starts moving. 0.4 was
-    enough with the rigid grasp; the compliant grasp (20 kN/m in series with the arm's 3000 N/m) pulls
-    13% less per metre of lead, and at 0.4 the oracle left 6 of 40 unseen-door scenarios closed
-    (stiction); 0.6 opened all 40 seen and 40 unseen ones (AHF 1.16 / 1.01 N)."""
+    """Fraction of the full lead and speed at the closed door, so that the door starts moving against
+    stiction. The compliant grasp (in series with the arm) pulls less per metre of lead than the rigid
+    one did, so it needs a higher floor ("Oracle lead schedule" in
+    ``benchmarks/results/design_decisions.md``)."""
     lead_bias_m: float = 0.02
-    """Lead at zero speed error, once ramped up. Chosen on 16 unseen scenarios (oracle, 4.5 s limit, rigid grasp):
-    2 cm with a gain of 0.05 s and a ramp from 40% over 8 degrees opened every door to the goal with AHF
-    1.2 / MHF 2.4 N; a gain of 0.25 s gave 3.4 / 7.2 N (the 10 Hz velocity reading makes a high-gain
-    lead jitter), and a 1.5 cm lead stalled half the stiff doors below 30 degrees."""
+    """Lead at zero speed error, once ramped up: enough to overcome the stiffest doors' friction
+    without a high-gain lead that jitters on the 10 Hz velocity reading (same record)."""
     speed_gain_s: float = 0.05
     """Extra lead per unit of speed shortfall (m per m/s)."""
     max_lead_m: float = 0.03

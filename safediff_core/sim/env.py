@@ -158,8 +158,8 @@ class EnvConfig:
     grasp_stiffness: float | None = 20000.0
     """Stiffness of the compliant grasp (N/m, :mod:`safediff_core.sim.grasp`): a gripper's fingers and
     pads give about 1 mm per 20 N. ``None``: a rigid point constraint that keeps the tool exactly on the
-    handle, under which the force history says nothing the robot state does not (the learning issue's
-    diagnosis, ``safediff_core.studies.diagnosis``)."""
+    handle, under which the force history says nothing the robot state does not (the grasp probe of
+    ``safediff_core.studies.diagnosis``)."""
     grasp_damping: float = 50.0
     """Damping of the compliant grasp (N s/m)."""
     handle_ft_sensor: bool = False

@@ -53,8 +53,8 @@ class ImpedanceController:
     :meth:`torques` runs at 500 Hz. Written with numpy it cost ~18 us per call, nearly all of it the
     per-call overhead of some twenty numpy operations on 6- and 7-vectors; compiled with numba
     (:func:`_impedance_law`) the whole law takes ~2 us, so an environment step costs little more
-    than its PyBullet calls (issue #7). ``tests/test_physics.py`` checks the compiled law against
-    the formula written with numpy, ``tests/test_golden.py`` that episodes are unchanged.
+    than its PyBullet calls. ``tests/unit/test_physics.py`` checks the compiled law against
+    the formula written with numpy, ``tests/unit/test_golden.py`` that episodes are unchanged.
     """
 
     def __init__(

@@ -20,6 +20,7 @@ becomes force) and its spread, in mm, and the orientation error in degrees.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,10 +28,13 @@ import numpy as np
 import pandas as pd
 import torch
 
+from safediff_core.paths import relative_to_root
 from safediff_core.policies import OraclePlanner
 from safediff_core.policies.learned import LearnedPlanner, plan_batch
 from safediff_core.policies.planners import ArcFollowerConfig, PlannerContext
 from safediff_core.sim.transforms import quat_conjugate, quat_multiply
+from safediff_core.utils.atomic import write_json_atomic, write_text_atomic
+from safediff_core.utils.provenance import git_commit, machine_description
 from safediff_core.utils.threads import torch_threads
 
 
@@ -120,6 +124,33 @@ def closed_loop_probe(
     base = LearnedPlanner.from_checkpoint(Path(checkpoint))
     with torch_threads(2):
         return _probe_variants(base, split, episodes, seed, variants)
+
+
+def write_closed_loop_probe(
+    checkpoint: Path, out_stem: Path, split: str = "test_unseen", episodes: int = 20, seed: int = 0
+) -> dict:
+    """Run :func:`closed_loop_probe` and write ``out_stem.json`` (rows, checkpoint relative to the project
+    root, commit, machine, wall time) and ``out_stem.md``; returns the record."""
+    start = time.perf_counter()
+    table = closed_loop_probe(checkpoint, split, episodes, seed)
+    record = {
+        "checkpoint": relative_to_root(checkpoint),
+        "split": split,
+        "episodes": episodes,
+        "seed": seed,
+        "commit": git_commit(),
+        "machine": machine_description(),
+        "wall_time_s": round(time.perf_counter() - start, 1),
+        "rows": table.to_dict(orient="records"),
+    }
+    out_stem = Path(out_stem)
+    write_json_atomic(out_stem.with_suffix(".json"), record)
+    header = (
+        f"Closed-loop probe of `{out_stem.name.removeprefix('closed_loop_probe-')}` on {episodes} {split} "
+        f"scenarios (base seed {seed}), commit `{record['commit'][:12]}`.\n\n"
+    )
+    write_text_atomic(out_stem.with_suffix(".md"), header + table.to_markdown(index=False, floatfmt=".2f") + "\n")
+    return record
 
 
 def _probe_variants(

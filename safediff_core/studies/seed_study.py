@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from safediff_core.errors import ConfigError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate
 from safediff_core.models.common import PlanIOConfig
@@ -62,6 +63,45 @@ class StudyRun:
         if not self.diffusion_overrides:
             return base
         return DiffusionConfig(**{**asdict(base or DiffusionConfig()), **self.diffusion_overrides})
+
+
+_CPU_NET = {"dims": [32, 64, 128]}
+STUDY_VARIANTS: dict[str, dict[str, dict]] = {
+    "default": {},
+    "paper": {"diffusion": {"prediction_type": "epsilon"}},
+    "paper-x0": {"diffusion": {"prediction_type": "sample"}},
+    "cpu": {"model": _CPU_NET, "diffusion": {"prediction_type": "epsilon"}},
+    "cpu-noori": {
+        "model": {**_CPU_NET, "robot_state_parts": ["position", "twist", "qd"]},
+        "diffusion": {"prediction_type": "epsilon"},
+    },
+    "cpu-x0": {"model": _CPU_NET, "diffusion": {"prediction_type": "sample"}},
+}
+"""Model- and diffusion-config changes by name: ``default`` changes nothing (any method); ``paper``
+is the paper's U-Net (dims 32-64-128-256), ``cpu`` a CPU-sized one (dims 32-64-128), both predicting
+the noise (the parameterisation the first studies ran with); ``cpu-noori`` reads the robot state
+without its orientation and joint positions; the ``-x0`` variants predict the clean plan (the
+default since)."""
+
+
+def study_runs(specs: list[str], variant: str, tag: str = "", epochs: int | None = None) -> list[StudyRun]:
+    """The runs of ``METHOD:SEED[,SEED...]`` specs under one of :data:`STUDY_VARIANTS` (``tag`` names a
+    run folder of its own; ``epochs`` instead of the profile's)."""
+    if variant not in STUDY_VARIANTS:
+        raise ConfigError(f"unknown study variant {variant!r}: choose one of {', '.join(STUDY_VARIANTS)}")
+    name = f"{variant}-{tag}" if tag else variant
+    train = {"epochs": epochs} if epochs else {}
+    changes = STUDY_VARIANTS[variant]
+    runs = []
+    for spec in specs:
+        method, _, seeds = spec.partition(":")
+        if not seeds:
+            raise ConfigError(f"run spec {spec!r}: expected METHOD:SEED[,SEED...]")
+        for seed in seeds.split(","):
+            runs.append(
+                StudyRun(method, int(seed), name, changes.get("model", {}), train, changes.get("diffusion", {}))
+            )
+    return runs
 
 
 def score_checkpoint(

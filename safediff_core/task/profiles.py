@@ -31,24 +31,19 @@ class Profile:
     workers: int
     """Default worker processes."""
     train_epochs: int
-    """Training epochs of the learned planners (the paper: 500). At ``quick`` one epoch is ~450
-    steps of batch 64; SafeDiff V+T trains its two in ~5 minutes on 2 cores, its 40 validation
-    rollouts per epoch included. ``quick`` and ``full`` train 2: with clean-plan prediction,
-    SafeDiff V+T scored the same on 40 unseen doors after 1 and 3 epochs (85-95% / 4.7-5.9 N and
-    90% / 5.05 N; ``benchmarks/results/seed_study.md`` and ``recipe_study.md``); the second epoch
-    is the margin for the baselines. Haptic-ACT may need more: 70% at 2 epochs, 85% at 6 (one seed
-    each, ``seed_study.md``). ``full`` spends its time on scenarios and training seeds instead."""
+    """Training epochs of the learned planners (the paper: 500). ``quick`` and ``full`` train 2:
+    with clean-plan prediction SafeDiff V+T scored the same after 1 and 3 epochs, and the second is
+    the margin for the baselines (``benchmarks/results/seed_study.md``, ``recipe_study.md``; the
+    training time is in the README's Performance section). ``full`` spends its time on scenarios
+    and training seeds instead."""
     proxy_demos: int = 110
     """Real-proxy demonstrations on the proxy's seen door (the paper: 110 real ones)."""
     proxy_trials: int = 10
     """Trials per cell of the Table 2 analogue (the paper: 10)."""
     proxy_epochs: int = 15
     """Epochs of the real-proxy trainings: 110 demonstrations are a tenth of ``quick``'s data, so an
-    epoch is a tenth as long. ``quick`` trains 15: in the 30-epoch runs of commit 8f7f67b the
-    validation rollouts (40 proxy scenarios, every fifth epoch) had levelled off by then (SafeDiff
-    on the proxy alone 1.38 N at epoch 15 and 1.35 N at 30, See-Hear-Feel 1.33 and 1.26 N, the two
-    fine-tuned models 1.74 and 1.53 N, 4.13 and 3.93 N), and the four trainings took 21 of
-    ``make reproduce``'s 71.5 minutes."""
+    epoch is a tenth as long. ``quick`` trains 15, where the validation rollouts of longer runs had
+    levelled off ("Real-proxy epochs" in ``benchmarks/results/design_decisions.md``)."""
     onpolicy_episodes: int = 300
     """Closed-loop episodes of a trained model relabelled by the oracle (the ``onpolicy`` split,
     DAgger's aggregated data; see :mod:`safediff_core.data.demonstrator`)."""
@@ -64,8 +59,8 @@ class Profile:
     eval_batch: int = 20
     """Environments each evaluation worker runs in lockstep, their plans one model batch (the
     notebooks' evaluations of learned methods; the non-learned planners run one at a time). A
-    batch of plans costs far less than the same plans one by one (``bench``: 59 ms for one SafeDiff
-    plan, 8 ms per plan in a batch of 32), and planning is most of a learned method's evaluation."""
+    batch of plans costs far less than the same plans one by one (``benchmarks/results/bench.md``),
+    and planning is most of a learned method's evaluation."""
 
 
 PROFILES: dict[str, Profile] = {

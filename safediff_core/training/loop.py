@@ -19,10 +19,9 @@ loss barely tracks task success):
     cost = AHF + F_max * (fraction of validation doors left below the success angle),
 
 the validation rollouts' mean harmful force, with a door that did not open charged the success
-rule's force limit (20 N). It weighs force and success on one continuous scale: the earlier rule
-(highest SuR, then lowest AHF, on 8 rollouts) let one lucky success outweigh a halved force (a
-Haptic-ACT run picked an epoch with 13.8 N over one with 7.55 N, and scored 35% / 18.7 N on the test
-set against the last epoch's 67.5% / 9.37 N). The full training state
+rule's force limit. It weighs force and success on one continuous scale: the earlier rule (highest
+SuR, then lowest AHF) let one lucky success outweigh a halved force ("Checkpoint selection" in
+``benchmarks/results/design_decisions.md``). The full training state
 is saved after each epoch, so an interrupted run resumes where it stopped. Device: CUDA when
 present, else CPU.
 """
@@ -50,6 +49,8 @@ from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.registry import build_model, default_config
+from safediff_core.paths import relative_to_root
+from safediff_core.task.metrics import MetricsConfig
 from safediff_core.task.splits import get_split
 from safediff_core.training.recipes import TrainConfig
 from safediff_core.utils.atomic import atomic_path
@@ -198,6 +199,17 @@ class TrainingData:
         }
 
 
+def _relative_sources(record: dict) -> dict:
+    """The initial checkpoint and added splits of a :meth:`TrainingData.record`, relative to the project
+    root, as a checkpoint's ``config.json`` stores them."""
+    out = {}
+    if record.get("init_from") is not None:
+        out["init_from"] = relative_to_root(record["init_from"])
+    if "add" in record:
+        out["add"] = [relative_to_root(f) for f in record["add"]]
+    return out
+
+
 @dataclass
 class _Windows:
     """The in-memory windows of one run."""
@@ -282,19 +294,43 @@ def train_planner(
         return _train(data, Path(out_dir), method, model_config, train_config, diffusion_config, progress)
 
 
-def _train(
-    data: TrainingData | Path,
+@dataclass
+class _Run:
+    """One training's live objects, built in the order that fixes its random draws."""
+
+    method: str
+    train_config: TrainConfig
+    out_dir: Path
+    device: torch.device
+    windows: _Windows
+    model: torch.nn.Module
+    ema_model: torch.nn.Module
+    ema: object
+    optimizer: torch.optim.Optimizer
+    generator: torch.Generator
+    steps_per_epoch: int
+    settings: dict
+    """What a resumed run must share with the stored one."""
+    extra: dict
+    """What every checkpoint's ``config.json`` records of its training (the dataset relative to the
+    project root: a shipped config names no machine's folders)."""
+
+    @property
+    def schedule(self) -> tuple[int, int]:
+        return self.steps_per_epoch, self.steps_per_epoch * self.train_config.epochs
+
+
+def _set_up(
+    data: TrainingData,
     out_dir: Path,
     method: str,
     model_config: PlanIOConfig | None,
-    train_config: TrainConfig | None,
+    train_config: TrainConfig,
     diffusion_config: DiffusionConfig | None,
-    progress: bool,
-) -> dict:
+) -> _Run:
+    """Seed, load the data and the initial weights, build the model, its EMA twin and the optimiser."""
     from diffusers.training_utils import EMAModel
 
-    data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
-    train_config = train_config or TrainConfig()
     model_config = default_config(method, model_config)
     torch.manual_seed(train_config.seed)
     device = _device()
@@ -326,21 +362,37 @@ def _train(
         **trained_on,
         "data_digest": windows.data_digest,
     }
-    """What a resumed run must share with the stored one."""
     extra = {
         "train_config": train_record,
-        "dataset": str(data.dataset_dir),
+        "dataset": relative_to_root(data.dataset_dir),
         **trained_on,
+        **_relative_sources(trained_on),
         "train_episodes": windows.train_episodes,
         "val_episodes": windows.val_episodes,
     }
-    """What every checkpoint's ``config.json`` records of its training."""
     generator = torch.Generator().manual_seed(train_config.seed)
-    n = len(windows.train["state"])
-    steps_per_epoch = max(1, n // train_config.batch_size)
-    schedule = (steps_per_epoch, steps_per_epoch * train_config.epochs)
+    steps_per_epoch = max(1, len(windows.train["state"]) // train_config.batch_size)
+    return _Run(
+        method, train_config, out_dir, device, windows, model, ema_model, ema, optimizer, generator,
+        steps_per_epoch, settings, extra,
+    )  # fmt: skip
+
+
+def _train(
+    data: TrainingData | Path,
+    out_dir: Path,
+    method: str,
+    model_config: PlanIOConfig | None,
+    train_config: TrainConfig,
+    diffusion_config: DiffusionConfig | None,
+    progress: bool,
+) -> dict:
+    data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
+    run = _set_up(data, out_dir, method, model_config, train_config, diffusion_config)
     state_path = out_dir / TRAIN_STATE_FILE
-    log_rows, best = _resume(state_path, settings, out_dir, model, ema, optimizer, generator)
+    log_rows, best = _resume(
+        state_path, run.settings, out_dir, run.model, run.ema, run.optimizer, run.generator
+    )  # fmt: skip
     scorer = None
     if train_config.rollout_episodes:
         scorer = RolloutScorer(train_config.rollout_episodes, train_config.seed, get_split(data.split).validation)
@@ -355,49 +407,64 @@ def _train(
     )
     try:
         for epoch in epochs:
-            train_loss = _train_epoch(
-                model, ema, optimizer, windows.train, train_config, epoch, schedule, generator, device
-            )
-            ema.copy_to(ema_model.parameters())
-            ema_model.eval()
-            row = {
-                "epoch": epoch,
-                "steps": (epoch + 1) * steps_per_epoch,
-                "train_loss": train_loss,
-                "val_loss": (
-                    validation_loss(ema_model, windows.val, 256, device) if windows.val is not None else math.nan
-                ),
-                "lr": optimizer.param_groups[0]["lr"],
-            }
-            rolled_out = scorer is not None and (
-                (epoch + 1) % train_config.rollout_every == 0 or epoch == train_config.epochs - 1
-            )
-            if rolled_out:
-                row.update(scorer.score(ema_model, windows.normalizer))
+            row = _epoch(run, epoch, scorer)
             row["seconds"] = time.perf_counter() - start
             log_rows.append(row)
             epochs.set_postfix(
                 {k: f"{row[k]:.3g}" for k in ("train_loss", "val_loss", "rollout_SuR", "rollout_AHF") if k in row}
             )
-            meta = {**extra, "epoch": epoch}
-            save_checkpoint(out_dir / "last", ema_model, method, windows.normalizer, meta)
-            if (rolled_out or scorer is None) and _is_better(row, best, scorer is not None):
-                best = row
-                selected = {**meta, "selected_by": _rule(scorer)}
-                save_checkpoint(out_dir / "best", ema_model, method, windows.normalizer, selected)
+            best = _checkpoint(run, epoch, row, best, scorer)
             _write_log(out_dir / "train_log.csv", log_rows)
-            _save_state(state_path, model, ema, optimizer, generator, settings, log_rows, best)
+            _save_state(state_path, run.model, run.ema, run.optimizer, run.generator, run.settings, log_rows, best)
     finally:
         if scorer is not None:
             scorer.close()
     return {
         "method": method,
         "epochs": train_config.epochs,
-        "windows": n,
+        "windows": len(run.windows.train["state"]),
         "best": best,
         "seconds": log_rows[-1]["seconds"] if log_rows else 0.0,
         "log": log_rows,
     }
+
+
+def _epoch(run: _Run, epoch: int, scorer: RolloutScorer | None) -> dict:
+    """One epoch of optimiser steps, then the EMA model's validation loss and, on rollout epochs, its
+    closed loop; returns the epoch's log row."""
+    config = run.train_config
+    train_loss = _train_epoch(
+        run.model, run.ema, run.optimizer, run.windows.train, config, epoch, run.schedule, run.generator, run.device
+    )
+    run.ema.copy_to(run.ema_model.parameters())
+    run.ema_model.eval()
+    val = run.windows.val
+    row = {
+        "epoch": epoch,
+        "steps": (epoch + 1) * run.steps_per_epoch,
+        "train_loss": train_loss,
+        "val_loss": validation_loss(run.ema_model, val, 256, run.device) if val is not None else math.nan,
+        "lr": run.optimizer.param_groups[0]["lr"],
+    }
+    if _rolls_out(config, epoch, scorer):
+        row.update(scorer.score(run.ema_model, run.windows.normalizer))
+    return row
+
+
+def _rolls_out(config: TrainConfig, epoch: int, scorer: RolloutScorer | None) -> bool:
+    return scorer is not None and ((epoch + 1) % config.rollout_every == 0 or epoch == config.epochs - 1)
+
+
+def _checkpoint(run: _Run, epoch: int, row: dict, best: dict | None, scorer: RolloutScorer | None) -> dict | None:
+    """Write ``last/``, and ``best/`` when this epoch is the best so far; returns the best row."""
+    meta = {**run.extra, "epoch": epoch}
+    save_checkpoint(run.out_dir / "last", run.ema_model, run.method, run.windows.normalizer, meta)
+    selectable = _rolls_out(run.train_config, epoch, scorer) or scorer is None
+    if selectable and _is_better(row, best, scorer is not None):
+        selected = {**meta, "selected_by": _rule(scorer)}
+        save_checkpoint(run.out_dir / "best", run.ema_model, run.method, run.windows.normalizer, selected)
+        return row
+    return best
 
 
 def _resume(
@@ -434,10 +501,12 @@ def _resume(
 
 
 def _rule(scorer: RolloutScorer | None) -> str:
+    """How ``best/`` was chosen, in the words its ``config.json`` records."""
     if scorer is None:
         return "validation loss"
-    n = len(scorer.scenarios)
-    return f"lowest rollout cost (AHF + 20 N x fraction of doors left below 30 deg) on {n} val scenarios"
+    rule = MetricsConfig()
+    cost = f"AHF + {rule.max_force_n:g} N x fraction of doors left below {rule.success_angle_deg:g} deg"
+    return f"lowest rollout cost ({cost}) on {len(scorer.scenarios)} val scenarios"
 
 
 def _save_state(path: Path, model, ema, optimizer, generator, settings, log_rows, best) -> None:

@@ -5,22 +5,18 @@ Two recipes (:func:`train_config_for_profile`):
 * ``paper``: the paper's AdamW at lr 1e-4, x 0.985 per epoch, batch 256, 500 epochs.
 * ``cpu`` (profiles smoke / quick / full): the same AdamW and EMA, but batch 64 and lr 1e-3 with a
   linear warm-up and a cosine decay to zero. The paper's recipe assumes ~10^5 optimiser steps; a
-  2-core CPU gives a few thousand in a ``make reproduce`` budget. Measured on the quick dataset
-  with 4 minutes of training each: lr 1e-4 / batch 256 (314 steps) left the EMA model at a
-  validation loss of 0.53 and plans 125 mm off; lr 1e-3 / batch 64 (~1000 steps) reached 0.02
-  and 5 mm. Cosine rather than exponential decay because a run of a few epochs should end at a
-  small learning rate whatever its length.
+  2-core CPU gives a few thousand in a ``make reproduce`` budget, so the CPU recipe takes larger
+  steps (the comparison: ``benchmarks/results/design_decisions.md``, "CPU recipe"). Cosine rather
+  than exponential decay because a run of a few epochs should end at a small learning rate whatever
+  its length.
 
 The network (:func:`model_config_for_profile`) is each method's own, paper-size one at every profile
 except ``smoke``, which trains the same architecture at 13-45 thousand parameters (50-190x fewer):
 ``smoke`` checks that every notebook runs end to end, so its models only have to exercise every
 layer, and their training and planning then cost a fraction of the full-size networks'. Every profile
 below ``paper`` plans with 2 DDIM steps instead of the paper's 10 (:data:`PROFILE_SAMPLE_STEPS`).
-A CPU-sized SafeDiff (U-Net channels 16-32-64-128, 1.9 M parameters instead of 6.7 M) was tried as
-the ``quick`` default and did not match the paper-size one on 40 unseen doors at 2 DDIM steps
-(training seed 0: 90 % / 5.13 N [4.46, 6.06] against 97.5 % / 3.88 N [3.36, 4.55]), and a pass at
-batch 1 took 8.3 ms (beside another job) against 11.7 ms (mostly per-operator overhead), so it is
-not the default.
+A CPU-sized SafeDiff (U-Net channels 16-32-64-128) was tried as the ``quick`` default and planned
+worse for little speed ("CPU-sized SafeDiff" in ``benchmarks/results/design_decisions.md``).
 """
 
 from __future__ import annotations
@@ -112,11 +108,10 @@ def model_config_for_profile(profile_name: str, method: str) -> PlanIOConfig:
 PROFILE_SAMPLE_STEPS = {"smoke": 2, "quick": 2, "full": 2}
 """DDIM steps per plan of the diffusion planners below ``paper`` (which keeps the paper's 10).
 
-With clean-plan prediction two steps lose nothing measurable in closed loop and plan 5x faster, so
-they cut the validation rollouts of every training, every evaluation and DAgger's on-policy
-collection. Measured on 40 ``test_unseen`` doors (``benchmarks/results/ddim_steps*.md``): SafeDiff
-V+T 97.5 % / 3.88 N at 2 steps against 97.5 % / 3.99 N at 10 (25 ms against 131 ms a plan);
-UniDoorManip 92.5 % / 3.90 N against 90 % / 4.10 N. One step cost V+T 0.5 N of AHF."""
+With clean-plan prediction two steps lose nothing measurable in closed loop at a fraction of the
+plan's time, so they cut the validation rollouts of every training, every evaluation and DAgger's
+on-policy collection; one step costs force. The closed loop and the latency per step count are in
+``benchmarks/results/ddim_steps*.md``."""
 
 
 def diffusion_config_for_profile(profile_name: str, method: str) -> DiffusionConfig | None:

@@ -147,3 +147,27 @@ def test_a_label_horizon_other_than_the_models_is_named_at_training(tmp_path):
             train_config=TrainConfig(epochs=1, rollout_episodes=0),
             progress=False,
         )
+
+
+def test_a_robots_recording_is_imported_read_and_windowed_without_the_simulator(tmp_path):
+    """The data layer sits below the simulator: importing a recording, reading its shard and building
+    training windows never loads PyBullet (a fresh interpreter, so no other test's import counts)."""
+    import subprocess
+    import sys
+
+    _write(tmp_path / "rec", **_good())
+    script = f"""
+import sys
+from pathlib import Path
+from safediff_core.data.recordings import import_recordings
+from safediff_core.data.storage import read_shard
+from safediff_core.data.windows import WindowDataset
+out = Path({str(tmp_path / "out")!r})
+import_recordings(Path({str(tmp_path / "rec")!r}), out)
+assert read_shard(next((out / "proxy_train").glob("shard_*.zarr")))["episode_ends"][-1] == 5
+assert len(WindowDataset(out, "proxy_train")) == 5
+loaded = [m for m in ("pybullet", "safediff_core.sim.env", "safediff_core.policies") if m in sys.modules]
+assert not loaded, loaded
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr

@@ -63,7 +63,8 @@ class FiLMResidualBlock1d(nn.Module):
 
 
 class FiLMUNet1d(nn.Module):
-    """Noise prediction: (noisy states (B, L, D), step (B,), conditions) -> noise (B, L, D)."""
+    """The denoiser: (noisy states (B, L, D), step (B,), conditions) -> the clean plan or the noise
+    (``DiffusionConfig.prediction_type``), (B, L, D)."""
 
     def __init__(self, config: UniDoorManipConfig) -> None:
         super().__init__()
