@@ -34,3 +34,4 @@ dependencies:
       - ruff==0.17.7
       - pytest==9.2.0
       - pytest-xdist==3.9.0
+      - stable-baselines3==2.9.2

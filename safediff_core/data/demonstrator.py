@@ -96,9 +96,9 @@ def record_demonstration(
         raise ConfigError("demonstrations record images: build the environment with a camera")
     obs, _ = env.reset(seed=seed, options={"door_id": door_id})
     planner = OraclePlanner(ArcFollowerConfig(horizon=horizon))
-    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng([seed, 0x5AFED1FF])))
+    planner.reset(PlannerContext.of(env, np.random.default_rng([seed, 0x5AFED1FF])))
     if executor is not None:
-        executor.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng([seed, 0xE8EC])))
+        executor.reset(PlannerContext.of(env, np.random.default_rng([seed, 0xE8EC])))
     rows: dict[str, list] = {
         k: []
         for k in (
@@ -118,10 +118,11 @@ def record_demonstration(
     if on_tick is not None:
         on_tick(env)
     while not done:
+        angle = env.privileged_door_angle()  # the true hinge angle, recorded for the dataset's metadata
         label = planner.plan(obs)
         if executor is None:
             t_next = (env.tick + 1) / env.config.control_hz
-            offset = perturbation_offset(env.params, env.arc, float(obs["door_angle"]), t_next)
+            offset = perturbation_offset(env.params, env.arc, angle, t_next)
             action = perturbed_action(label[0], offset, perturbation_rotation(env.params, t_next))
         else:
             action = np.asarray(executor.plan(obs)[0], dtype=np.float64)
@@ -129,7 +130,7 @@ def record_demonstration(
         rows["images"].append(obs["image"])
         rows["states"].append(obs["state"])
         rows["force_histories"].append(obs["force_history"])
-        rows["door_angles"].append(obs["door_angle"])
+        rows["door_angles"].append(np.float32(angle))
         rows["labels"].append(label)
         rows["actions"].append(action)
         rows["offsets"].append(offset)

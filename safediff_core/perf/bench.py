@@ -90,7 +90,7 @@ def measure_steps(ticks: int = 20) -> dict[str, float]:
     try:
         obs, _ = env.reset(seed=BENCH_SEED, options={"door_id": BENCH_DOOR})
         planner = OraclePlanner()
-        planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+        planner.reset(PlannerContext.of(env, np.random.default_rng(0)))
         tick_s = []
         for _ in range(ticks):
             target = planner.plan(obs)[0]

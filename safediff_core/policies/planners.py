@@ -12,13 +12,17 @@ from __future__ import annotations
 import abc
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from safediff_core.errors import ConfigError
 from safediff_core.sim.arc import DoorArc
+
+if TYPE_CHECKING:
+    from safediff_core.sim.env import DoorOpeningEnv
 
 
 @dataclass(frozen=True)
@@ -34,6 +38,14 @@ class PlannerContext:
     """Door angle (rad) at which the episode ends."""
     rng: np.random.Generator
     """Planner-side randomness (e.g. the geometric planner's hinge error direction)."""
+    door_angle: Callable[[], float] | None = None
+    """The true hinge angle now (rad), privileged like ``arc``: the oracle reads it at every plan. The
+    observation does not carry it (a robot does not measure it)."""
+
+    @classmethod
+    def of(cls, env: DoorOpeningEnv, rng: np.random.Generator) -> PlannerContext:
+        """The context of ``env``'s current episode: its true arc, goal and hinge angle."""
+        return cls(env.arc, env.config.goal_angle, rng, env.privileged_door_angle)
 
 
 class Planner(Protocol):
@@ -159,11 +171,19 @@ class _ArcFollower(abc.ABC):
 class OraclePlanner(_ArcFollower):
     """Privileged expert: the true arc, the true door angle. The reference for force safety."""
 
+    def reset(self, context: PlannerContext) -> None:
+        if context.door_angle is None:
+            raise ConfigError(
+                "the oracle plans from the true door angle: build its context with PlannerContext.of(env, rng)"
+            )
+        self._door_angle = context.door_angle
+        super().reset(context)
+
     def _believed_arc(self, context: PlannerContext) -> DoorArc:
         return context.arc
 
     def _angle_estimate(self, obs: dict[str, np.ndarray]) -> float:
-        return float(obs["door_angle"])
+        return self._door_angle()
 
 
 class GeometricPlanner(_ArcFollower):

@@ -155,7 +155,7 @@ class EpisodeRecorder:
         self.episode = episode
         self.obs, self.info = env.reset(seed=seed, options=options)
         planner_rng = np.random.default_rng([seed, 0x5AFED1FF])
-        planner.reset(PlannerContext(arc=env.arc, goal_angle=env.config.goal_angle, rng=planner_rng))
+        planner.reset(PlannerContext.of(env, planner_rng))
         self.rows: list[dict] = []
         self.plans: list[np.ndarray] = []
         self.frames: list[np.ndarray] = []

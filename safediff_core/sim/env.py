@@ -210,6 +210,38 @@ class EnvConfig:
         return self.tool_in_link - np.array([0.0, 0.0, LINK7_COM_IN_LINK])
 
 
+@dataclass(frozen=True)
+class RewardConfig:
+    """The reward of one tick (the formula is :class:`DoorOpeningEnv`'s): progress paid only when safe,
+    minus a weight on the tick's peak harmful force.
+
+    Why these defaults: ``max_harmful_n`` is the success rule's force limit (``task.metrics``; a test
+    keeps the two equal), so the reward and the paper's success agree on what is unsafe. ``harmful_weight``
+    makes a tick at that limit (20 N x 0.001 = 0.02 rad) cost more than the opening a tick earns at the
+    demonstrator's speed (0.12 m/s x 0.1 s on a handle radius of 0.6-1 m: 0.012-0.02 rad), so no speed
+    of opening pays for pushing the force to the limit, while the ~1 N of a careful opening costs a few
+    percent of its progress."""
+
+    max_harmful_n: float = 20.0
+    """Above this peak harmful force a tick's progress is not paid (N)."""
+    harmful_weight: float = 0.001
+    """Reward lost per newton of the tick's peak harmful force (rad / N)."""
+
+    def __post_init__(self) -> None:
+        if not self.max_harmful_n > 0 or not self.harmful_weight >= 0:
+            raise ConfigError(
+                f"RewardConfig needs max_harmful_n > 0 and harmful_weight >= 0, got {self.max_harmful_n}, "
+                f"{self.harmful_weight}"
+            )
+
+    def reward(self, progress_rad: float, harmful_peak_n: float, failure: str | None) -> float:
+        """One tick's reward from the door's progress, the tick's peak harmful force and its failure."""
+        if failure is not None:
+            return -self.harmful_weight * self.max_harmful_n
+        paid = progress_rad if harmful_peak_n <= self.max_harmful_n else 0.0
+        return float(paid - self.harmful_weight * harmful_peak_n)
+
+
 class DoorOpeningEnv(gym.Env):
     """Pull a door open with an impedance-controlled iiwa14 that already holds the handle.
 
@@ -222,13 +254,25 @@ class DoorOpeningEnv(gym.Env):
     | ``state``    | (27,) float32: tool pose 7, tool twist 6 (m/s, rad/s), q 7, qd 7 |
     | ``force``    | (3,) float32: measured force on the handle, world frame, N       |
     | ``force_history`` | (K, 3) float32: the last K measured tick forces, oldest first |
-    | ``door_angle`` | () float32: hinge angle, rad (privileged: only oracles use it)  |
     | ``image``    | (H, W, 3) uint8, only when a camera is configured               |
 
-    The measured force is the true one unless ``config.force_sensor`` adds sensor errors.
-    ``reward`` is the door angle gained during the tick (rad); the paper's metrics are computed
-    from the ``info`` dict (``harmful_force``, ``effective_force``, ``door_angle_deg``), which always
-    holds the true force.
+    The action space is float32 (what RL libraries expect); the arithmetic inside is float64, and a
+    planner's float64 pose is used as it is. The observation holds only what a robot measures: the
+    true hinge angle is privileged and reaches the oracle and the demonstrator through
+    :meth:`privileged_door_angle` (``policies.PlannerContext.of``), as the true arc does. The measured
+    force is the true one unless ``config.force_sensor`` adds sensor errors. The paper's metrics are
+    computed from the ``info`` dict (``harmful_force``, ``harmful_force_peak``, ``effective_force``,
+    ``door_angle_deg``), which always holds the true force.
+
+    ``reward`` (:class:`RewardConfig`) pays the door's opening only when it was safe:
+
+        r = [no failure and F_peak <= F_max] * (theta_after - theta_before) - w * F_peak
+
+    with ``F_peak`` the tick's peak harmful force (``info["harmful_force_peak"]``, the 500 Hz maximum;
+    ``F_max`` on the tick that failed, whose measured peak may be unbounded), ``F_max`` the success
+    rule's limit and ``w`` the weight on harmful force. A yank that opens the door past the limit earns
+    nothing for its progress and pays for its force. No planner's closed loop reads the reward.
+
     ``terminated`` once the door reaches the goal angle or physics fails (``info["failure"]``),
     ``truncated`` at the time limit.
     """
@@ -236,13 +280,20 @@ class DoorOpeningEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(
-        self, config: EnvConfig | None = None, cache_dir: Path | None = None, render_mode: str | None = None
+        self,
+        config: EnvConfig | None = None,
+        cache_dir: Path | None = None,
+        render_mode: str | None = None,
+        reward: RewardConfig | None = None,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
         """Gymnasium's render mode: ``render()`` returns the camera's RGB array whatever it says."""
         self.config = config if config is not None else EnvConfig()
+        self.reward_config = reward if reward is not None else RewardConfig()
+        """How ``step`` rewards a tick; not part of :class:`EnvConfig`, since no planner, dataset or
+        metric depends on it."""
         self._cache_dir = cache_dir
         self._client = p.connect(p.DIRECT)
         self._tool_in_com = self.config.tool_in_com
@@ -275,17 +326,28 @@ class DoorOpeningEnv(gym.Env):
             "state": gym.spaces.Box(state_low, state_high, dtype=np.float32),
             "force": gym.spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float32),
             "force_history": gym.spaces.Box(-np.inf, np.inf, shape=(k, 3), dtype=np.float32),
-            "door_angle": gym.spaces.Box(-np.pi, np.pi, shape=(), dtype=np.float32),
         }
         if self.config.camera is not None:
             cam = self.config.camera
             spaces["image"] = gym.spaces.Box(0, 255, shape=(cam.height, cam.width, 3), dtype=np.uint8)
-        return gym.spaces.Box(pose_low, pose_high, dtype=np.float64), gym.spaces.Dict(spaces)
+        action = gym.spaces.Box(pose_low.astype(np.float32), pose_high.astype(np.float32), dtype=np.float32)
+        return action, gym.spaces.Dict(spaces)
 
     @property
     def tick(self) -> int:
         """Control ticks (0.1 s each) since the last reset."""
         return self._tick
+
+    def tool_pose(self) -> np.ndarray:
+        """The tool's pose now (7,: position, m, and quaternion x y z w), as the ``state`` observation
+        begins: what a relative action (``sim.wrappers.PoseDeltaActions``) steps from."""
+        return self._robot_state()[:7].astype(np.float64)
+
+    def privileged_door_angle(self) -> float:
+        """The true hinge angle now (rad), privileged: what the oracle plans from and the demonstrator
+        records. Rounded to float32, as the observation once carried it, so that the oracle's plans and
+        every dataset stay bit-identical."""
+        return float(np.float32(self._door_angle))
 
     @property
     def true_force(self) -> np.ndarray:
@@ -624,7 +686,7 @@ class DoorOpeningEnv(gym.Env):
         self._force_history[-1] = self._measured
         obs = self._get_obs()
         info = self._get_info(harmful_peak=harmful_peak)
-        reward = float(self._door_angle - angle_before)
+        reward = self.reward_config.reward(self._door_angle - angle_before, info["harmful_force_peak"], self._failure)
         terminated = self._failure is not None or self._door_angle >= self.config.goal_angle
         truncated = not terminated and self._tick >= self.config.max_ticks
         return obs, reward, terminated, truncated, info
@@ -705,7 +767,6 @@ class DoorOpeningEnv(gym.Env):
             "state": self._robot_state(),
             "force": self._measured.astype(np.float32),
             "force_history": self._force_history.copy(),
-            "door_angle": np.array(self._door_angle, dtype=np.float32),
         }
         if self.config.camera is not None:
             obs["image"] = self.render()

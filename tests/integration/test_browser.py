@@ -54,7 +54,7 @@ def test_an_episode_scene_draws_the_door_in_headless_chromium(tmp_path):
     env = DoorOpeningEnv(EnvConfig(camera=None))
     obs, _ = env.reset(seed=0, options={"door_id": 4})
     planner = OraclePlanner()
-    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+    planner.reset(PlannerContext.of(env, np.random.default_rng(0)))
     recorder = SceneRecorder()
     recorder.capture(env)
     for _ in range(5):

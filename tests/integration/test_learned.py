@@ -119,7 +119,7 @@ def test_planner_returns_unit_quaternions(dataset, tmp_path):
     planner = LearnedPlanner.from_checkpoint(tmp_path / "run" / "best")
     env = DoorOpeningEnv(EnvConfig())
     obs, _ = env.reset(seed=0, options={"door_id": 3})
-    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+    planner.reset(PlannerContext.of(env, np.random.default_rng(0)))
     plan = planner.plan(obs)
     env.close()
     assert plan.shape == (16, 7)
@@ -154,7 +154,7 @@ def test_a_batched_plan_is_each_planners_own_plan(dataset, tmp_path, method):
     for seed, door in ((1, 3), (2, 50), (3, 10)):
         obs, _ = env.reset(seed=seed, options={"door_id": door})
         observations.append(obs)
-        contexts.append(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(seed)))
+        contexts.append(PlannerContext.of(env, np.random.default_rng(seed)))
     env.close()
     first = LearnedPlanner.from_checkpoint(tmp_path / "run" / "best")
     together = [first, first.replica(), first.replica()]

@@ -8,9 +8,9 @@ import shutil
 
 import pytest
 import torch
-from safediff_core.experiments import pretrained
 from safetensors.torch import load_file
 
+from safediff_core import shipping
 from safediff_core.data.generate import GenerateConfig, generate
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.safediff import SafeDiffConfig
@@ -64,15 +64,15 @@ def test_an_exported_model_is_stored_as_int8_and_loads_as_float32(run, shipped):
 
 def test_a_refresh_skips_a_model_already_shipped_from_the_same_weights(run, shipped, tmp_path):
     root = shipped.parents[1]
-    assert pretrained._already_shipped("quick", "safediff", run, 0, root)
-    assert not pretrained._already_shipped("quick", "safediff_v", run, 0, root)  # nothing shipped under that name
+    assert shipping._already_shipped("quick", "safediff", run, 0, root)
+    assert not shipping._already_shipped("quick", "safediff_v", run, 0, root)  # nothing shipped under that name
     other = tmp_path / "quick" / "safediff"
     shutil.copytree(shipped, other)
     provenance = json.loads((other / "provenance.json").read_text())
     (other / "provenance.json").write_text(json.dumps({**provenance, "source_weights_sha256": "retrained"}))
-    assert not pretrained._already_shipped("quick", "safediff", run, 0, tmp_path)  # the run was trained again
+    assert not shipping._already_shipped("quick", "safediff", run, 0, tmp_path)  # the run was trained again
     (other / "provenance.json").write_text(json.dumps({**provenance, "source_run": "safediff-othersampler"}))
-    assert not pretrained._already_shipped("quick", "safediff", run, 0, tmp_path), "same weights, another run"
+    assert not shipping._already_shipped("quick", "safediff", run, 0, tmp_path), "same weights, another run"
 
 
 def test_the_check_names_each_way_a_model_departs_from_its_record(shipped):
@@ -84,7 +84,7 @@ def test_the_check_names_each_way_a_model_departs_from_its_record(shipped):
     assert len(problems) == 2
     assert "episode 0: success" in problems[0] and "mean_harmful_N" in problems[1]
     changed = json.loads(json.dumps(recorded))
-    changed["episodes"][1]["max_harmful_N"] += 0.5 * pretrained.CHECK_TOLERANCE_N
+    changed["episodes"][1]["max_harmful_N"] += 0.5 * shipping.CHECK_TOLERANCE_N
     assert check_deviations(recorded, changed) == []
     changed["config"]["episodes"] = 3
     assert "recorded on" in check_deviations(recorded, changed)[0]
@@ -96,7 +96,7 @@ def test_an_interrupted_export_leaves_the_shipped_model_as_it_was(run, shipped, 
     def die(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pretrained, "measure_check", die)
+    monkeypatch.setattr(shipping, "measure_check", die)
     with pytest.raises(KeyboardInterrupt):
         export_pretrained(run, "safediff", "quick", seed=0, root=shipped.parents[1])
     assert {p.name: p.read_bytes() for p in shipped.rglob("*") if p.is_file()} == before

@@ -33,7 +33,7 @@ def _calls_of_one_tick(monkeypatch, physics_hz: int) -> tuple[Counter, int]:
     try:
         obs, _ = env.reset(seed=BENCH_SEED, options={"door_id": BENCH_DOOR})
         planner = OraclePlanner()
-        planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+        planner.reset(PlannerContext.of(env, np.random.default_rng(0)))
         target = planner.plan(obs)[0]
         with monkeypatch.context() as patch:
             counts = _counting(patch)

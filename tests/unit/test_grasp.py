@@ -21,7 +21,7 @@ def compliant():
 
 
 def _tool_and_handle(env: DoorOpeningEnv, obs: dict) -> tuple[np.ndarray, np.ndarray]:
-    return np.asarray(obs["state"][:3], dtype=float), env.arc.position(float(obs["door_angle"]))
+    return np.asarray(obs["state"][:3], dtype=float), env.arc.position(env.privileged_door_angle())
 
 
 def test_the_tool_gives_way_by_force_over_stiffness(compliant):
@@ -31,7 +31,7 @@ def test_the_tool_gives_way_by_force_over_stiffness(compliant):
     env = compliant
     obs, _ = env.reset(seed=3, options={"door_id": MID_DOOR})
     planner = GeometricPlanner(hinge_error_m=0.03)
-    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+    planner.reset(PlannerContext.of(env, np.random.default_rng(0)))
     checked = 0
     for _ in range(25):
         obs, _, terminated, truncated, info = env.step(planner.plan(obs)[0])
@@ -59,7 +59,7 @@ def test_the_rigid_grasp_keeps_the_tool_on_the_handle_and_reads_the_constraint()
     try:
         obs, _ = env.reset(seed=0, options={"door_id": MID_DOOR})
         planner = GeometricPlanner(hinge_error_m=0.03)
-        planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+        planner.reset(PlannerContext.of(env, np.random.default_rng(0)))
         for _ in range(25):
             obs, _, terminated, truncated, info = env.step(planner.plan(obs)[0])
             tool, handle = _tool_and_handle(env, obs)

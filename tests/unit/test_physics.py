@@ -44,7 +44,7 @@ def test_grasp_force_matches_handle_force_torque_sensor(env, hinge_error_m, tole
     rest shows in the sensor); the rigid constraint's force is checked in ``test_grasp.py``."""
     obs, _ = env.reset(seed=0, options={"params": nominal_params()})
     planner = OraclePlanner() if hinge_error_m is None else GeometricPlanner(hinge_error_m=hinge_error_m)
-    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+    planner.reset(PlannerContext.of(env, np.random.default_rng(0)))
     gaps = []
     for _ in range(30):
         obs, _, terminated, truncated, info = env.step(planner.plan(obs)[0])
@@ -97,13 +97,13 @@ def test_oracle_plan_is_a_function_of_the_observation(env):
     back from its own pull, issue #4)."""
     obs, _ = env.reset(seed=0, options={"params": nominal_params()})
     planner = OraclePlanner()
-    planner.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(0)))
+    planner.reset(PlannerContext.of(env, np.random.default_rng(0)))
     first = planner.plan(obs)
     for _ in range(12):
         obs, *_ = env.step(planner.plan(obs)[0])
     later = planner.plan(obs)
     fresh = OraclePlanner()
-    fresh.reset(PlannerContext(env.arc, env.config.goal_angle, np.random.default_rng(1)))
+    fresh.reset(PlannerContext.of(env, np.random.default_rng(1)))
     np.testing.assert_array_equal(fresh.plan(obs), later)
     assert not np.allclose(first, later), "the plan should move on as the door opens"
 

@@ -1,0 +1,388 @@
+"""Generate scenario sets of demonstrations at any scale, resumably, locally or on a Dask cluster.
+
+A split's scenarios (``safediff_core.task.scenarios``) are cut into contiguous work units of
+``episodes_per_shard``; each unit becomes one shard, written whole or not at all. Re-running the
+same command skips the shards that are complete and redoes the rest, so an interrupted generation
+(a killed worker, a lost machine) finishes with exactly the dataset an uninterrupted run writes.
+Every shard is produced by a fresh environment from its scenarios' seeds alone, so the result does
+not depend on the number of workers or on which worker ran which shard.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import hashlib
+import json
+import multiprocessing as mp
+import os
+import shutil
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from safediff_core.data.index import build_index, read_generation, write_dataset_card
+from safediff_core.data.storage import (
+    FORMAT_VERSION,
+    CorruptShardError,
+    DatasetError,
+    read_shard,
+    shard_name,
+    write_shard,
+)
+from safediff_core.errors import ConfigError
+from safediff_core.paths import dataset_dir
+from safediff_core.policies.planners import ArcFollowerConfig
+from safediff_core.sim.doors import get_door
+from safediff_core.sim.env import EnvConfig
+from safediff_core.task.metrics import MetricsConfig, success_rule
+from safediff_core.task.profiles import get_profile
+from safediff_core.task.scenarios import Scenario, scenario_set
+from safediff_core.task.splits import get_split
+from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.locks import folder_lock
+from safediff_core.utils.threads import torch_threads
+
+
+@dataclass(frozen=True)
+class GenerateConfig:
+    """One generation run of one split."""
+
+    split: str
+    out: Path
+    profile: str = "quick"
+    episodes: int | None = None
+    """Scenarios to generate (default: the profile's size of the split)."""
+    seed: int = 0
+    """Base seed of the scenario set."""
+    workers: int = 1
+    scheduler: str | None = None
+    """``tcp://HOST:PORT`` of a Dask scheduler; local worker processes when ``None``."""
+    episodes_per_shard: int = 16
+    horizon: int = 16
+    """L: safe states per label."""
+    image_size: int = 64
+    executor: Path | None = None
+    """Run directory (or checkpoint folder) of a trained planner whose plans are executed while the
+    oracle labels: the ``onpolicy`` split's relabelled closed-loop data (DAgger)."""
+
+    def __post_init__(self) -> None:
+        get_profile(self.profile)
+        get_split(self.split)
+        if (self.split == "onpolicy") != (self.executor is not None):
+            raise ConfigError(
+                "the onpolicy split is a trained model's relabelled episodes: generate it with --executor "
+                "RUN_DIR, and only it"
+            )
+        for name in ("workers", "episodes_per_shard", "horizon", "image_size"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.episodes is not None and self.episodes <= 0:
+            raise ConfigError(f"--episodes must be > 0, got {self.episodes}")
+        if self.executor is not None:
+            from safediff_core.models.checkpoint import load_checkpoint
+
+            load_checkpoint(Path(self.executor))  # a missing or damaged model: one line now, not in a worker
+
+    @property
+    def n_episodes(self) -> int:
+        return self.episodes if self.episodes is not None else get_split(self.split).size(get_profile(self.profile))
+
+    @property
+    def split_dir(self) -> Path:
+        return Path(self.out) / self.split
+
+    def env_config(self) -> EnvConfig:
+        """The split's domain (main simulator or real-proxy) with its doors, at ``image_size``."""
+        return get_split(self.split).env_config(image_size=self.image_size)
+
+    def fingerprint(self) -> str:
+        """What makes two shards interchangeable: format, environment, the demonstrator's settings,
+        label horizon, seeds, sharding. (The demonstrator's settings were added when its planner lost its
+        hidden phase: datasets of the old demonstrator get another fingerprint and are never reused.)"""
+        expert = ArcFollowerConfig(horizon=self.horizon)
+        parts = (FORMAT_VERSION, self.env_config(), expert, self.split, self.seed, self.episodes_per_shard)
+        if self.executor is not None:
+            parts += (checkpoint_digest(self.executor),)
+        return hashlib.sha1(repr(parts).encode()).hexdigest()[:16]
+
+
+def checkpoint_digest(run_dir: Path) -> str:
+    """Digest of a checkpoint's weights and config: on-policy data belong to exactly one model."""
+    from safediff_core.models.checkpoint import resolve_checkpoint_dir
+
+    folder = resolve_checkpoint_dir(Path(run_dir))
+    digest = hashlib.sha1()
+    for name in ("config.json", "model.safetensors"):
+        digest.update((folder / name).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class ShardTask:
+    index: int
+    scenarios: tuple[Scenario, ...]
+    path: str
+    fingerprint: str
+    env_config: EnvConfig
+    horizon: int
+    executor: str | None = None
+
+
+@dataclass
+class GenerateReport:
+    split: str
+    episodes: int
+    shards: int
+    generated_shards: int
+    skipped_shards: int
+    generated_episodes: int
+    seconds: float
+
+
+def _episode_record(scenario: Scenario, demo, shard: int) -> dict:
+    """The index row of one demonstration. ``success`` uses the paper's definition (door past 30 deg,
+    peak harmful force under 20 N): the perturbations make most demonstrations *unsafe* on purpose."""
+    params = demo.params
+    success = MetricsConfig()
+    record = {
+        "index": scenario.index,
+        "seed": scenario.seed,
+        "split": scenario.split,
+        "seen": get_door(scenario.door_id).seen,
+        "shard": shard,
+        "steps": demo.length,
+        "final_angle_deg": float(demo.meta["final_angle_deg"]),
+        "radius": float(demo.meta["radius"]),
+        "opened": bool(demo.meta["final_angle_deg"] > success.success_angle_deg),
+        "success": success_rule(demo.meta["final_angle_deg"], float(demo.harmful.max()), bool(demo.failure), success),
+        "failure": demo.failure or "",
+        "peak_harmful": float(demo.harmful.max()),
+        "mean_harmful": float(demo.harmful.mean()),
+        "peak_effective": float(np.abs(demo.effective).max()),
+        **params.as_flat_dict(),
+        "params": json.loads(json.dumps(dataclasses.asdict(params))),
+    }
+    return record
+
+
+def run_shard(task: ShardTask) -> tuple[int, int]:
+    """Generate and write one shard; returns (shard index, episodes). Runs in a worker, planning an
+    executor's states on one torch thread (the workers share the cores)."""
+    with torch_threads(1):
+        return _run_shard(task)
+
+
+def _run_shard(task: ShardTask) -> tuple[int, int]:
+    from safediff_core.data.demonstrator import record_demonstration
+    from safediff_core.sim.env import DoorOpeningEnv
+
+    executor = None
+    if task.executor is not None:
+        from safediff_core.policies.learned import LearnedPlanner
+
+        executor = LearnedPlanner.from_checkpoint(Path(task.executor))
+    env = DoorOpeningEnv(task.env_config)
+    try:
+        demos, records = [], []
+        for scenario in task.scenarios:
+            demo = record_demonstration(
+                env, seed=scenario.seed, door_id=scenario.door_id, horizon=task.horizon, executor=executor
+            )
+            demos.append(demo)
+            records.append(_episode_record(scenario, demo, task.index))
+    finally:
+        env.close()
+    write_shard(Path(task.path), demos, records, task.fingerprint)
+    return task.index, len(demos)
+
+
+def _plan(config: GenerateConfig) -> list[ShardTask]:
+    scenarios = scenario_set(config.split, config.n_episodes, config.seed)
+    per = config.episodes_per_shard
+    env_config = config.env_config()
+    return [
+        ShardTask(
+            index=i,
+            scenarios=tuple(scenarios[start : start + per]),
+            path=str(config.split_dir / shard_name(i)),
+            fingerprint=config.fingerprint(),
+            env_config=env_config,
+            horizon=config.horizon,
+            executor=str(config.executor) if config.executor is not None else None,
+        )
+        for i, start in enumerate(range(0, len(scenarios), per))
+    ]
+
+
+def _pending(config: GenerateConfig, tasks: list[ShardTask]) -> list[ShardTask]:
+    """Tasks whose shard is missing or corrupt (a corrupt one is deleted, to be generated again); complete
+    shards are checked, leftovers of a crash removed."""
+    for leftover in config.split_dir.glob(".shard_*.tmp-*"):
+        shutil.rmtree(leftover, ignore_errors=True)
+    pending = []
+    for task in tasks:
+        path = Path(task.path)
+        if not path.exists():
+            pending.append(task)
+            continue
+        try:
+            shard = read_shard(path, config.fingerprint(), arrays=("episode_ends",))
+        except CorruptShardError as err:
+            tqdm.write(f"{err}: generating it again")
+            shutil.rmtree(path)
+            pending.append(task)
+            continue
+        if [r["index"] for r in shard["episodes"]] != [s.index for s in task.scenarios]:
+            raise DatasetError(f"shard {path} holds other episodes than this run plans: generate into another folder")
+    return pending
+
+
+def _run_local(tasks: list[ShardTask], workers: int) -> Iterator[tuple[int, int]]:
+    if workers == 1:
+        for task in tasks:
+            yield run_shard(task)
+        return
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    pool = mp.get_context("spawn").Pool(workers, maxtasksperchild=8)
+    try:
+        yield from pool.imap_unordered(run_shard, tasks)
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+
+
+def _run_dask(tasks: list[ShardTask], scheduler: str) -> Iterator[tuple[int, int]]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError as err:
+        raise RuntimeError("--scheduler needs Dask: pip install 'safediff[cluster]'") from err
+    with Client(scheduler) as client:
+        futures = client.map(run_shard, tasks, pure=False)
+        for future in as_completed(futures):
+            yield future.result()
+
+
+def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
+    """Generate (or finish generating) ``config.split`` under ``config.out``, holding the split folder's
+    lock (:func:`~safediff_core.utils.locks.folder_lock`); ``generation.json`` and the dataset card are
+    written only once the split is complete."""
+    start = time.perf_counter()
+    new_folder = not config.split_dir.exists()
+    try:
+        tasks, pending = _generate_locked(config, progress)
+    except BaseException:
+        if new_folder:  # a run that failed before writing a shard leaves no empty split behind
+            _remove_if_empty(config.split_dir)
+        raise
+    return GenerateReport(
+        config.split,
+        config.n_episodes,
+        len(tasks),
+        len(pending),
+        len(tasks) - len(pending),
+        sum(len(t.scenarios) for t in pending),
+        time.perf_counter() - start,
+    )
+
+
+def _remove_if_empty(folder: Path) -> None:
+    with contextlib.suppress(OSError):
+        folder.rmdir()
+
+
+def _generate_locked(config: GenerateConfig, progress: bool) -> tuple[list[ShardTask], list[ShardTask]]:
+    with folder_lock(config.split_dir, f"generate {config.split}"):
+        tasks = _plan(config)
+        pending = _pending(config, tasks)
+        done_episodes = sum(len(t.scenarios) for t in tasks) - sum(len(t.scenarios) for t in pending)
+        bar = tqdm(
+            total=config.n_episodes,
+            initial=done_episodes,
+            desc=f"generate {config.split}",
+            unit="ep",
+            disable=not progress,
+        )
+        runner = _run_dask(pending, config.scheduler) if config.scheduler else _run_local(pending, config.workers)
+        for _, n in runner:
+            bar.update(n)
+        bar.close()
+        index = build_index(config.split_dir, config.fingerprint())
+        if len(index) != config.n_episodes:
+            raise DatasetError(f"{config.split_dir} holds {len(index)} episodes, expected {config.n_episodes}")
+        write_json_atomic(config.split_dir / "generation.json", _generation_record(config))
+        write_dataset_card(Path(config.out))
+    return tasks, pending
+
+
+def _generation_record(config: GenerateConfig) -> dict:
+    """What ``generation.json`` says of a completed split."""
+    return {
+        "split": config.split,
+        "profile": config.profile,
+        "episodes": config.n_episodes,
+        "seed": config.seed,
+        "episodes_per_shard": config.episodes_per_shard,
+        "horizon": config.horizon,
+        "image_size": config.image_size,
+        "executor": str(config.executor) if config.executor is not None else None,
+        "fingerprint": config.fingerprint(),
+        "format_version": FORMAT_VERSION,
+        "command": generate_command(config),
+    }
+
+
+def default_dataset_dir(artifacts_dir: Path, profile: str, seed: int = 0, split: str = "train") -> Path:
+    """Where the notebooks keep a profile's dataset: ``artifacts/<profile>/dataset-<fingerprint>`` for the
+    main simulator's ``train`` split, ``dataset-<split>-<fingerprint>`` for another (``proxy_train``).
+
+    The folder name carries the configuration's fingerprint, so a dataset generated by an older
+    version of safediff is never mixed with (or refused in the middle of) a new one.
+    """
+    fingerprint = GenerateConfig(split=split, out=Path("."), profile=profile, seed=seed).fingerprint()
+    name = f"dataset-{fingerprint[:8]}" if split == "train" else f"dataset-{split}-{fingerprint[:8]}"
+    return dataset_dir(artifacts_dir, profile, name)
+
+
+PREVIEW_EPISODES = 48
+"""A dataset's first three shards (of 16 episodes): what a notebook shows when it need not train.
+A whole number of shards, so a later generation of the whole split keeps them and adds the rest."""
+
+
+def ensure_dataset(
+    artifacts_dir: Path, profile: str, seed: int = 0, episodes: int | None = None, progress: bool = True
+) -> Path:
+    """The notebooks' training dataset (:func:`default_dataset_dir`), generated unless it is there;
+    ``episodes``: only its first that many (a whole number of shards), else the profile's size."""
+    out = default_dataset_dir(artifacts_dir, profile, seed)
+    config = GenerateConfig(split="train", out=out, profile=profile, seed=seed)
+    if episodes is not None:
+        if episodes % config.episodes_per_shard:
+            raise ConfigError(
+                f"a preview holds whole shards: {episodes} is not a multiple of {config.episodes_per_shard}"
+            )
+        if episodes < config.n_episodes:
+            config = dataclasses.replace(config, episodes=episodes)
+    if read_generation(config.split_dir).get("episodes", 0) > config.n_episodes:
+        return out  # a preview of a split that is already whole
+    generate(config, progress=progress)
+    return out
+
+
+def generate_command(config: GenerateConfig) -> str:
+    """The CLI command that reproduces ``config`` (recorded in the dataset card)."""
+    command = f"python -m safediff_core generate --profile {config.profile} --split {config.split} --out {config.out}"
+    if config.episodes is not None:
+        command += f" --episodes {config.episodes}"
+    if config.seed:
+        command += f" --seed {config.seed}"
+    if config.episodes_per_shard != GenerateConfig.episodes_per_shard:
+        command += f" --episodes-per-shard {config.episodes_per_shard}"
+    if config.executor is not None:
+        command += f" --executor {config.executor}"
+    return command

@@ -1,0 +1,85 @@
+"""What one evaluation run is: the method, the scenario set and how it runs (:class:`EvalConfig`).
+
+Light to import (no PyBullet, no torch), so the command line checks its arguments and answers in one
+line before the simulator loads.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from safediff_core.errors import ConfigError
+from safediff_core.task.methods import get_method
+from safediff_core.task.splits import get_split
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """One evaluation run."""
+
+    method: str
+    split: str
+    episodes: int
+    seed: int = 0
+    """Base seed of the scenario set (the same for every method)."""
+    disturbance: bool = False
+    """Periodic impulsive disturbance (1.5 Hz, 0.03 m) of the commanded target."""
+    hinge_noise_m: float = 0.03
+    """Hinge-estimate error of the ``geometric`` and ``admittance`` planners."""
+    lateral_offset_m: float = 0.0
+    """Constant lateral target offset of the ``geometric`` and ``admittance`` planners."""
+    workers: int = 1
+    checkpoint: str | None = None
+    batch: int = 1
+    """Environments each worker runs in lockstep, planned in one model batch (learned methods only;
+    the non-learned planners run one environment at a time whatever this says)."""
+    shifts: tuple[str, ...] | None = None
+    """Real-proxy splits only: apply just these groups of the real-proxy domain's shifts
+    (``safediff_core.sim.domains.SHIFT_GROUPS``; ``()`` = the main simulator on the proxy's doors), the
+    per-shift ablation. ``None``: the split's whole domain."""
+    sample_steps: int | None = None
+    """DDIM steps per plan of a diffusion method; ``None``: its checkpoint's own setting."""
+
+    def record(self) -> dict:
+        """The config as stored in ``metrics.json``; ``shifts`` and ``sample_steps`` only when set, so
+        results stored before those fields existed still match their configuration."""
+        record = asdict(self)
+        record["batch"] = self.lockstep  # what ran, so every caller's results match
+        if self.sample_steps is None:
+            del record["sample_steps"]
+        if self.shifts is None:
+            del record["shifts"]
+        else:
+            record["shifts"] = list(self.shifts)
+        return record
+
+    @property
+    def lockstep(self) -> int:
+        """Environments a worker runs in lockstep: ``batch``, but at most an even share of the
+        episodes, so every worker gets some (10 trials on 2 workers run as 2 x 5, not 10 on one core
+        beside an idle one); 1 for the non-learned planners."""
+        if not get_method(self.method).learned:
+            return 1
+        return max(1, min(self.batch, -(-self.episodes // self.workers)))
+
+    def __post_init__(self) -> None:
+        method = get_method(self.method)
+        split = get_split(self.split)
+        if self.episodes <= 0:
+            raise ConfigError(f"--episodes must be > 0, got {self.episodes}")
+        if self.workers <= 0:
+            raise ConfigError(f"--workers must be > 0, got {self.workers}")
+        if self.batch <= 0:
+            raise ConfigError(f"--batch must be > 0, got {self.batch}")
+        if method.learned and self.checkpoint is None:
+            raise ConfigError(f"method {self.method!r} is learned and needs --checkpoint RUN_DIR")
+        if self.sample_steps is not None and (not method.learned or self.sample_steps <= 0):
+            raise ConfigError(f"sample_steps must be > 0 and given for a learned method, got {self.sample_steps}")
+        if self.shifts is not None:
+            from safediff_core.sim.domains import SHIFT_GROUPS
+
+            if split.domain != "real_proxy":
+                raise ConfigError(f"shifts apply to the real-proxy splits only, not {self.split!r}")
+            unknown = set(self.shifts) - set(SHIFT_GROUPS)
+            if unknown:
+                raise ConfigError(f"unknown shift group(s) {sorted(unknown)}: choose from {', '.join(SHIFT_GROUPS)}")

@@ -1,0 +1,175 @@
+"""Run a method on a scenario set and write ``metrics.json`` + ``traces.parquet`` (the README's "Command line").
+
+Episodes run in worker processes (``spawn`` start method, one BLAS/OpenMP thread each) when
+``workers > 1``. With ``batch > 1`` a learned method's worker runs up to that many environments in
+lockstep and plans them in one model batch (``policies.rollout.run_episodes_lockstep``). An episode
+that raises, or whose worker process dies, is reported in ``metrics.json`` under ``errors`` and the
+rest of the set still finishes; the metrics are then computed over the episodes that ran, and the
+count says so.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import traceback
+from pathlib import Path
+
+import pandas as pd
+from tqdm.auto import tqdm
+
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.planners import evaluation_threads, make_planner
+from safediff_core.policies import Planner, run_episode
+from safediff_core.policies.rollout import TRACE_COLUMNS, run_episodes_lockstep
+from safediff_core.sim.domains import partial_domain
+from safediff_core.sim.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
+from safediff_core.task.methods import get_method
+from safediff_core.task.metrics import compute_metrics
+from safediff_core.task.scenarios import Scenario, scenario_set
+from safediff_core.task.splits import get_split
+from safediff_core.utils.atomic import atomic_path, write_json_atomic
+from safediff_core.utils.parallel import map_resilient
+from safediff_core.utils.threads import set_process_threads, torch_threads
+
+
+def make_env_config(config: EvalConfig) -> EnvConfig:
+    """Environment of an evaluation: the split's domain and doors; no camera for the non-learned
+    planners (they need no image)."""
+    disturbance = DisturbanceConfig() if config.disturbance else None
+    render = get_method(config.method).learned
+    if config.shifts is not None:
+        domain = partial_domain(config.shifts)
+        return domain.env_config(get_split(config.split).doors, render=render, disturbance=disturbance)
+    return get_split(config.split).env_config(render=render, disturbance=disturbance)
+
+
+_worker_envs: list[DoorOpeningEnv] = []
+_worker_planners: list[Planner] = []
+
+
+def _init_worker(config: EvalConfig) -> None:
+    global _worker_envs, _worker_planners
+    planner = make_planner(config)
+    size = config.lockstep
+    _worker_envs = [DoorOpeningEnv(make_env_config(config)) for _ in range(size)]
+    _worker_planners = [planner] + [planner.replica() for _ in range(size - 1)]
+
+
+def _init_pool_worker(config: EvalConfig) -> None:
+    set_process_threads(evaluation_threads(config))
+    _init_worker(config)
+
+
+def _close_worker() -> None:
+    for env in _worker_envs:
+        env.close()
+
+
+def _run_scenario(scenario: Scenario) -> tuple[int, pd.DataFrame | None, str | None]:
+    try:
+        result = run_episode(
+            _worker_envs[0], _worker_planners[0], seed=scenario.seed, door_id=scenario.door_id, episode=scenario.index
+        )
+        return scenario.index, result.trace, None
+    except Exception:  # noqa: BLE001 - one broken episode must not lose the set; it is reported
+        return scenario.index, None, traceback.format_exc(limit=3)
+
+
+def _run_chunk(chunk: tuple[Scenario, ...]) -> list[tuple[int, pd.DataFrame | None, str | None]]:
+    """A chunk of scenarios in lockstep; if anything in it raises, each is rerun alone to name the culprit."""
+    if len(chunk) == 1:
+        return [_run_scenario(chunk[0])]
+    from safediff_core.policies.learned import plan_batch
+
+    size = min(len(chunk), len(_worker_envs))
+    try:
+        results = run_episodes_lockstep(_worker_envs[:size], _worker_planners[:size], chunk, plan_many=plan_batch)
+        return [(s.index, r.trace, None) for s, r in zip(chunk, results, strict=True)]
+    except Exception:  # noqa: BLE001 - isolate the broken episode, keep the others
+        return [_run_scenario(scenario) for scenario in chunk]
+
+
+def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFrame]:
+    """Run ``config`` and return (metrics dict, per-step traces)."""
+    make_planner(config)  # fail fast, before starting workers
+    scenarios = scenario_set(config.split, config.episodes, config.seed)
+    size = config.lockstep
+    chunks = [tuple(scenarios[i : i + size]) for i in range(0, len(scenarios), size)]
+    results: list[tuple[int, pd.DataFrame | None, str | None]] = []
+    bar = tqdm(total=len(scenarios), desc=f"{config.method}/{config.split}", disable=not progress)
+    if config.workers == 1:
+        with torch_threads(evaluation_threads(config)):
+            _init_worker(config)
+            try:
+                for chunk in chunks:
+                    results.extend(_run_chunk(chunk))
+                    bar.update(len(chunk))
+            finally:
+                _close_worker()
+    else:
+        os.environ.setdefault("OMP_NUM_THREADS", "1")
+        outcomes = map_resilient(
+            _run_chunk,
+            chunks,
+            config.workers,
+            _init_pool_worker,
+            (config,),
+            on_done=lambda outcome: bar.update(len(chunks[outcome.index])),
+        )
+        for chunk, outcome in zip(chunks, outcomes, strict=True):
+            if outcome.crashed is None:
+                results.extend(outcome.result)
+            else:
+                results.extend((scenario.index, None, outcome.crashed) for scenario in chunk)
+    bar.close()
+    results.sort(key=lambda item: item[0])
+    errors = {index: err for index, _, err in results if err is not None}
+    traces = [trace for _, trace, _ in results if trace is not None]
+    if not traces:
+        raise RuntimeError(f"every episode failed; first error:\n{next(iter(errors.values()))}")
+    trace_df = pd.concat(traces, ignore_index=True)
+    trace_df.insert(0, "seed", trace_df["episode"].map({s.index: s.seed for s in scenarios}))
+    metrics = {"method": config.method, "split": config.split, **compute_metrics(trace_df)}
+    metrics["config"] = config.record()
+    if errors:
+        metrics["errors"] = {str(k): v for k, v in errors.items()}
+    return metrics, trace_df
+
+
+def _json_safe(value):
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    return value
+
+
+def write_results(out_dir: Path, metrics: dict, traces: pd.DataFrame) -> None:
+    """Write ``metrics.json`` and ``traces.parquet`` atomically (temp name, then rename)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out_dir / "traces.parquet") as tmp:
+        traces.to_parquet(tmp, index=False)
+    write_json_atomic(out_dir / "metrics.json", _json_safe(metrics))
+
+
+def evaluate_once(config: EvalConfig, out_dir: Path, progress: bool = True) -> tuple[dict, pd.DataFrame]:
+    """:func:`evaluate` unless ``out_dir`` already holds the results of exactly this ``config``.
+
+    The notebooks share evaluations this way (03's rows are 04's Table 1 rows); a folder holding
+    another configuration, or traces written before a column of :data:`TRACE_COLUMNS` existed, is
+    re-evaluated and overwritten atomically.
+    """
+    out_dir = Path(out_dir)
+    metrics_path, traces_path = out_dir / "metrics.json", out_dir / "traces.parquet"
+    if metrics_path.exists() and traces_path.exists():
+        stored = json.loads(metrics_path.read_text())
+        if stored.get("config") == json.loads(json.dumps(config.record())):
+            traces = pd.read_parquet(traces_path)
+            if set(TRACE_COLUMNS) <= set(traces.columns):
+                return stored, traces
+    metrics, traces = evaluate(config, progress=progress)
+    write_results(out_dir, metrics, traces)
+    return metrics, traces

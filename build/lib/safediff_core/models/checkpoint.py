@@ -1,0 +1,174 @@
+"""Checkpoints: weights as safetensors, config and normaliser as JSON. Loading never unpickles code.
+
+A checkpoint is a folder: ``model.safetensors``, ``config.json`` (format version, method, model
+config and, for the diffusion methods, the diffusion config) and ``normalizer.json``. Loading
+checks the format and the method, rebuilds the model from the stored config and loads the weights
+strictly, so a checkpoint of another method or architecture is refused with a message instead of
+half-loading.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from pathlib import Path
+
+from torch import nn
+
+from safediff_core.errors import ConfigError, SafeDiffError
+from safediff_core.models.common import PlanIOConfig
+from safediff_core.models.diffusion import DiffusionConfig
+from safediff_core.models.normalizer import Normalizer
+from safediff_core.models.weight_encoding import check_encoding, decode_state, encode_state
+from safediff_core.utils.atomic import atomic_path, write_json_atomic
+
+CHECKPOINT_FORMAT = 2
+"""2: ``config.json`` records the SHA-256 of ``model.safetensors`` (``weights_sha256``), checked on load."""
+
+
+class CheckpointError(SafeDiffError):
+    """A checkpoint folder that cannot be used for what was asked; the message says why."""
+
+
+def resolve_checkpoint_dir(path: Path) -> Path:
+    """A checkpoint folder, given either itself or a training run directory (whose ``best/`` is used)."""
+    path = Path(path)
+    return path / "best" if (path / "best" / "config.json").exists() else path
+
+
+def save_checkpoint(
+    run_dir: Path,
+    model: nn.Module,
+    method: str,
+    normalizer: Normalizer,
+    extra: dict | None = None,
+    encoding: str = "float32",
+) -> Path:
+    """Write ``model`` (its current weights, stored in ``encoding``: ``models.weight_encoding``) into
+    ``run_dir``; each file is replaced atomically."""
+    from safetensors.torch import save_file
+
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    stored = encode_state(model.state_dict(), encoding)
+    with atomic_path(run_dir / "model.safetensors") as tmp:
+        save_file(stored, str(tmp))
+        digest = _sha256(tmp)
+    config = {
+        "format": CHECKPOINT_FORMAT,
+        "method": method,
+        "weights_sha256": digest,
+        "weight_encoding": encoding,
+        "model_config": dataclasses.asdict(model.model_config),
+        **({"diffusion_config": dataclasses.asdict(model.diffusion_config)} if model.stochastic else {}),
+        **(extra or {}),
+    }
+    write_json_atomic(run_dir / "config.json", config)
+    write_json_atomic(run_dir / "normalizer.json", dataclasses.asdict(normalizer))
+    return run_dir
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _read_json(path: Path) -> dict:
+    """A checkpoint's JSON file as a dict, or a :class:`CheckpointError` naming the file."""
+    if not path.exists():
+        raise CheckpointError(f"{path} is missing: the checkpoint folder is incomplete")
+    try:
+        data = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise CheckpointError(f"{path} is not valid JSON ({err}): the checkpoint is corrupt") from err
+    if not isinstance(data, dict):
+        raise CheckpointError(f"{path} holds a {type(data).__name__}, not a JSON object: the checkpoint is corrupt")
+    return data
+
+
+def _field_names(cls) -> set[str]:
+    return {f.name for f in dataclasses.fields(cls)}
+
+
+def _build_config(cls, data: dict, where: Path):
+    fields = _field_names(cls)
+    unknown = set(data) - fields
+    if unknown:
+        from safediff_core.models.registry import METHOD_SPECS
+
+        owners = sorted(
+            {s.config_class.__name__ for s in METHOD_SPECS.values() if set(data) <= _field_names(s.config_class)}
+        )
+        if owners:
+            raise CheckpointError(
+                f"{where}: its config.json names a method whose {cls.__name__} has no field(s) {sorted(unknown)}; "
+                f"the stored model config is a {' or '.join(owners)}: config.json's method was changed or mixed up"
+            )
+        raise CheckpointError(
+            f"{where}: {cls.__name__} has no field(s) {sorted(unknown)}: the stored config was written by "
+            "another safediff version"
+        )
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+    return cls(**values)
+
+
+def load_checkpoint(
+    run_dir: Path, expected_method: str | None = None, expected_config: PlanIOConfig | None = None
+) -> tuple[nn.Module, Normalizer, dict]:
+    """Load a checkpoint folder (or a run directory's ``best/``); returns (model in eval mode,
+    normaliser, the stored config dict)."""
+    from safetensors.torch import load_file
+
+    from safediff_core.models.registry import METHOD_SPECS, build_model, default_config
+
+    run_dir = resolve_checkpoint_dir(run_dir)
+    config_path = run_dir / "config.json"
+    if not config_path.exists():
+        raise CheckpointError(f"{run_dir} is not a safediff checkpoint (no config.json)")
+    meta = _read_json(config_path)
+    if meta.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(
+            f"{run_dir}: checkpoint format {meta.get('format')}, this safediff reads {CHECKPOINT_FORMAT}"
+        )
+    if expected_method is not None and meta.get("method") != expected_method:
+        raise CheckpointError(f"{run_dir} holds a {meta.get('method')!r} model, not {expected_method!r}")
+    method = meta.get("method")
+    if method not in METHOD_SPECS:
+        raise CheckpointError(f"{run_dir} holds a model of unknown method {method!r}")
+    model_config = _build_config(METHOD_SPECS[method].config_class, meta["model_config"], run_dir)
+    if default_config(method, model_config) != model_config:
+        raise CheckpointError(
+            f"{run_dir}: its model config contradicts method {method!r}, which requires {METHOD_SPECS[method].fixed}"
+        )
+    if expected_config is not None and model_config != expected_config:
+        raise CheckpointError(f"{run_dir} was trained with {model_config}, expected {expected_config}")
+    diffusion = meta.get("diffusion_config")
+    if diffusion is not None:
+        # Written before the parameterisation was a setting: those models predict the noise.
+        diffusion = {"prediction_type": "epsilon", **diffusion}
+    model = build_model(method, model_config, _build_config(DiffusionConfig, diffusion, run_dir) if diffusion else None)
+    weights = run_dir / "model.safetensors"
+    if not weights.exists():
+        raise CheckpointError(f"{weights} is missing: the checkpoint folder is incomplete")
+    if _sha256(weights) != meta.get("weights_sha256"):
+        raise CheckpointError(
+            f"{weights}: its SHA-256 is not the one config.json records: the file is corrupt or was replaced"
+        )
+    try:
+        encoding = check_encoding(meta.get("weight_encoding", "float32"))  # float32 before it was recorded
+    except ConfigError as err:
+        raise CheckpointError(f"{run_dir}: {err}") from err
+    try:
+        state = decode_state(load_file(str(weights)), encoding)
+    except Exception as err:  # noqa: BLE001 - safetensors raises its own error type for a bad file
+        raise CheckpointError(f"{weights} cannot be read ({type(err).__name__}: {err})") from err
+    try:
+        model.load_state_dict(state, strict=True)
+    except RuntimeError as err:
+        raise CheckpointError(f"{run_dir}: weights do not match the stored config: {err}") from err
+    model.eval()
+    try:
+        normalizer = Normalizer.load(run_dir / "normalizer.json")
+    except ConfigError as err:
+        raise CheckpointError(f"checkpoint {run_dir}: {err}") from err
+    return model, normalizer, meta

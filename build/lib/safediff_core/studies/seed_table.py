@@ -1,0 +1,254 @@
+"""Table 1 over training seeds: every method on both test splits, each learned one trained from several seeds.
+
+One training run of a learned method is one draw: two seeds of the same recipe can differ by several
+success points, so a claim that rests on one run may be luck. :func:`run_seed_table` trains every
+learned method from each of the profile's :attr:`~safediff_core.task.profiles.Profile.train_seeds`
+(the notebooks' recipe and run folders, so a finished training is never redone), evaluates each
+selected checkpoint on the same scenarios of both test splits, and the non-learned references once
+(they have no training seed). Rows are kept in a JSON file, saved after each evaluation, so an
+interrupted table resumes with what it lacks. :func:`seed_table_summary` gives the mean and the
+range across seeds; :func:`seed_table_markdown` writes both with the paper's numbers beside them.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+from tqdm.auto import tqdm
+
+from safediff_core.data.generate import ensure_dataset
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.paths import ProjectPaths, eval_dir
+from safediff_core.studies.paper_tables import paper_table1
+from safediff_core.studies.table1 import interval_scores
+from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS, REFERENCE_METHODS
+from safediff_core.task.profiles import get_profile
+from safediff_core.task.splits import TEST_SPLITS
+from safediff_core.training.runs import read_train_log, run_dir_for, run_is_complete, train_for_profile
+from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.provenance import git_commit, machine_description
+
+
+def seed_table_path(profile: str, results_dir: Path | None = None) -> Path:
+    """Where ``benchmarks/seed_table.py`` keeps a profile's table (committed, with each row's commit and
+    machine): ``results_dir``, else the project's ``benchmarks/results``."""
+    return Path(results_dir or ProjectPaths.find().benchmark_results) / f"seed_table_{profile}.json"
+
+
+REPORTED = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@10")
+"""The metrics of the seed table (a subset of Table 1's columns)."""
+
+
+@dataclass(frozen=True)
+class SeedTableConfig:
+    """What one seed table runs: ``profile`` sizes the data, training and scenario sets; ``seeds``
+    (default: the profile's training seeds) are the training seeds of every learned method; every
+    method is scored on ``episodes`` scenarios (default: the profile's) of each split, base seed
+    ``scenario_seed``."""
+
+    profile: str = "full"
+    methods: tuple[str, ...] = REFERENCE_METHODS + LEARNED_METHODS
+    seeds: tuple[int, ...] | None = None
+    episodes: int | None = None
+    scenario_seed: int = 0
+
+    @property
+    def training_seeds(self) -> tuple[int, ...]:
+        return self.seeds if self.seeds is not None else get_profile(self.profile).train_seeds
+
+    @property
+    def scenarios(self) -> int:
+        return self.episodes if self.episodes is not None else get_profile(self.profile).eval_episodes
+
+    def units(self) -> list[tuple[str, int | None]]:
+        """(method, training seed) pairs in run order; ``None`` for a method without training."""
+        return [
+            (method, seed)
+            for method in self.methods
+            for seed in (self.training_seeds if method in LEARNED_METHODS else (None,))
+        ]
+
+
+def committed_seed_table(profile: str = "full", results_dir: Path | None = None) -> list[dict] | None:
+    """The rows of the committed seed table at ``profile`` (``None`` if none was committed): what a
+    notebook shows instead of re-running the study, which takes over an hour and a half on 2 cores."""
+    path = seed_table_path(profile, results_dir)
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def row_key(method: str, seed: int | None, split: str) -> str:
+    return f"{method}-s{seed}-{split}" if seed is not None else f"{method}-{split}"
+
+
+def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, progress: bool = True) -> list[dict]:
+    """Train, evaluate and record every (method, seed, split) of ``config`` missing from ``results``.
+
+    Each row holds the scores with their 95% scenario-bootstrap intervals, the training's own
+    seconds (from its log), the seconds this call spent on it, the commit and the machine.
+    """
+    results, artifacts_dir = Path(results), Path(artifacts_dir)
+    rows = json.loads(results.read_text()) if results.exists() else []
+    results.parent.mkdir(parents=True, exist_ok=True)
+    done = {row["key"] for row in rows}
+    profile = get_profile(config.profile)
+    data = None
+    for method, seed in tqdm(config.units(), desc="seed table", disable=not progress):
+        if all(row_key(method, seed, split) in done for split in TEST_SPLITS):
+            continue
+        start = time.perf_counter()
+        run = None
+        if seed is not None:
+            data = data or ensure_dataset(artifacts_dir, config.profile, progress=progress)
+            run_dir = run_dir_for(artifacts_dir, config.profile, method, data, seed)
+            trained_before = run_is_complete(run_dir, config.profile, seed=seed)
+            run = train_for_profile(data, artifacts_dir, config.profile, method, seed=seed, progress=progress)
+        train_s = time.perf_counter() - start
+        for split in TEST_SPLITS:
+            key = row_key(method, seed, split)
+            if key in done:
+                continue
+            commit = git_commit()  # before the work: the code it ran, whatever is committed meanwhile
+            eval_start = time.perf_counter()
+            eval_config = EvalConfig(
+                method,
+                split,
+                config.scenarios,
+                seed=config.scenario_seed,
+                workers=profile.workers,
+                batch=profile.eval_batch,
+                checkpoint=str(run / "best") if run is not None else None,
+            )
+            out_dir = eval_dir(artifacts_dir, config.profile) / f"seeds-{key}"
+            metrics, traces = evaluate_once(eval_config, out_dir, progress)
+            row = {
+                "key": key,
+                "method": method,
+                "seed": seed,
+                "split": split,
+                "profile": config.profile,
+                "episodes": config.scenarios,
+                "scenario_seed": config.scenario_seed,
+                "failed_episodes": len(metrics.get("errors", {})),
+                **interval_scores(traces, REPORTED),
+                "eval_seconds": round(time.perf_counter() - eval_start, 1),
+                "commit": commit,
+                "machine": machine_description(),
+            }
+            if run is not None:
+                log = read_train_log(run)
+                row.update(
+                    run=run.name,
+                    train_seconds=round(float(log["seconds"].iloc[-1]), 1),
+                    trained_in_this_call=not trained_before,
+                    train_wall_s_this_call=round(train_s, 1) if split == TEST_SPLITS[0] else 0.0,
+                )
+            rows.append(row)
+            done.add(key)
+            write_json_atomic(results, rows)
+    return rows
+
+
+def seed_table_summary(rows: list[dict]) -> pd.DataFrame:
+    """One row per (split, method): the number of training seeds and, per reported metric, the
+    mean, min and max across them (a non-learned method: one row, min = max = mean)."""
+    flat = pd.DataFrame(rows)
+    grouped = flat.groupby(["split", "method"], sort=False)
+    out = grouped[list(REPORTED)].agg(["mean", "min", "max"])
+    out.insert(0, ("seeds", ""), grouped["seed"].count())
+    return out
+
+
+def seed_gaps(rows: list[dict], a: str, b: str, split: str, metric: str = "SuR") -> pd.DataFrame:
+    """``metric`` of ``a`` minus ``b`` on ``split`` for every training seed both have (seed i with seed i)."""
+    flat = pd.DataFrame(rows)
+    flat = flat[flat["split"] == split].set_index(["method", "seed"])[metric]
+    seeds = sorted(set(flat.loc[a].index) & set(flat.loc[b].index))
+    return pd.DataFrame(
+        {"seed": seeds, a: [flat.loc[(a, s)] for s in seeds], b: [flat.loc[(b, s)] for s in seeds]}
+    ).assign(gap=lambda f: f[a] - f[b])
+
+
+def _mean_range(s: pd.Series, key: str, percent: bool) -> str:
+    mean, low, high = s[(key, "mean")], s[(key, "min")], s[(key, "max")]
+    fmt = "{:.1f}" if percent else "{:.2f}"
+    if pd.isna(mean):
+        return "n/a"  # a SaR without a single success to define it
+    if s[("seeds", "")] <= 1:
+        return fmt.format(mean)
+    return f"{fmt.format(mean)} ({fmt.format(low)}-{fmt.format(high)})"
+
+
+def _cell(row: dict, key: str) -> str:
+    low, high = row[f"{key}_ci"]
+    if pd.isna(row[key]):
+        return "n/a"
+    fmt = "{:.1f}" if key.startswith(("SuR", "SaR")) else "{:.2f}"
+    return f"{fmt.format(row[key])} [{fmt.format(low)}, {fmt.format(high)}]"
+
+
+def seed_table_markdown(rows: list[dict], wall_s: float | None = None) -> str:
+    """The seed table as markdown: across seeds with the paper's numbers, the V+T-vs-V gap per seed,
+    then every run with its scenario-bootstrap intervals."""
+    first = rows[0]
+    seeds = sorted({r["seed"] for r in rows if r["seed"] is not None})
+    commits = sorted({r["commit"][:12] for r in rows})
+    head = [
+        f"Table 1 over training seeds (`benchmarks/seed_table.py`), profile `{first['profile']}`: every "
+        f"method on {first['episodes']} scenarios of each test split (base seed {first['scenario_seed']}), "
+        f"each learned method trained from seeds {', '.join(map(str, seeds))} and scored at its selected "
+        f"checkpoint. Commit(s) {', '.join(f'`{c}`' for c in commits)}; "
+        f"machine: {first['machine'].get('processor')}, {first['machine'].get('cpu_count')} cores"
+        + (f"; wall time of the run that completed it {wall_s / 60:.0f} min" if wall_s else "")
+        + ".",
+        "",
+        "Across training seeds: mean (min-max); SuR and SaR in %, forces in N (a SaR counts successes "
+        "only: a seed without one is left out of its mean, n/a where no seed has one). The paper's column is "
+        "**the paper's** Table 1 (one run, 4,438-4,580 scenarios per split), for comparison only.",
+        "",
+    ]
+    paper = paper_table1().set_index(["method", "split"])
+    summary = seed_table_summary(rows)
+    lines = head + [
+        "| split | method | seeds | SuR | AHF | MHF | SaR95@5 | SaR80@10 | paper SuR / AHF |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for (split, method), s in summary.iterrows():
+        cells = [_mean_range(s, k, k.startswith(("SuR", "SaR"))) for k in REPORTED]
+        ref = paper.loc[(method, split)] if (method, split) in paper.index else None
+        ref_cell = f"{ref['SuR']:.1f} / {ref['AHF']:.2f}" if ref is not None else "-"
+        lines.append(
+            f"| {split} | {METHOD_LABELS[method]} | {int(s[('seeds', '')]) or '-'} | {' | '.join(cells)} | {ref_cell} |"
+        )
+    if {"safediff", "safediff_v"} <= {r["method"] for r in rows}:
+        gaps = seed_gaps(rows, "safediff", "safediff_v", "test_unseen")
+        lines += [
+            "",
+            "SafeDiff V+T minus V, SuR points on `test_unseen` per training seed (the paper: 81.0 - 51.5 = 29.5):",
+            "",
+            "| seed | V+T SuR | V SuR | gap |",
+            "|---|---|---|---|",
+        ]
+        lines += [
+            f"| {int(g.seed)} | {g.safediff:.1f} | {g.safediff_v:.1f} | {g.gap:+.1f} |" for g in gaps.itertuples()
+        ]
+    lines += [
+        "",
+        "Every run: value [95% scenario-bootstrap interval].",
+        "",
+        "| split | method | seed | SuR | AHF | MHF | SaR95@5 | failed | train s | eval s |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in sorted(rows, key=lambda r: (r["split"], r["method"], -1 if r["seed"] is None else r["seed"])):
+        cells = [_cell(r, k) for k in ("SuR", "AHF", "MHF", "SaR95@5")]
+        train = f"{r['train_seconds']:.0f}" if "train_seconds" in r else "-"
+        seed = "-" if r["seed"] is None else int(r["seed"])
+        lines.append(
+            f"| {r['split']} | {METHOD_LABELS[r['method']]} | {seed} | {' | '.join(cells)} "
+            f"| {r['failed_episodes']} | {train} | {r['eval_seconds']:.0f} |"
+        )
+    return "\n".join(lines) + "\n"

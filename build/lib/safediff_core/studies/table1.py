@@ -1,0 +1,123 @@
+"""Table 1 of our benchmark: every method on the same scenarios, with bootstrap intervals and claims.
+
+Notebook 04 calls these; they only aggregate saved traces (``evaluate`` produced them), so a table
+is always recomputable from ``artifacts/<profile>/eval``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from safediff_core.task.methods import METHOD_LABELS
+from safediff_core.task.metrics import MetricsConfig, metrics_from_episodes, metrics_over_draws, summarize_episodes
+
+TABLE_COLUMNS = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@5", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15")
+"""The paper's Table 1 columns, plus SaR at 15 N (the text names that threshold once)."""
+
+
+def bootstrap_intervals(
+    traces: pd.DataFrame, resamples: int = 1000, seed: int = 0, config: MetricsConfig | None = None
+) -> pd.DataFrame:
+    """95% percentile intervals of every metric, resampling scenarios (episodes) with replacement.
+
+    Returns one row per metric with ``value`` (on all episodes), ``low`` and ``high``. A SaR that is
+    undefined in a resample (no success in it) is left out of that metric's interval.
+    """
+    config = config or MetricsConfig()
+    episodes = summarize_episodes(traces, config).reset_index(drop=True)
+    point = metrics_from_episodes(episodes, config)
+    rng = np.random.default_rng(seed)
+    n = len(episodes)
+    draws = np.stack([rng.integers(0, n, n) for _ in range(resamples)]) if resamples else np.empty((0, n), int)
+    resampled = metrics_over_draws(episodes, draws, config)
+    rows = []
+    for key in TABLE_COLUMNS:
+        values = resampled[key]
+        values = values[~np.isnan(values)]
+        low, high = np.percentile(values, [2.5, 97.5]) if len(values) else (np.nan, np.nan)
+        rows.append({"metric": key, "value": float(point[key]), "low": float(low), "high": float(high)})
+    return pd.DataFrame(rows)
+
+
+def interval_scores(traces: pd.DataFrame, metrics: tuple[str, ...]) -> dict:
+    """``metrics`` of ``traces`` with their 95% scenario-bootstrap intervals, as a flat record:
+    ``<metric>`` (the value on all episodes) and ``<metric>_ci`` ([low, high])."""
+    intervals = bootstrap_intervals(traces).set_index("metric")
+    out = {}
+    for key in metrics:
+        out[key] = float(intervals.loc[key, "value"])
+        out[f"{key}_ci"] = [float(intervals.loc[key, "low"]), float(intervals.loc[key, "high"])]
+    return out
+
+
+def benchmark_table(
+    traces: dict[tuple[str, str], pd.DataFrame],
+    resamples: int = 1000,
+    seed: int = 0,
+    names: tuple[str, str] = ("method", "split"),
+    metrics: tuple[str, ...] | None = None,
+) -> pd.DataFrame:
+    """Long table: one row per (key, metric) with value and 95% interval; ``names`` are the columns of
+    the two parts of each key (Table 1: method and split; Table 2: recipe and cell), ``metrics`` the
+    metrics kept (all when ``None``)."""
+    parts = []
+    for (first, second), trace in traces.items():
+        part = bootstrap_intervals(trace, resamples, seed)
+        if metrics is not None:
+            part = part[part["metric"].isin(metrics)]
+        part.insert(0, names[1], second)
+        part.insert(0, names[0], first)
+        parts.append(part)
+    return pd.concat(parts, ignore_index=True)
+
+
+def wide_with_intervals(long: pd.DataFrame, digits: int = 2) -> pd.DataFrame:
+    """``value [low, high]`` strings, one row per (method, split), for a readable markdown table."""
+    text = long.assign(
+        cell=[
+            f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]" if np.isfinite(v) else "n/a"
+            for v, lo, hi in zip(long["value"], long["low"], long["high"], strict=True)
+        ]
+    )
+    wide = text.pivot_table(index=["split", "method"], columns="metric", values="cell", aggfunc="first")
+    return wide[[c for c in TABLE_COLUMNS if c in wide.columns]].reset_index()
+
+
+def compare_methods(long: pd.DataFrame, a: str, b: str, split: str, metric: str, lower_is_better: bool) -> dict:
+    """One claim "``a`` is better than ``b`` on ``metric``" checked on a long table (with intervals);
+    "clearly" = the two 95% intervals do not overlap."""
+    value = long.set_index(["method", "split", "metric"])
+    ra, rb = value.loc[(a, split, metric)], value.loc[(b, split, metric)]
+    better = ra["value"] < rb["value"] if lower_is_better else ra["value"] > rb["value"]
+    separated = ra["high"] < rb["low"] if lower_is_better else ra["low"] > rb["high"]
+    return {
+        "split": split,
+        "claim": f"{METHOD_LABELS.get(a, a)} {'lower' if lower_is_better else 'higher'} {metric} than "
+        f"{METHOD_LABELS.get(b, b)}",
+        "holds": bool(better),
+        "clearly (95% CIs apart)": bool(better and separated),
+        "ours": f"{ra['value']:.2f} vs {rb['value']:.2f}",
+    }
+
+
+def claims_table(long: pd.DataFrame, learned_baselines: tuple[str, ...]) -> pd.DataFrame:
+    """The paper's Table 1 claims, checked on our numbers; "clearly" = the 95% intervals do not overlap."""
+    rows = []
+    for split in sorted(long["split"].unique()):
+        for other in ("safediff_v", *learned_baselines):
+            rows.append(compare_methods(long, "safediff", other, split, "AHF", lower_is_better=True))
+            rows.append(compare_methods(long, "safediff", other, split, "SuR", lower_is_better=False))
+    return pd.DataFrame(rows)
+
+
+def q1_claims(long: pd.DataFrame) -> pd.DataFrame:
+    """The paper's Q1 claims (Sec. 5): V+T against V on AHF and SuR, and against the geometric planner
+    with a 3 cm hinge error on AHF; the same wording as :func:`claims_table`, so that a report that
+    gathers both tables counts a claim once."""
+    rows = []
+    for split in sorted(long["split"].unique()):
+        rows.append(compare_methods(long, "safediff", "safediff_v", split, "AHF", lower_is_better=True))
+        rows.append(compare_methods(long, "safediff", "safediff_v", split, "SuR", lower_is_better=False))
+        rows.append(compare_methods(long, "safediff", "geometric", split, "AHF", lower_is_better=True))
+    return pd.DataFrame(rows)

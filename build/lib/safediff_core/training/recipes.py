@@ -1,0 +1,124 @@
+"""Optimisation recipes of the learned planners, and the network each profile trains, one per profile.
+
+Two recipes (:func:`train_config_for_profile`):
+
+* ``paper``: the paper's AdamW at lr 1e-4, x 0.985 per epoch, batch 256, 500 epochs.
+* ``cpu`` (profiles smoke / quick / full): the same AdamW and EMA, but batch 64 and lr 1e-3 with a
+  linear warm-up and a cosine decay to zero. The paper's recipe assumes ~10^5 optimiser steps; a
+  2-core CPU gives a few thousand in a ``make reproduce`` budget, so the CPU recipe takes larger
+  steps (the comparison: ``benchmarks/results/design_decisions.md``, "CPU recipe"). Cosine rather
+  than exponential decay because a run of a few epochs should end at a small learning rate whatever
+  its length.
+
+The network (:func:`model_config_for_profile`) is each method's own, paper-size one at every profile
+except ``smoke``, which trains the same architecture at 13-45 thousand parameters (50-190x fewer):
+``smoke`` checks that every notebook runs end to end, so its models only have to exercise every
+layer, and their training and planning then cost a fraction of the full-size networks'. Every profile
+below ``paper`` plans with 2 DDIM steps instead of the paper's 10 (:data:`PROFILE_SAMPLE_STEPS`).
+A CPU-sized SafeDiff (U-Net channels 16-32-64-128) was tried as the ``quick`` default and planned
+worse for little speed ("CPU-sized SafeDiff" in ``benchmarks/results/design_decisions.md``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from safediff_core.errors import ConfigError
+from safediff_core.models.common import PlanIOConfig
+from safediff_core.models.diffusion import DiffusionConfig
+from safediff_core.models.registry import default_config, method_spec
+from safediff_core.task.methods import get_method
+from safediff_core.task.profiles import get_profile
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Optimisation settings; the defaults are the paper's (see the module docstring for ``cpu``)."""
+
+    epochs: int = 50
+    batch_size: int = 256
+    lr: float = 1e-4
+    lr_schedule: str = "exponential"
+    """``"exponential"``: x ``lr_decay`` after every epoch (the paper); ``"cosine"``: to zero at the end."""
+    lr_decay: float = 0.985
+    warmup_steps: int = 0
+    """Linear learning-rate warm-up (optimiser steps)."""
+    ema_decay: float = 0.995
+    weight_decay: float = 1e-6
+    val_fraction: float = 0.1
+    rollout_episodes: int = 4
+    """Closed-loop ``val`` episodes per epoch for checkpoint selection (0: select by validation loss)."""
+    rollout_every: int = 1
+    """Roll out every this many epochs (and always after the last one); ``best/`` is chosen among
+    the epochs that were rolled out (Diffusion Policy's ``rollout_every``)."""
+    seed: int = 0
+    threads: int = 2
+    """Torch intra-op threads on the CPU."""
+
+    def __post_init__(self) -> None:
+        for name in ("epochs", "batch_size", "threads", "rollout_every"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"TrainConfig.{name} must be > 0, got {getattr(self, name)}")
+        if self.lr_schedule not in ("exponential", "cosine"):
+            raise ConfigError(f"TrainConfig.lr_schedule must be 'exponential' or 'cosine', got {self.lr_schedule!r}")
+        if not 0 < self.lr_decay <= 1 or not 0 < self.ema_decay < 1:
+            raise ConfigError("TrainConfig.lr_decay must lie in (0, 1] and ema_decay in (0, 1)")
+        if self.warmup_steps < 0 or self.rollout_episodes < 0:
+            raise ConfigError("TrainConfig.warmup_steps and rollout_episodes must be >= 0")
+
+
+CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}
+ROLLOUT_EPISODES = {"smoke": 2, "quick": 40, "full": 40, "paper": 100}
+"""Closed-loop validation episodes per epoch (run in lockstep, planned in one batch). Four, then eight
+at ``quick`` picked the wrong checkpoint: their ranking of epochs was the reverse of the 40-scenario
+test set's, and a success more or less (12.5 points of SuR) decided it. ``full`` keeps ``quick``'s
+40, so that its training is ``quick``'s recipe."""
+
+
+def train_config_for_profile(profile_name: str, proxy: bool = False, dagger: bool = False, **overrides) -> TrainConfig:
+    """The recipe of a profile: the paper's at ``paper``, the CPU recipe below it; ``overrides`` win.
+
+    ``proxy``: the recipe of the real-proxy trainings (Table 2 analogue): ``profile.proxy_epochs``
+    epochs over the ~10x smaller data, rolled out every fifth epoch so the rollouts (whose cost does
+    not shrink with the data) stay a fraction of the run. ``dagger``: a DAgger round, which continues
+    a trained model on the aggregated data for ``profile.dagger_epochs``.
+    """
+    profile = get_profile(profile_name)
+    values = {"epochs": profile.train_epochs, "rollout_episodes": ROLLOUT_EPISODES.get(profile.name, 4)}
+    if proxy:
+        values.update(epochs=profile.proxy_epochs, rollout_every=min(5, profile.proxy_epochs))
+    if dagger:
+        values.update(epochs=profile.dagger_epochs)
+    if profile.name != "paper":
+        values.update(CPU_RECIPE)
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    return TrainConfig(**values)
+
+
+def model_config_for_profile(profile_name: str, method: str) -> PlanIOConfig:
+    """The network ``method`` trains at a profile: the method's own config, shrunk at ``smoke``."""
+    get_profile(profile_name)
+    base = method_spec(method).config_class()
+    if profile_name == "smoke":
+        base = dataclasses.replace(base, **get_method(method).smoke_network)
+    return default_config(method, base)
+
+
+PROFILE_SAMPLE_STEPS = {"smoke": 2, "quick": 2, "full": 2}
+"""DDIM steps per plan of the diffusion planners below ``paper`` (which keeps the paper's 10).
+
+With clean-plan prediction two steps lose nothing measurable in closed loop at a fraction of the
+plan's time, so they cut the validation rollouts of every training, every evaluation and DAgger's
+on-policy collection; one step costs force. The closed loop and the latency per step count are in
+``benchmarks/results/ddim_steps*.md``."""
+
+
+def diffusion_config_for_profile(profile_name: str, method: str) -> DiffusionConfig | None:
+    """The noise schedule and sampler ``method`` trains with at a profile: the default schedule with
+    :data:`PROFILE_SAMPLE_STEPS` DDIM steps below ``paper``; ``None`` (the defaults) at ``paper`` and
+    always for a direct regressor."""
+    profile = get_profile(profile_name)
+    if profile.name not in PROFILE_SAMPLE_STEPS or not method_spec(method).diffusion:
+        return None
+    return DiffusionConfig(sample_steps=PROFILE_SAMPLE_STEPS[profile.name])

@@ -1,0 +1,2 @@
+"""Plumbing every layer may use: atomic writes, provenance records, a resilient process pool, the
+notebook runner."""

@@ -1,0 +1,1 @@
+"""Figures (matplotlib) and 3-D scenes (meshcat, saved as self-contained HTML)."""

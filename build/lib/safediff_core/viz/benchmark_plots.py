@@ -1,0 +1,233 @@
+"""Bar charts of the benchmark table: one panel per metric, methods side by side, 95% intervals."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from safediff_core.studies.paper_tables import paper_table1
+from safediff_core.task.methods import SHORT_LABELS
+from safediff_core.task.splits import TEST_SPLITS
+from safediff_core.viz.style import method_colours
+
+
+def plot_benchmark_bars(
+    long: pd.DataFrame,
+    metrics: tuple[str, ...] = ("SuR", "AHF", "MHF", "SaR95@10", "SaR80@10"),
+    paper: pd.DataFrame | None = None,
+) -> plt.Figure:
+    """``long`` from :func:`safediff_core.studies.table1.benchmark_table`; ``paper`` (optional) adds the
+    paper's value of each (method, split) as a black tick, labelled as the paper's."""
+    splits = sorted(long["split"].unique())
+    methods = list(dict.fromkeys(long["method"]))
+    fig, axes = plt.subplots(len(splits), len(metrics), figsize=(3.1 * len(metrics), 2.9 * len(splits)), squeeze=False)
+    colours = list(method_colours(methods).values())
+    for r, split in enumerate(splits):
+        for c, metric in enumerate(metrics):
+            ax = axes[r, c]
+            rows = long[(long["split"] == split) & (long["metric"] == metric)].set_index("method")
+            x = np.arange(len(methods))
+            value = np.array([rows["value"].get(m, np.nan) for m in methods])
+            low = np.array([rows["low"].get(m, np.nan) for m in methods])
+            high = np.array([rows["high"].get(m, np.nan) for m in methods])
+            err = np.nan_to_num(np.vstack([value - low, high - value]))
+            bars = ax.bar(x, np.nan_to_num(value), color=colours, yerr=err, capsize=2)
+            percent = metric.startswith(("SuR", "SaR"))
+            # The value on every bar, so a panel where every method scores 0 still reads as a result
+            # ("n/a": the metric is undefined for that method, e.g. a SaR with no successful episode).
+            texts = ["n/a" if np.isnan(v) else f"{v:.0f}" if percent else f"{v:.1f}" for v in value]
+            ax.bar_label(bars, labels=texts, fontsize=6, padding=1)
+            if percent:
+                ax.set_ylim(0, 112)
+            if paper is not None:
+                ref = paper[paper["split"] == split].set_index("method")
+                if metric in ref.columns:
+                    marks = [ref[metric].get(m, np.nan) for m in methods]
+                    ax.scatter(x, marks, marker="_", s=200, color="black", zorder=3, label="paper")
+            ax.set_xticks(x, [SHORT_LABELS.get(m, m) for m in methods], rotation=60, ha="right", fontsize=7)
+            ax.set_title(f"{metric} · {split}", fontsize=9)
+            ax.set_ylabel("%" if percent else "N", fontsize=8)
+    if paper is not None:  # above the panels, where it covers no bar or label
+        fig.legend(
+            handles=axes[0, 0].collections[:1],
+            labels=["paper's value (Table 1)"],
+            fontsize=8,
+            loc="upper center",
+            frameon=False,
+        )
+    fig.tight_layout(rect=(0, 0, 1, 0.95) if paper is not None else (0, 0, 1, 1))
+    return fig
+
+
+def plot_disturbance_traces(
+    traces: dict[str, pd.DataFrame], onsets: np.ndarray, threshold_n: float = 5.0, limit_n: float = 20.0
+) -> plt.Figure:
+    """Harmful force over time under the impulsive disturbance, one panel per method (shared axes),
+    the impulse onsets as grey lines and the door angle on a twin axis (the paper's appendix figure)."""
+    fig, axes = plt.subplots(len(traces), 1, figsize=(8, 1.5 * len(traces) + 0.6), sharex=True, squeeze=False)
+    for ax, (label, trace) in zip(axes[:, 0], traces.items(), strict=True):
+        for onset in onsets:
+            ax.axvline(onset, color="0.75", lw=0.8)
+        ax.plot(trace["t"], trace["harmful_force"], color="tab:red", lw=1.4)
+        ax.axhline(threshold_n, color="tab:red", ls=":", lw=0.8)
+        ax.axhline(limit_n, color="black", ls="--", lw=0.8)
+        ax.set_ylabel("N", fontsize=8)
+        ax.set_title(label, fontsize=9, loc="left")
+        angle = ax.twinx()
+        angle.plot(trace["t"], trace["door_angle_deg"], color="tab:blue", ls=":", lw=1.0)
+        angle.set_ylim(0, 45)
+        angle.tick_params(labelsize=7)
+    axes[-1, 0].set_xlabel(
+        "time (s); grey: impulse onsets, red dotted: 5 N, black dashed: 20 N, blue: door angle (deg)"
+    )
+    fig.tight_layout()
+    return fig
+
+
+def plot_recovery(recovery: dict[str, pd.Series], threshold_n: float = 5.0) -> plt.Figure:
+    """Share of impulses recovered from (harmful force back under ``threshold_n``) against the time
+    since the onset, one step curve per method (keys of :data:`SHORT_LABELS`). An impulse never
+    recovered from within its period is censored: the curve stops short of 100% by that share,
+    instead of the impulse silently dropping out as it would from a box plot of the recovered ones."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    colours = method_colours(recovery)
+    horizon = max((float(s.max()) for s in recovery.values() if s.notna().any()), default=1.0)
+    for key, series in recovery.items():
+        if not len(series):
+            continue
+        times = np.sort(series.dropna().to_numpy())
+        share = 100.0 * np.arange(1, len(times) + 1) / len(series)
+        never = 100.0 * float(series.isna().mean())
+        ax.step(
+            np.concatenate([[0.0], times, [horizon]]),
+            np.concatenate([[0.0], share, share[-1:] if len(share) else [0.0]]),
+            where="post",
+            color=colours[key],
+            lw=1.6,
+            label=f"{SHORT_LABELS.get(key, key)} ({never:.0f}% never)",
+        )
+    ax.set_xlabel("time since the impulse's onset (s)")
+    ax.set_ylabel(f"impulses with harmful < {threshold_n:g} N again (%)")
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.tight_layout()
+    return fig
+
+
+def plot_ours_vs_paper(
+    long: pd.DataFrame, paper: pd.DataFrame, metrics: tuple[str, ...] = ("SuR", "AHF")
+) -> plt.Figure:
+    """Our value (with its 95% interval) against the paper's, one point per (method, split) the paper
+    reports; the diagonal is agreement. ``long``: Table 1 in long form; ``paper``: :func:`paper_table1`."""
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics) + 2.0, 3.6), squeeze=False)
+    reference = paper.set_index(["method", "split"])
+    colours = method_colours(long["method"])
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        rows = long[(long["metric"] == metric)].set_index(["method", "split"])
+        shared = [key for key in rows.index if key in reference.index]
+        for method, split in shared:
+            ours = rows.loc[(method, split)]
+            ax.errorbar(
+                reference.loc[(method, split), metric],
+                ours["value"],
+                yerr=[[ours["value"] - ours["low"]], [ours["high"] - ours["value"]]],
+                fmt="o" if split == "test_seen" else "s",
+                mfc=colours[method] if split == "test_seen" else "white",
+                color=colours[method],
+                capsize=2,
+                label=f"{SHORT_LABELS.get(method, method)} · {split.replace('test_', '')}",
+            )
+        limits = [0, max(ax.get_xlim()[1], ax.get_ylim()[1])]
+        ax.plot(limits, limits, color="0.6", ls="--", lw=0.8)
+        ax.set_xlabel(f"paper's {metric}")
+        ax.set_ylabel(f"our {metric} [95% interval]")
+        ax.set_title(metric, fontsize=10)
+    axes[0, -1].legend(
+        fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5), title="filled: seen, open: unseen", title_fontsize=7
+    )
+    fig.tight_layout()
+    return fig
+
+
+def plot_shift_ablation(long: pd.DataFrame, home: dict[str, dict[str, float]], labels: dict[str, str]) -> plt.Figure:
+    """The per-shift ablation (``safediff_core.studies.table2.shift_ablation``): per model (column) and
+    metric (row), each condition's value with its 95% interval; the dashed line is the same model on
+    the main simulator's ``test_seen`` (``home[recipe][metric]``)."""
+    recipes = list(dict.fromkeys(long["recipe"]))
+    conditions = list(dict.fromkeys(long["condition"]))
+    metrics = ("AHF", "SuR")
+    fig, axes = plt.subplots(
+        len(metrics),
+        len(recipes),
+        figsize=(5.2 * len(recipes), 2.2 + 0.75 * len(conditions)),
+        squeeze=False,
+        sharey=True,
+    )
+    y = np.arange(len(conditions))
+    for c, recipe in enumerate(recipes):
+        for r, metric in enumerate(metrics):
+            ax = axes[r, c]
+            rows = long[(long["recipe"] == recipe) & (long["metric"] == metric)].set_index("condition")
+            value = rows["value"].reindex(conditions).to_numpy()
+            err = np.nan_to_num(
+                np.vstack([value - rows["low"].reindex(conditions), rows["high"].reindex(conditions) - value])
+            )
+            ax.errorbar(value, y, xerr=err, fmt="o", color="tab:blue", capsize=3)
+            ax.axvline(home[recipe][metric], color="black", ls="--", lw=1, label="main simulator, test_seen")
+            ax.set_yticks(y, conditions, fontsize=8)
+            ax.invert_yaxis()
+            ax.set_xlabel(f"{metric} ({'%' if metric == 'SuR' else 'N'})")
+            ax.set_title(f"{labels.get(recipe, recipe)} · {metric}", fontsize=9)
+    axes[0, 0].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF")) -> plt.Figure:
+    """The seed table (:mod:`safediff_core.studies.seed_table`) per split and metric: one dot per
+    training seed with its 95% scenario-bootstrap interval, a bar at the mean across seeds, and the
+    paper's value as a black tick. The spread of the dots is what one training run cannot show."""
+    flat = pd.DataFrame(rows)
+    splits = [s for s in TEST_SPLITS if s in set(flat["split"])]
+    methods = list(dict.fromkeys(flat["method"]))
+    colours = method_colours(methods)
+    paper = paper_table1().set_index(["method", "split"])
+    fig, axes = plt.subplots(len(splits), len(metrics), figsize=(4.2 * len(metrics), 3.2 * len(splits)), squeeze=False)
+    for r, split in enumerate(splits):
+        for c, metric in enumerate(metrics):
+            ax = axes[r, c]
+            for i, method in enumerate(methods):
+                runs = flat[(flat["split"] == split) & (flat["method"] == method)]
+                values = runs[metric].to_numpy(float)
+                ax.bar(i, np.nanmean(values), color=colours[method], alpha=0.35, width=0.7)
+                offsets = np.linspace(-0.2, 0.2, len(runs)) if len(runs) > 1 else np.zeros(1)
+                for dx, (_, run) in zip(offsets, runs.iterrows(), strict=True):
+                    low, high = run[f"{metric}_ci"]
+                    ax.errorbar(
+                        i + dx,
+                        run[metric],
+                        yerr=[[run[metric] - low], [high - run[metric]]],
+                        fmt="o",
+                        ms=3,
+                        color=colours[method],
+                        capsize=1.5,
+                        lw=0.8,
+                    )
+                if (method, split) in paper.index:
+                    ax.scatter(i, paper.loc[(method, split), metric], marker="_", s=220, color="black", zorder=3)
+            ax.set_xticks(range(len(methods)), [SHORT_LABELS.get(m, m) for m in methods], rotation=60, ha="right")
+            ax.tick_params(axis="x", labelsize=7)
+            percent = metric.startswith(("SuR", "SaR"))
+            if percent:
+                ax.set_ylim(0, 105)
+            ax.set_ylabel("%" if percent else "N", fontsize=8)
+            ax.set_title(f"{metric} · {split}", fontsize=9)
+    handles = [
+        plt.Line2D([], [], marker="o", ls="", color="grey", label="one training seed, 95% scenario interval"),
+        plt.Rectangle((0, 0), 1, 1, color="grey", alpha=0.35, label="mean across seeds"),
+        plt.Line2D([], [], marker="_", ms=12, ls="", color="black", label="the paper's value (Table 1)"),
+    ]
+    fig.legend(handles=handles, fontsize=8, loc="upper center", ncol=3, frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    return fig

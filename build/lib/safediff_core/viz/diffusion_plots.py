@@ -1,0 +1,126 @@
+"""Figures of the diffusion planners: shapes, noising, denoising, training curves, attention."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import torch
+
+
+def layer_shapes(net: torch.nn.Module, call) -> pd.DataFrame:
+    """Output shape of every VMM / TCM / middle / head module during ``call()`` (one forward pass).
+
+    Uses forward hooks, so it shows what really flows through the network, not what a diagram says.
+    """
+    rows, handles = [], []
+    watched = {name: m for name, m in net.named_modules() if name.count(".") <= 1 and name}
+
+    def hook(name):
+        def record(_module, _inputs, output):
+            first = output[0] if isinstance(output, tuple) else output
+            if isinstance(first, torch.Tensor):
+                shapes = [tuple(o.shape) for o in output] if isinstance(output, tuple) else [tuple(output.shape)]
+                rows.append({"module": name, "type": type(_module).__name__, "output": " + ".join(map(str, shapes))})
+
+        return record
+
+    for name, module in watched.items():
+        handles.append(module.register_forward_hook(hook(name)))
+    try:
+        call()
+    finally:
+        for handle in handles:
+            handle.remove()
+    return pd.DataFrame(rows).drop_duplicates("module")
+
+
+def plot_forward_noising(label: np.ndarray, scheduler, steps: list[int], seed: int = 0) -> plt.Figure:
+    """A normalised plan (L, D) noised to several diffusion steps: x-y of the positions, and every channel."""
+    x0 = torch.as_tensor(label, dtype=torch.float32)[None]
+    noise = torch.randn(x0.shape, generator=torch.Generator().manual_seed(seed))
+    fig, axes = plt.subplots(1, len(steps), figsize=(2.6 * len(steps), 2.8), sharex=True, sharey=True)
+    for ax, t in zip(axes, steps, strict=True):
+        noisy = scheduler.add_noise(x0, noise, torch.tensor([t]))[0].numpy()
+        ax.plot(label[:, 0], label[:, 1], color="0.6", lw=2, label="clean plan")
+        points = ax.scatter(noisy[:, 0], noisy[:, 1], c=np.arange(1, len(noisy) + 1), cmap="viridis", s=14, zorder=3)
+        alpha_bar = float(scheduler.alphas_cumprod[t])
+        ax.set_title(f"t = {t}\n" + r"$\sqrt{\bar\alpha_t}$" + f" = {alpha_bar**0.5:.2f}", fontsize=9)
+        ax.set_xlim(-3, 3)
+        ax.set_ylim(-3, 3)
+    axes[0].set_ylabel("y (normalised)")
+    axes[0].legend(fontsize=7, loc="lower left")
+    for ax in axes:
+        ax.set_xlabel("x (normalised)")
+    fig.tight_layout()
+    fig.colorbar(points, ax=list(axes), fraction=0.02, pad=0.01, label="planned state (1 = next)")
+    return fig
+
+
+def plot_denoising(intermediates: list[np.ndarray], truth: np.ndarray, tool: np.ndarray, every: int = 2) -> plt.Figure:
+    """World-frame plans at every ``every``-th DDIM step and the last (x-y, cm around the tool), with the true arc."""
+    shown = sorted({*range(0, len(intermediates), every), len(intermediates) - 1})
+    fig, axes = plt.subplots(1, len(shown), figsize=(2.3 * len(shown), 2.7), sharex=True, sharey=True)
+    for ax, k in zip(axes, shown, strict=True):
+        plan = intermediates[k]
+        ax.plot(100 * (truth[:, 0] - tool[0]), 100 * (truth[:, 1] - tool[1]), color="0.6", lw=2, label="true arc")
+        points = ax.scatter(
+            100 * (plan[:, 0] - tool[0]),
+            100 * (plan[:, 1] - tool[1]),
+            c=np.arange(1, len(plan) + 1),
+            s=10,
+            cmap="viridis",
+            zorder=3,
+        )
+        ax.plot(0, 0, marker="o", color="#ff7a1a", ls="none", label="tool")
+        ax.set_title("noise" if k == 0 else f"step {k}", fontsize=9)
+        ax.set_xlabel("x (cm)")
+    axes[0].set_ylabel("y (cm) from the tool")
+    axes[-1].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.colorbar(points, ax=list(axes), fraction=0.02, pad=0.01, label="planned state (1 = next)")
+    return fig
+
+
+def plot_training_log(log: pd.DataFrame) -> plt.Figure:
+    """Training and validation loss per epoch, and the closed-loop rollout score when it was logged."""
+    has_rollout = "rollout_AHF" in log
+    fig, axes = plt.subplots(1, 2 if has_rollout else 1, figsize=(10 if has_rollout else 5, 3.4), squeeze=False)
+    ax = axes[0, 0]
+    ax.plot(log["epoch"], log["train_loss"], marker="o", label="train (online model)")
+    ax.plot(log["epoch"], log["val_loss"], marker="o", label="validation (EMA model)")
+    ax.set_yscale("log")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("denoising loss (MSE of the predicted target)")
+    ax.legend(fontsize=8)
+    if has_rollout:
+        ax = axes[0, 1]
+        ax.plot(log["epoch"], log["rollout_AHF"], marker="o", color="#d1242f", label="AHF (N)")
+        ax.set_xlabel("epoch")
+        ax.set_ylabel("val rollout AHF (N)")
+        twin = ax.twinx()
+        twin.plot(log["epoch"], log["rollout_SuR"], marker="s", color="0.3", label="SuR (%)")
+        twin.set_ylabel("val rollout SuR (%)")
+        twin.set_ylim(-5, 105)
+        lines = ax.get_lines() + twin.get_lines()
+        ax.legend(lines, [line.get_label() for line in lines], fontsize=8, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def plot_cross_attention(weights: list[np.ndarray], labels: list[str]) -> plt.Figure:
+    """Mean cross-attention over force tokens (newest on the right) per decoder level and window group.
+
+    ``weights``: one (levels, K) array per group of windows, ``labels`` their names.
+    """
+    fig, axes = plt.subplots(1, len(weights), figsize=(4.2 * len(weights), 2.8), squeeze=False)
+    for ax, w, label in zip(axes[0], weights, labels, strict=True):
+        k = w.shape[1]
+        image = ax.imshow(w, aspect="auto", cmap="magma", vmin=0.0)
+        ax.set_xticks(range(k), [f"-{(k - 1 - i) * 0.1:.1f}" for i in range(k)], fontsize=7)
+        ax.set_yticks(range(w.shape[0]), [f"TCM {i + 1}" for i in range(w.shape[0])], fontsize=8)
+        ax.set_xlabel("force reading age (s)")
+        ax.set_title(label, fontsize=9)
+        fig.colorbar(image, ax=ax, fraction=0.046)
+    fig.tight_layout()
+    return fig

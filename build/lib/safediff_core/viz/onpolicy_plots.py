@@ -1,0 +1,44 @@
+"""Figures of notebook 07: the distribution shift of a closed loop, and training with on-policy data."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+
+def plot_target_deviations(deviations: dict[str, np.ndarray], limit_mm: float = 60.0) -> plt.Figure:
+    """Histograms (share of ticks, log scale) of the executed target's distance from the oracle's safe
+    target, in mm, with the impedance controller's force at that distance on a second axis."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    bins = np.linspace(0.0, limit_mm, 61)
+    for label, values in deviations.items():
+        mm = np.clip(1e3 * values, 0.0, limit_mm)
+        weights = np.full(len(mm), 1.0 / max(1, len(mm)))
+        label = f"{label} (median {np.median(mm):.1f} mm)"
+        ax.hist(mm, bins=bins, weights=weights, histtype="step", lw=1.6, label=label)
+    ax.set_yscale("log")
+    ax.set_xlabel("executed target - oracle's safe target (mm)")
+    ax.set_ylabel("share of ticks")
+    top = ax.secondary_xaxis("top", functions=(lambda mm: 3.0 * mm, lambda n: n / 3.0))
+    top.set_xlabel("force the impedance controller makes of it at K = 3000 N/m (N)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_training_comparison(logs: dict[str, pd.DataFrame]) -> plt.Figure:
+    """Validation loss and validation-rollout AHF per epoch, one line per training run."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
+    for label, log in logs.items():
+        axes[0].plot(log["epoch"], log["val_loss"], marker="o", label=label)
+        if "rollout_AHF" in log:
+            axes[1].plot(log["epoch"], log["rollout_AHF"], marker="o", label=label)
+    axes[0].set_yscale("log")
+    axes[0].set_ylabel("validation loss (each method's own)")
+    axes[1].set_ylabel("validation rollout AHF (N)")
+    for ax in axes:
+        ax.set_xlabel("epoch")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
