@@ -1,2 +1,0 @@
-"""Plumbing every layer may use: atomic writes, provenance records, a resilient process pool, the
-notebook runner."""

@@ -1,1 +1,0 @@
-"""Figures (matplotlib) and 3-D scenes (meshcat, saved as self-contained HTML)."""
