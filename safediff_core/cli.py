@@ -10,6 +10,7 @@ status 2. Any other exception is a bug and keeps its traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -20,7 +21,7 @@ from safediff_core.paths import ROOT_VARIABLE, ProjectPaths
 from safediff_core.task.methods import METHODS, get_method, learned_methods
 from safediff_core.task.profiles import PROFILES, get_profile
 from safediff_core.task.splits import SPLITS, splits_with_role
-from safediff_core.utils.atomic import ensure_output_folder
+from safediff_core.utils.atomic import ensure_output_file, ensure_output_folder
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -234,40 +235,54 @@ def _generate(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
+    out = getattr(args, "out", None)
     try:
-        if args.command == "evaluate":
-            return _evaluate(args)
-        if args.command == "train":
-            return _train(args)
-        if args.command == "generate":
-            return _generate(args)
-        if args.command == "import":
-            from safediff_core.data.recordings import import_recordings
-
-            report = import_recordings(args.recordings, ensure_output_folder(args.out), args.split)
-            print(f"imported {report.episodes} episodes ({report.steps} ticks) -> {report.split_dir}")
-            return 0
-        if args.command == "bench":
-            from safediff_core.perf.bench import run_bench
-
-            record = run_bench(args.out, quick=args.quick)
-            for key, value in record["figures"].items():
-                print(f"{key:32s} {value:.3f}")
-            return 0
-        if args.command == "notebooks":
-            from safediff_core.shipping import refresh_pretrained
-            from safediff_core.studies.table2 import shipped_sources
-            from safediff_core.utils.notebook_runner import run_all
-
-            get_profile(args.profile)
-            paths = ProjectPaths.find(args.root)
-            run_all(args.profile, args.seed, only=args.only, paths=paths)
-            main_runs, proxy_runs = shipped_sources(paths.artifacts, args.profile, args.seed)
-            shipped = refresh_pretrained(main_runs, proxy_runs, args.profile, args.seed, paths.pretrained)
-            for method, folder in shipped.items():
-                print(f"shipped {method}: {folder.relative_to(paths.root)}")
-            return 0
+        created = out is not None and not Path(out).exists()
+    except OSError:  # a name the file system cannot hold: the command's own check names it
+        created = False
+    try:
+        return _run(args)
     except SafeDiffError as err:
+        if created and Path(out).is_dir():  # a refused command leaves no empty --out behind
+            with contextlib.suppress(OSError):
+                Path(out).rmdir()
         print(f"error: {err}", file=sys.stderr)
         return 2
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Dispatch one parsed command."""
+    if args.command == "evaluate":
+        return _evaluate(args)
+    if args.command == "train":
+        return _train(args)
+    if args.command == "generate":
+        return _generate(args)
+    if args.command == "import":
+        from safediff_core.data.recordings import import_recordings
+
+        report = import_recordings(args.recordings, ensure_output_folder(args.out), args.split)
+        print(f"imported {report.episodes} episodes ({report.steps} ticks) -> {report.split_dir}")
+        return 0
+    if args.command == "bench":
+        from safediff_core.perf.bench import run_bench
+
+        ensure_output_file(args.out)
+        record = run_bench(args.out, quick=args.quick)
+        for key, value in record["figures"].items():
+            print(f"{key:32s} {value:.3f}")
+        return 0
+    if args.command == "notebooks":
+        from safediff_core.shipping import refresh_pretrained
+        from safediff_core.studies.table2 import shipped_sources
+        from safediff_core.utils.notebook_runner import run_all
+
+        get_profile(args.profile)
+        paths = ProjectPaths.find(args.root)
+        run_all(args.profile, args.seed, only=args.only, paths=paths)
+        main_runs, proxy_runs = shipped_sources(paths.artifacts, args.profile, args.seed)
+        shipped = refresh_pretrained(main_runs, proxy_runs, args.profile, args.seed, paths.pretrained)
+        for method, folder in shipped.items():
+            print(f"shipped {method}: {folder.relative_to(paths.root)}")
+        return 0
     return 1

@@ -30,8 +30,8 @@ from safediff_core.data.storage import (
     FORMAT_VERSION,
     CorruptShardError,
     DatasetError,
-    read_shard,
     shard_name,
+    verify_shard,
     write_shard,
 )
 from safediff_core.errors import ConfigError
@@ -44,6 +44,7 @@ from safediff_core.task.profiles import get_profile
 from safediff_core.task.scenarios import Scenario, scenario_set
 from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.inputs import check_count, check_seed, parse_scheduler, reach_scheduler
 from safediff_core.utils.locks import folder_lock
 from safediff_core.utils.threads import torch_threads
 
@@ -81,8 +82,13 @@ class GenerateConfig:
         for name in ("workers", "episodes_per_shard", "horizon", "image_size"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
-        if self.episodes is not None and self.episodes <= 0:
-            raise ConfigError(f"--episodes must be > 0, got {self.episodes}")
+        if self.episodes is not None:
+            check_count(self.episodes, "--episodes")
+        check_seed(self.seed)
+        if self.scheduler is not None:
+            parse_scheduler(self.scheduler)
+        if self.split_dir.exists() and not self.split_dir.is_dir():
+            raise ConfigError(f"{self.split_dir} is a file, not a split folder: choose another --out")
         if self.executor is not None:
             from safediff_core.models.checkpoint import load_checkpoint
 
@@ -231,7 +237,7 @@ def _pending(config: GenerateConfig, tasks: list[ShardTask]) -> list[ShardTask]:
             pending.append(task)
             continue
         try:
-            shard = read_shard(path, config.fingerprint(), arrays=("episode_ends",))
+            shard = verify_shard(path, config.fingerprint())  # every array against its checksum
         except CorruptShardError as err:
             tqdm.write(f"{err}: generating it again")
             shutil.rmtree(path)
@@ -262,7 +268,7 @@ def _run_dask(tasks: list[ShardTask], scheduler: str) -> Iterator[tuple[int, int
         from distributed import Client, as_completed
     except ImportError as err:
         raise RuntimeError("--scheduler needs Dask: pip install 'safediff[cluster]'") from err
-    with Client(scheduler) as client:
+    with Client(parse_scheduler(scheduler).url, timeout="10s") as client:
         futures = client.map(run_shard, tasks, pure=False)
         for future in as_completed(futures):
             yield future.result()
@@ -273,6 +279,8 @@ def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
     lock (:func:`~safediff_core.utils.locks.folder_lock`); ``generation.json`` and the dataset card are
     written only once the split is complete."""
     start = time.perf_counter()
+    if config.scheduler is not None:
+        reach_scheduler(config.scheduler)  # one line within seconds if nothing answers, before any work
     new_folder = not config.split_dir.exists()
     try:
         tasks, pending = _generate_locked(config, progress)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard
+from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard, shard_digest, shard_name
 from safediff_core.utils.atomic import atomic_path, write_text_atomic
 
 
@@ -27,8 +27,44 @@ def build_index(split_dir: Path, fingerprint: str | None = None) -> pd.DataFrame
     index = pd.DataFrame(rows).sort_values("index").reset_index(drop=True)
     if index["index"].duplicated().any():
         raise DatasetError(f"{split_dir}: episode indices appear in more than one shard")
-    with atomic_path(Path(split_dir) / "episodes.parquet") as tmp:
-        index.to_parquet(tmp, index=False)
+    write_index(index, Path(split_dir) / "episodes.parquet")
+    return index
+
+
+INDEX_DIGEST_KEY = b"safediff_index_sha256"
+"""The parquet schema metadata key under which ``episodes.parquet`` records its own digest: parquet
+does not checksum its pages by default, so without it a flipped byte would be read as another seed or
+parameter."""
+
+
+def write_index(index: pd.DataFrame, path: Path) -> None:
+    """Write ``episodes.parquet`` atomically, with the digest of its content in its metadata."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(index, preserve_index=False)
+    digest = index_digest(table.to_pandas())
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), INDEX_DIGEST_KEY: digest.encode()})
+    with atomic_path(Path(path)) as tmp:
+        pq.write_table(table, tmp)
+
+
+def read_index(path: Path) -> pd.DataFrame:
+    """Read ``episodes.parquet``, refused in one line naming it unless its content matches its digest."""
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(path)
+        index = table.to_pandas()
+    except Exception as err:  # noqa: BLE001 - a damaged file fails inside arrow in many ways
+        raise DatasetError(f"{path} cannot be read ({type(err).__name__}): regenerate the split's index") from err
+    recorded = (table.schema.metadata or {}).get(INDEX_DIGEST_KEY)
+    if recorded is None:
+        raise DatasetError(
+            f"{path} records no checksum: it was written before dataset format {FORMAT_VERSION}; regenerate the split"
+        )
+    if recorded.decode(errors="replace") != index_digest(index):
+        raise DatasetError(f"{path}: its content does not match its checksum: the file is damaged or was edited")
     return index
 
 
@@ -37,7 +73,7 @@ def load_index(dataset_dir: Path, split: str) -> pd.DataFrame:
     path = Path(dataset_dir) / split / "episodes.parquet"
     if not path.exists():
         raise DatasetError(f"no index at {path}: generate the split first (python -m safediff_core generate ...)")
-    return pd.read_parquet(path)
+    return read_index(path)
 
 
 def index_digest(index: pd.DataFrame) -> str:
@@ -45,6 +81,16 @@ def index_digest(index: pd.DataFrame) -> str:
     parameters): cheap, and it changes whenever episodes are added, removed or regenerated differently."""
     rows = pd.util.hash_pandas_object(index.reset_index(drop=True), index=False).to_numpy()
     return hashlib.sha256(rows.tobytes() + ",".join(index.columns).encode()).hexdigest()
+
+
+def content_digest(dataset_dir: Path, split: str) -> str:
+    """SHA-256 of a split's index and the checksums every shard recorded of its arrays and records: it
+    changes whenever an episode, an array or a record does, and reads no array (a resumed training
+    compares it; the arrays themselves are checked against their checksums as they are read)."""
+    index = load_index(dataset_dir, split)
+    parts = [index_digest(index)]
+    parts += [shard_digest(Path(dataset_dir) / split / shard_name(int(i))) for i in sorted(index["shard"].unique())]
+    return hashlib.sha256(" ".join(parts).encode()).hexdigest()
 
 
 def dataset_digest(split_dir: Path) -> str:
@@ -67,7 +113,15 @@ def read_generation(split_dir: Path) -> dict:
     """A split's ``generation.json`` (what generated or imported it, how many episodes), ``{}`` before
     the split is complete."""
     record = Path(split_dir) / "generation.json"
-    return json.loads(record.read_text()) if record.exists() else {}
+    if not record.exists():
+        return {}
+    try:
+        data = json.loads(record.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise DatasetError(f"{record} is not valid JSON ({err}): delete it and run generate again") from err
+    if not isinstance(data, dict):
+        raise DatasetError(f"{record} holds a {type(data).__name__}, not a JSON object: delete it and run generate")
+    return data
 
 
 def write_dataset_card(dataset_dir: Path) -> Path:
@@ -86,7 +140,7 @@ def write_dataset_card(dataset_dir: Path) -> Path:
     ]
     splits = []
     for split_dir in sorted(p for p in dataset_dir.iterdir() if (p / "episodes.parquet").exists()):
-        index = pd.read_parquet(split_dir / "episodes.parquet")
+        index = read_index(split_dir / "episodes.parquet")
         generation = read_generation(split_dir)
         size = sum(f.stat().st_size for f in split_dir.rglob("*") if f.is_file()) / 1e6
         lines.append(

@@ -47,7 +47,8 @@ import numpy as np
 from safediff_core.data.schema import Demonstration
 from safediff_core.data.storage import DatasetError, read_shard, shard_name, write_shard
 from safediff_core.sim.randomization import EpisodeParams
-from safediff_core.utils.atomic import atomic_path, write_json_atomic
+from safediff_core.utils.atomic import atomic_path, remove_stale_temporaries, write_json_atomic
+from safediff_core.utils.inputs import safe_name
 
 SCHEMA_VERSION = 1
 REQUIRED = {"image": 4, "ee_pose": 2, "ee_twist": 2, "joint_pos": 2, "joint_vel": 2, "force": 2}
@@ -90,8 +91,8 @@ def _check(name: str, array: np.ndarray, where: Path, steps: int | None, finite:
         raise DatasetError(f"{where}: {name!r} has shape {array.shape}, expected (T, {WIDTHS[name]})")
     if steps is not None and len(array) != steps:
         raise DatasetError(f"{where}: {name!r} has {len(array)} rows, 'image' has {steps}")
-    if not np.issubdtype(array.dtype, np.number):
-        raise DatasetError(f"{where}: {name!r} has dtype {array.dtype}, expected numbers")
+    if not np.issubdtype(array.dtype, np.number) or np.issubdtype(array.dtype, np.complexfloating):
+        raise DatasetError(f"{where}: {name!r} has dtype {array.dtype}, expected real numbers")
     if finite and name != "image" and not np.all(np.isfinite(array)):
         row = int(np.argwhere(~np.isfinite(array))[0][0])
         raise DatasetError(f"{where}: {name!r} holds NaN or infinite values (first at row {row})")
@@ -190,6 +191,8 @@ def import_recordings(
     """Import a recording folder as ``split`` of ``dataset_dir`` (shards + ``episodes.parquet``)."""
     from safediff_core.data.index import build_index
 
+    safe_name(split, "--split")  # it becomes a folder: never a path that leaves dataset_dir
+    remove_stale_temporaries(Path(dataset_dir) / split)  # what an import killed mid-way left behind
     recordings_dir = Path(recordings_dir)
     meta_path = recordings_dir / "recording.json"
     if not meta_path.exists():
@@ -200,6 +203,8 @@ def import_recordings(
     if not files:
         raise DatasetError(f"{recordings_dir}: no episode_*.npz files")
     split_dir = Path(dataset_dir) / split
+    if split_dir.exists() and not split_dir.is_dir():
+        raise DatasetError(f"{split_dir} is a file, not a split folder: choose another --out or --split")
     if split_dir.exists() and any(split_dir.iterdir()):
         raise DatasetError(f"{split_dir} is not empty: import into a new or empty split folder")
     fingerprint = "import-" + hashlib.sha1(meta_path.read_bytes()).hexdigest()[:12]

@@ -6,15 +6,17 @@ importing a robot's recordings never loads PyBullet (a test keeps it so).
 
 from __future__ import annotations
 
+import hashlib
+import json
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-FORMAT_VERSION = 4
+FORMAT_VERSION = 5
 """Bumped whenever what a shard holds changes; older shards are refused, never misread. 3: every chunk
-is stored (:data:`EVERY_CHUNK`), so a missing one is detected. 4: the demonstrations' perturbation
-cycles turn the orientation too."""
+is stored, so a missing one is detected. 4: the demonstrations' perturbation cycles turn the
+orientation too. 5: a SHA-256 of every array's values and of the episode records, verified on read."""
 
 STEP_ARRAYS: dict[str, str] = {
     "images": "uint8",
@@ -28,6 +30,21 @@ STEP_ARRAYS: dict[str, str] = {
     "effective": "float32",
 }
 """Per-step arrays of a shard and their dtypes (shapes in :class:`Demonstration`)."""
+
+
+def array_digest(values: np.ndarray) -> str:
+    """SHA-256 of an array's dtype, shape and values: what a shard records of each array at write time
+    and checks on every read, so a flipped byte, a truncated chunk or a rewritten array is refused
+    instead of read as other data."""
+    values = np.ascontiguousarray(values)
+    digest = hashlib.sha256(f"{values.dtype.str}{values.shape}".encode())
+    digest.update(values.data if values.size else b"")  # the buffer itself: no copy of the images
+    return digest.hexdigest()
+
+
+def records_digest(records: list[dict]) -> str:
+    """SHA-256 of a shard's episode records as stored (JSON, keys sorted)."""
+    return hashlib.sha256(json.dumps(records, sort_keys=True).encode()).hexdigest()
 
 
 @dataclass

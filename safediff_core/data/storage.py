@@ -4,16 +4,20 @@ The layout follows Diffusion Policy's ``ReplayBuffer``: every per-tick array has
 shard's episodes stacked on axis 0 (chunked per episode), and ``episode_ends[i]`` is one past the last
 step of episode ``i``. A shard is written under a temporary name and renamed when complete, so a
 folder named ``shard_NNNNN.zarr`` is always whole; its attributes carry the dataset format version,
-the fingerprint of the generating config and one metadata record per episode.
+the fingerprint of the generating config, one metadata record per episode, and a SHA-256 of every
+array's values and of the records (``data.schema.array_digest``). Every read checks the arrays it
+reads and the records against them: zarr itself would read a flipped byte inside a chunk as other
+numbers, and a truncated chunk as bytes from beyond its data.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 
-from safediff_core.data.schema import FORMAT_VERSION, STEP_ARRAYS, Demonstration
+from safediff_core.data.schema import FORMAT_VERSION, STEP_ARRAYS, Demonstration, array_digest, records_digest
 from safediff_core.errors import SafeDiffError
 from safediff_core.utils.atomic import atomic_path
 
@@ -49,13 +53,26 @@ def write_shard(path: Path, demos: list[Demonstration], records: list[dict], fin
     compressor = BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
     with atomic_path(path) as tmp:
         group = zarr.open_group(str(tmp), mode="w")
+        digests = {}
         for name, dtype in STEP_ARRAYS.items():
             data = np.concatenate([getattr(d, name) for d in demos]).astype(dtype)
             group.create_array(
                 name, data=data, chunks=(chunk, *data.shape[1:]), compressors=compressor, config=EVERY_CHUNK
             )
-        group.create_array("episode_ends", data=np.cumsum(lengths), config=EVERY_CHUNK)
-        group.attrs.update({"format_version": FORMAT_VERSION, "fingerprint": fingerprint, "episodes": records})
+            digests[name] = array_digest(data)
+        ends = np.cumsum(lengths)
+        group.create_array("episode_ends", data=ends, config=EVERY_CHUNK)
+        digests["episode_ends"] = array_digest(ends)
+        stored = json.loads(json.dumps(records))  # as the attributes will hold them
+        group.attrs.update(
+            {
+                "format_version": FORMAT_VERSION,
+                "fingerprint": fingerprint,
+                "episodes": stored,
+                "array_sha256": digests,
+                "records_sha256": records_digest(stored),
+            }
+        )
 
 
 def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ...] | None = None) -> dict:
@@ -78,7 +95,8 @@ def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ..
     if version != FORMAT_VERSION:
         raise DatasetError(
             f"shard {path} has dataset format version {version}, this safediff reads version {FORMAT_VERSION}: "
-            "regenerate it"
+            f"regenerate it (python -m safediff_core generate --split {path.parent.name} --out {path.parent.parent} "
+            "into an empty folder, or delete the old split first)"
         )
     if fingerprint is not None and attrs.get("fingerprint") != fingerprint:
         raise DatasetError(
@@ -86,6 +104,9 @@ def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ..
             f"expected {fingerprint}): delete it or generate into another folder"
         )
     out: dict = {"episodes": attrs.get("episodes", [])}
+    digests = attrs.get("array_sha256")
+    if not isinstance(digests, dict) or records_digest(out["episodes"]) != attrs.get("records_sha256"):
+        raise CorruptShardError(f"corrupt shard {path}: its episode records do not match their checksum")
     try:
         for name in (*STEP_ARRAYS, "episode_ends"):  # every array present, with every chunk of it
             if name not in group:
@@ -97,12 +118,12 @@ def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ..
                     f"corrupt shard {path}: array {name!r} lacks {missing} of its {stored.nchunks} chunks "
                     "(a missing chunk would read as zeros)"
                 )
-        ends = np.asarray(group["episode_ends"][:])
+        ends = _verified(path, group, "episode_ends", digests)
         out["episode_ends"] = ends
         for name in arrays if arrays is not None else tuple(STEP_ARRAYS):
             if name == "episode_ends":
                 continue
-            data = np.asarray(group[name][:])
+            data = _verified(path, group, name, digests)
             if len(data) != (int(ends[-1]) if len(ends) else 0):
                 raise CorruptShardError(
                     f"corrupt shard {path}: array {name!r} has {len(data)} steps, expected {ends[-1]}"
@@ -115,3 +136,33 @@ def read_shard(path: Path, fingerprint: str | None = None, arrays: tuple[str, ..
     if len(out["episodes"]) != len(ends):
         raise CorruptShardError(f"corrupt shard {path}: {len(ends)} episodes stored but {len(out['episodes'])} records")
     return out
+
+
+def _verified(path: Path, group, name: str, digests: dict) -> np.ndarray:
+    """Array ``name`` of an open shard, refused unless its values match the digest written with it."""
+    try:
+        data = np.asarray(group[name][:])
+    except Exception as err:  # noqa: BLE001 - a damaged chunk surfaces as a codec, shape or key error
+        raise CorruptShardError(
+            f"corrupt shard {path}: array {name!r} cannot be read ({type(err).__name__}: {err})"
+        ) from err
+    if array_digest(data) != digests.get(name):
+        raise CorruptShardError(
+            f"corrupt shard {path}: array {name!r} does not match its checksum "
+            "(a damaged, truncated or rewritten chunk)"
+        )
+    return data
+
+
+def verify_shard(path: Path, fingerprint: str | None = None) -> dict:
+    """Read every array of a shard, each checked against its checksum (``generate``'s completeness scan)."""
+    return read_shard(path, fingerprint, arrays=(*STEP_ARRAYS, "episode_ends"))
+
+
+def shard_digest(path: Path) -> str:
+    """The checksums a shard recorded of its arrays and records, combined (no array is read): what a
+    resumed training compares to know that its data did not change."""
+    import zarr
+
+    attrs = dict(zarr.open_group(str(path), mode="r").attrs)
+    return records_digest([attrs.get("array_sha256"), attrs.get("records_sha256")])

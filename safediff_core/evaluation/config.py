@@ -11,6 +11,11 @@ from dataclasses import asdict, dataclass
 from safediff_core.errors import ConfigError
 from safediff_core.task.methods import get_method
 from safediff_core.task.splits import get_split
+from safediff_core.utils.inputs import check_count, check_finite, check_seed
+
+MAX_PLANNER_ERROR_M = 0.2
+"""The largest hinge error or lateral offset a reference planner takes (m): beyond it the believed arc
+misses the handle by more than the grasp holds, so every episode fails in physics, not in planning."""
 
 
 @dataclass(frozen=True)
@@ -65,12 +70,12 @@ class EvalConfig:
     def __post_init__(self) -> None:
         method = get_method(self.method)
         split = get_split(self.split)
-        if self.episodes <= 0:
-            raise ConfigError(f"--episodes must be > 0, got {self.episodes}")
-        if self.workers <= 0:
-            raise ConfigError(f"--workers must be > 0, got {self.workers}")
-        if self.batch <= 0:
-            raise ConfigError(f"--batch must be > 0, got {self.batch}")
+        check_count(self.episodes, "--episodes")
+        check_count(self.workers, "--workers", maximum=1024)
+        check_count(self.batch, "--batch", maximum=4096)
+        check_seed(self.seed)
+        check_finite(self.hinge_noise_m, "--hinge-noise", 0.0, MAX_PLANNER_ERROR_M)
+        check_finite(self.lateral_offset_m, "--lateral-offset", -MAX_PLANNER_ERROR_M, MAX_PLANNER_ERROR_M)
         if method.learned and self.checkpoint is None:
             raise ConfigError(f"method {self.method!r} is learned and needs --checkpoint RUN_DIR")
         if self.sample_steps is not None and (not method.learned or self.sample_steps <= 0):

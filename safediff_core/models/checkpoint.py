@@ -1,10 +1,12 @@
 """Checkpoints: weights as safetensors, config and normaliser as JSON. Loading never unpickles code.
 
 A checkpoint is a folder: ``model.safetensors``, ``config.json`` (format version, method, model
-config and, for the diffusion methods, the diffusion config) and ``normalizer.json``. Loading
-checks the format and the method, rebuilds the model from the stored config and loads the weights
-strictly, so a checkpoint of another method or architecture is refused with a message instead of
-half-loading.
+config and, for the diffusion methods, the diffusion config), ``normalizer.json`` and ``SHA256SUMS``
+(the SHA-256 of each of the three, in ``sha256sum`` format, so ``sha256sum -c SHA256SUMS`` checks a
+copy by hand). Loading checks every file against ``SHA256SUMS`` first, so a changed number in the
+normaliser or the config is refused naming the file instead of planning with it; then the format and
+the method, rebuilds the model from the stored config and loads the weights strictly, so a checkpoint
+of another method or architecture is refused with a message instead of half-loading.
 """
 
 from __future__ import annotations
@@ -23,8 +25,12 @@ from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.weight_encoding import check_encoding, decode_state, encode_state
 from safediff_core.utils.atomic import atomic_path, write_json_atomic
 
-CHECKPOINT_FORMAT = 2
-"""2: ``config.json`` records the SHA-256 of ``model.safetensors`` (``weights_sha256``), checked on load."""
+CHECKPOINT_FORMAT = 3
+"""2: ``config.json`` records the SHA-256 of ``model.safetensors`` (``weights_sha256``), checked on load.
+3: ``SHA256SUMS`` covers every file a checkpoint loads (weights, config, normaliser)."""
+CHECKSUM_FILE = "SHA256SUMS"
+COVERED_FILES = ("config.json", "model.safetensors", "normalizer.json")
+"""The files a checkpoint loads, each listed in :data:`CHECKSUM_FILE`."""
 
 
 class CheckpointError(SafeDiffError):
@@ -66,7 +72,37 @@ def save_checkpoint(
     }
     write_json_atomic(run_dir / "config.json", config)
     write_json_atomic(run_dir / "normalizer.json", dataclasses.asdict(normalizer))
+    write_checksums(run_dir)
     return run_dir
+
+
+def write_checksums(run_dir: Path) -> Path:
+    """Write ``SHA256SUMS`` for the checkpoint files in ``run_dir`` (atomically, last, so a folder
+    whose files were interrupted mid-write fails its check)."""
+    lines = "".join(f"{_sha256(Path(run_dir) / name)}  {name}\n" for name in COVERED_FILES)
+    path = Path(run_dir) / CHECKSUM_FILE
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(lines)
+    return path
+
+
+def verify_checksums(run_dir: Path) -> None:
+    """Refuse a checkpoint whose files do not match its ``SHA256SUMS``, naming the file."""
+    path = Path(run_dir) / CHECKSUM_FILE
+    if not path.exists():
+        raise CheckpointError(f"{path} is missing: the checkpoint folder is incomplete or older than format 3")
+    recorded: dict[str, str] = {}
+    for line in path.read_text(errors="replace").splitlines():
+        digest, _, name = line.partition("  ")
+        recorded[name] = digest
+    for name in COVERED_FILES:
+        file = Path(run_dir) / name
+        if not file.exists():
+            raise CheckpointError(f"{file} is missing: the checkpoint folder is incomplete")
+        if recorded.get(name) != _sha256(file):
+            raise CheckpointError(
+                f"{file}: its SHA-256 is not the one {CHECKSUM_FILE} records: the file is corrupt or was changed"
+            )
 
 
 def _sha256(path: Path) -> str:
@@ -128,8 +164,10 @@ def load_checkpoint(
     meta = _read_json(config_path)
     if meta.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(
-            f"{run_dir}: checkpoint format {meta.get('format')}, this safediff reads {CHECKPOINT_FORMAT}"
+            f"{run_dir}: checkpoint format {meta.get('format')}, this safediff reads {CHECKPOINT_FORMAT}: "
+            "train it again (or re-save it with models.checkpoint.save_checkpoint)"
         )
+    verify_checksums(run_dir)
     if expected_method is not None and meta.get("method") != expected_method:
         raise CheckpointError(f"{run_dir} holds a {meta.get('method')!r} model, not {expected_method!r}")
     method = meta.get("method")
@@ -171,4 +209,10 @@ def load_checkpoint(
         normalizer = Normalizer.load(run_dir / "normalizer.json")
     except ConfigError as err:
         raise CheckpointError(f"checkpoint {run_dir}: {err}") from err
+    states, labels = len(normalizer.state_min), len(normalizer.label_min)
+    if states != model_config.robot_state_dim or labels not in (7, model_config.horizon):
+        raise CheckpointError(
+            f"{run_dir / 'normalizer.json'} holds {states} state ranges and {labels} label ranges; the model "
+            f"reads a {model_config.robot_state_dim}-D state and plans {model_config.horizon} states"
+        )
     return model, normalizer, meta

@@ -52,6 +52,14 @@ class Normalizer:
     def __post_init__(self) -> None:
         if self.label_frame not in LABEL_FRAMES:
             raise ConfigError(f"Normalizer.label_frame must be one of {LABEL_FRAMES}, got {self.label_frame!r}")
+        state, label, force = np.shape(self.state_min), np.shape(self.label_min), np.shape(self.force_scale)
+        if np.shape(self.state_max) != state or np.shape(self.label_max) != label:
+            raise ConfigError("Normalizer: the min and max of the states (and of the labels) must have one shape")
+        if len(state) != 1 or len(label) not in (1, 2) or label[-1:] != (7,) or force != (3,):
+            raise ConfigError(
+                f"Normalizer needs a state range of one list, label ranges of 7 numbers per planned state and a "
+                f"force scale of 3, got shapes {state}, {label} and {force}"
+            )
 
     @staticmethod
     def to_frame(labels: np.ndarray, states: np.ndarray, frame: str, sign: float) -> np.ndarray:

@@ -40,7 +40,7 @@ from pathlib import Path
 import torch
 from tqdm.auto import tqdm
 
-from safediff_core.data.index import index_digest, load_index
+from safediff_core.data.index import content_digest, load_index
 from safediff_core.data.storage import DatasetError
 from safediff_core.data.windows import WindowDataset, split_episodes
 from safediff_core.errors import ConfigError
@@ -220,21 +220,22 @@ class _Windows:
     train_episodes: int
     val_episodes: int
     data_digest: str
-    """Of the split's whole episode index and every added folder's: what a resumed run must find again."""
+    """Of the split's whole episode index and its shards' array checksums, and every added folder's:
+    what a resumed run must find again."""
 
 
 def _load_windows(data: TrainingData, config: TrainConfig, init: tuple | None) -> _Windows:
     """Training windows (the split's training episodes plus every added folder) and validation windows,
     split by episode, normalised with the initial checkpoint's normaliser or one fitted here."""
     index = load_index(data.dataset_dir, data.split)
-    digests = [index_digest(index)]
+    digests = [content_digest(data.dataset_dir, data.split)]
     episodes = _episode_subset(index, data.fraction)
     train_ids, val_ids = split_episodes(episodes, config.val_fraction, config.seed)
     train_set = WindowDataset(data.dataset_dir, data.split, train_ids, normalizer=init[1] if init else None)
     normalizer = train_set.normalizer
     train = train_set.tensors()
     for folder in map(Path, data.add):
-        digests.append(index_digest(load_index(folder.parent, folder.name)))
+        digests.append(content_digest(folder.parent, folder.name))
         added = WindowDataset(folder.parent, folder.name, normalizer=normalizer).tensors()
         train = {k: torch.cat([train[k], added[k]]) for k in train}
     val = WindowDataset(data.dataset_dir, data.split, val_ids, normalizer=normalizer).tensors() if val_ids else None

@@ -30,6 +30,7 @@ from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import default_config, method_spec
 from safediff_core.task.methods import get_method
 from safediff_core.task.profiles import get_profile
+from safediff_core.utils.inputs import check_seed
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,7 @@ class TrainConfig:
             raise ConfigError("TrainConfig.lr_decay must lie in (0, 1] and ema_decay in (0, 1)")
         if self.warmup_steps < 0 or self.rollout_episodes < 0:
             raise ConfigError("TrainConfig.warmup_steps and rollout_episodes must be >= 0")
+        check_seed(self.seed)
 
 
 CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}

@@ -25,6 +25,30 @@ def temporary_name(path: Path) -> Path:
     return path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
 
 
+def remove_stale_temporaries(path: Path) -> list[Path]:
+    """Remove the temporary twins of ``path`` (:func:`temporary_name`) whose writing process is gone: a
+    job killed before its rename leaves one behind, and its next run clears it. A live writer's is kept."""
+    path = Path(path)
+    removed = []
+    for leftover in path.parent.glob(f".{path.stem}.tmp-*{path.suffix}"):
+        pid = leftover.name.removeprefix(f".{path.stem}.tmp-").removesuffix(path.suffix)
+        if pid.isdigit() and (int(pid) == os.getpid() or not process_alive(int(pid))):
+            _remove(leftover)
+            removed.append(leftover)
+    return removed
+
+
+def process_alive(pid: int) -> bool:
+    """Whether a process of this id runs on this machine (under any user)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def _file_mode() -> int:
     """What a plainly created file gets under the current umask (0644 under the usual 022)."""
     umask = os.umask(0)
@@ -75,10 +99,36 @@ class OutputFolderError(SafeDiffError):
     """An output folder that cannot be written: found before any work starts."""
 
 
+MAX_NAME_LENGTH = 200
+"""Longest name of a file or folder a command is asked to create: the temporary names beside it add a
+few dozen characters to what most file systems allow (255)."""
+
+
+def check_path_names(path: Path, option: str) -> None:
+    """One line naming ``option`` when a part of ``path`` is too long to be created with its temporary twin."""
+    long = [part for part in Path(path).parts if len(part) > MAX_NAME_LENGTH]
+    if long:
+        raise OutputFolderError(
+            f"{option}: the name {long[0][:40]}... is {len(long[0])} characters, at most {MAX_NAME_LENGTH}"
+        )
+
+
+def ensure_output_file(path: Path, option: str = "--out") -> Path:
+    """Check that a file can be written at ``path`` before the work that produces it (its folder is
+    created and probed; a folder at ``path`` itself is refused)."""
+    path = Path(path)
+    check_path_names(path, option)
+    if path.is_dir():
+        raise OutputFolderError(f"{option} {path} is a folder: give the path of a file")
+    ensure_output_folder(path.parent if str(path.parent) else Path("."), option)
+    return path
+
+
 def ensure_output_folder(folder: Path, option: str = "--out") -> Path:
     """Create ``folder`` if needed and prove it writable (a probe file written and removed), so that a
     long job never runs to its end only to fail at its first write; one line naming the problem."""
     folder = Path(folder)
+    check_path_names(folder, option)
     if folder.exists() and not folder.is_dir():
         raise OutputFolderError(f"{option} {folder} is a file, not a folder: choose a folder path")
     try:

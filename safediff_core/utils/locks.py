@@ -15,22 +15,13 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from safediff_core.errors import SafeDiffError
+from safediff_core.utils.atomic import process_alive
 
 LOCK_NAME = ".safediff.lock"
 
 
 class FolderInUseError(SafeDiffError):
     """Another live process holds the folder's lock."""
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # it exists, under another user
-        return True
-    return True
 
 
 def _holder(path: Path) -> tuple[str, int] | None:
@@ -54,7 +45,7 @@ def folder_lock(folder: Path, what: str) -> Iterator[Path]:
             fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
         except FileExistsError:
             holder = _holder(path)
-            if holder is not None and (holder[0] != socket.gethostname() or _alive(holder[1])):
+            if holder is not None and (holder[0] != socket.gethostname() or process_alive(holder[1])):
                 raise FolderInUseError(
                     f"{folder} is in use by process {holder[1]} on {holder[0]} ({what}): wait for it to finish, "
                     f"or delete {path} if that process is gone"

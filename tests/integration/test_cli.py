@@ -5,7 +5,9 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -81,7 +83,7 @@ def test_evaluate_with_two_workers_matches_one(tmp_path):
     [
         (["--method", "teleport", "--split", "test_seen"], "unknown method 'teleport'"),
         (["--method", "oracle", "--split", "kitchen"], "unknown split 'kitchen'"),
-        (["--method", "oracle", "--split", "test_seen", "--episodes", "0"], "--episodes must be > 0"),
+        (["--method", "oracle", "--split", "test_seen", "--episodes", "0"], "--episodes must be an integer in [1,"),
         (["--method", "oracle", "--split", "test_seen", "--profile", "huge"], "unknown profile 'huge'"),
         (["--method", "safediff", "--split", "test_seen"], "needs --checkpoint"),
     ],
@@ -143,3 +145,84 @@ def test_failed_episodes_make_the_evaluation_exit_nonzero_and_are_counted(tmp_pa
     assert code == 1
     assert "1 of 2 failed" in captured.out and "1 of 2 episodes failed" in captured.err
     assert json.loads((tmp_path / "metrics.json").read_text())["errors"] == {"1": "RuntimeError: simulated failure"}
+
+
+EVAL = ["evaluate", "--method", "oracle", "--split", "test_seen"]
+GEN = ["generate", "--profile", "smoke", "--split", "train", "--episodes", "2"]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        ([*EVAL, "--episodes", "1000000000000"], "--episodes must be an integer in [1, 1,000,000]"),
+        ([*EVAL, "--seed", "-1"], "--seed must be an integer in [0, 2^63)"),
+        ([*GEN, "--seed", "-1"], "--seed must be an integer in [0, 2^63)"),
+        ([*EVAL, "--method", "geometric", "--hinge-noise", "nan"], "--hinge-noise must be a finite number"),
+        ([*GEN, "--scheduler", "nonsense://host:1"], "is not an address of the form tcp://HOST:PORT"),
+        ([*GEN, "--scheduler", "tcp://127.0.0.1:1"], "no scheduler answers there"),
+        (["import", "--recordings", "REC", "--split", "../escaped"], "--split '../escaped' is not a plain name"),
+    ],
+)
+def test_bad_numbers_names_and_addresses_are_one_line_before_any_work(tmp_path, args, message):
+    args = [a.replace("REC", str(tmp_path)) for a in args]
+    start = time.perf_counter()
+    result = run_cli(*args, "--out", str(tmp_path / "out"))
+    assert result.returncode == 2, result.stderr
+    assert len(_error_lines(result)) == 1 and message in result.stderr, result.stderr
+    assert time.perf_counter() - start < 20, "refused at once, not after a wait"
+    assert not (tmp_path / "out").exists(), "a refused command leaves no output folder"
+    assert not (tmp_path.parent / "escaped").exists()
+
+
+def test_paths_that_are_files_or_too_long_are_one_line(tmp_path):
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "train").write_text("a file where the split folder goes")
+    result = run_cli(*GEN, "--out", str(tmp_path / "data"))
+    assert result.returncode == 2 and "is a file, not a split folder" in result.stderr, result.stderr
+    (tmp_path / "imp").mkdir()
+    (tmp_path / "imp" / "proxy_train").write_text("")
+    (tmp_path / "rec").mkdir()
+    (tmp_path / "rec" / "recording.json").write_text(json.dumps({"schema": 1}))
+    np.savez(tmp_path / "rec" / "episode_00000.npz", force=np.zeros((2, 3)))
+    result = run_cli("import", "--recordings", str(tmp_path / "rec"), "--out", str(tmp_path / "imp"))
+    assert result.returncode == 2 and "is a file, not a split folder" in result.stderr, result.stderr
+    result = run_cli(*EVAL, "--episodes", "1", "--out", str(tmp_path / ("x" * 300)))
+    assert result.returncode == 2 and "is 300 characters, at most 200" in result.stderr, result.stderr
+    (tmp_path / "bench_dir").mkdir()
+    result = run_cli("bench", "--quick", "--out", str(tmp_path / "bench_dir"))
+    assert result.returncode == 2 and "is a folder: give the path of a file" in result.stderr, result.stderr
+
+
+def test_a_refused_evaluation_leaves_no_empty_out_folder(tmp_path):
+    (tmp_path / "broken").mkdir()
+    (tmp_path / "broken" / "config.json").write_text("{not json")
+    result = run_cli(
+        *EVAL[:2], "safediff", *EVAL[3:], "--checkpoint", str(tmp_path / "broken"), "--out", str(tmp_path / "o")
+    )
+    assert result.returncode == 2 and "config.json is not valid JSON" in result.stderr, result.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_damaged_index_or_generation_record_is_one_line(tmp_path):
+    data = tmp_path / "data"
+    assert run_cli(*GEN, "--workers", "1", "--out", str(data)).returncode == 0
+    (data / "train" / "generation.json").write_text("{garbage")
+    result = run_cli("generate", "--profile", "smoke", "--split", "val", "--episodes", "1", "--out", str(data))
+    assert result.returncode == 2 and "generation.json is not valid JSON" in result.stderr, result.stderr
+    (data / "train" / "episodes.parquet").write_bytes(b"PAR1 not really parquet")
+    result = run_cli(
+        "train", "--method", "safediff", "--profile", "smoke", "--data", str(data), "--out", str(tmp_path / "r")
+    )
+    assert result.returncode == 2 and len(_error_lines(result)) == 1, result.stderr
+    assert "episodes.parquet cannot be read" in result.stderr and not (tmp_path / "r").exists()
+
+
+def test_an_import_killed_mid_way_leaves_nothing_after_the_next_run(tmp_path):
+    out = tmp_path / "out"
+    leftover = out / ".proxy_train.tmp-999999"  # a process id that is not running
+    leftover.mkdir(parents=True)
+    (leftover / "shard_00000.zarr").mkdir()
+    (tmp_path / "rec").mkdir()
+    (tmp_path / "rec" / "recording.json").write_text(json.dumps({"schema": 1}))
+    run_cli("import", "--recordings", str(tmp_path / "rec"), "--out", str(out))  # refused: no episodes
+    assert not leftover.exists()

@@ -225,3 +225,86 @@ def test_a_preview_is_the_first_shards_of_the_dataset_that_a_later_generation_co
     assert len(load_index(out, "train")) == len(whole)
     with pytest.raises(ConfigError, match="whole shards"):
         ensure_dataset(tmp_path, "smoke", episodes=10, progress=False)
+
+
+ARRAY_NAMES = ("images", "states", "force_histories", "door_angles", "labels", "actions", "offsets", "harmful",
+               "effective", "episode_ends")  # fmt: skip
+
+
+def _chunk_of(shard: Path, name: str) -> Path:
+    return next(p for p in sorted((shard / name).rglob("*")) if p.is_file() and p.name != "zarr.json")
+
+
+@pytest.mark.parametrize("damage", ["flip", "truncate"])
+@pytest.mark.parametrize("name", ARRAY_NAMES)
+def test_a_damaged_chunk_of_any_array_is_refused_by_name_and_regenerated(reference, tmp_path, name, damage):
+    """zarr alone reads a flipped byte inside a compressed chunk as other numbers and a truncated chunk
+    as bytes from beyond its data; the recorded checksums refuse both, and ``generate`` redoes exactly
+    the damaged shard, after which the dataset equals the clean one bit for bit."""
+    copy = tmp_path / "copy"
+    shutil.copytree(reference, copy)
+    shard = copy / "train" / "shard_00001.zarr"
+    chunk = _chunk_of(shard, name)
+    data = bytearray(chunk.read_bytes())
+    if damage == "flip":
+        data[len(data) // 2] ^= 0x10
+    else:
+        data = data[: len(data) // 2]
+    chunk.write_bytes(bytes(data))
+    with pytest.raises(DatasetError, match=rf"shard_00001\.zarr: .*{name}"):
+        read_shard(shard, arrays=(name,) if name != "episode_ends" else ())
+    untouched = (copy / "train" / "shard_00002.zarr").stat().st_mtime_ns
+    report = generate(GenerateConfig(out=copy, workers=1, **SMALL), progress=False)
+    assert report.generated_shards == 1
+    assert (copy / "train" / "shard_00002.zarr").stat().st_mtime_ns == untouched
+    assert dataset_digest(copy / "train") == dataset_digest(reference / "train")
+
+
+def test_an_older_shard_format_is_refused_naming_its_version_and_the_command(reference, tmp_path):
+    import zarr
+
+    copy = tmp_path / "copy"
+    shutil.copytree(reference, copy)
+    zarr.open_group(str(copy / "train" / "shard_00000.zarr"), mode="r+").attrs["format_version"] = 4
+    with pytest.raises(DatasetError, match=r"format version 4, this safediff reads version 5: regenerate it \(python"):
+        read_shard(copy / "train" / "shard_00000.zarr")
+
+
+def _training_view(dataset: Path) -> dict:
+    """Everything a training reads of a split: every shard's arrays and records, and the index."""
+    view = {"index": load_index(dataset, "train").to_json()}
+    for shard in sorted((dataset / "train").glob("shard_*.zarr")):
+        stored = read_shard(shard)
+        view[shard.name] = {k: v if k == "episodes" else np.asarray(v).tobytes() for k, v in stored.items()}
+    return view
+
+
+def test_random_damage_to_any_dataset_file_is_refused_or_harmless(reference, tmp_path):
+    """Seeded: 50 single-byte flips and 20 truncations across every file of a smoke dataset (chunks, array
+    metadata, the group's records and checksums, the index, generation.json): each is refused with an
+    error naming the file's shard or split, or everything a training reads equals the original."""
+    files = sorted(p for p in reference.rglob("*") if p.is_file() and p.suffix != ".md")
+    original = _training_view(reference)
+    rng = np.random.default_rng(2026)
+    outcomes = {"refused": 0, "harmless": 0}
+    for trial in range(70):
+        copy = tmp_path / f"trial{trial}"
+        shutil.copytree(reference, copy)
+        target = copy / files[rng.integers(len(files))].relative_to(reference)
+        data = bytearray(target.read_bytes())
+        if trial < 50:
+            data[rng.integers(len(data))] ^= 1 << int(rng.integers(8))
+        else:
+            data = data[: int(rng.integers(len(data)))]
+        target.write_bytes(bytes(data))
+        try:
+            view = _training_view(copy)
+        except DatasetError as err:
+            where = target.relative_to(copy).parts
+            assert where[0] in str(err) or any(part in str(err) for part in where), (target, err)
+            outcomes["refused"] += 1
+        else:
+            assert view == original, f"damage to {target.relative_to(copy)} changed what a training reads"
+            outcomes["harmless"] += 1
+        shutil.rmtree(copy)
+    assert outcomes["refused"] > 0

@@ -10,7 +10,7 @@ import pytest
 
 from safediff_core.errors import ConfigError
 from safediff_core.evaluation.config import EvalConfig
-from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
+from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint, write_checksums
 from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.safediff import SafeDiffConfig
@@ -55,6 +55,7 @@ def test_a_checkpoint_keeps_its_parameterisation_and_older_ones_read_as_epsilon(
     config = json.loads((run / "config.json").read_text())
     del config["diffusion_config"]["prediction_type"]  # as written before the setting existed
     (run / "config.json").write_text(json.dumps(config))
+    write_checksums(run)  # sealed again: what an older checkpoint re-saved with checksums holds
     assert load_checkpoint(run)[0].diffusion_config.prediction_type == "epsilon"
     assert DiffusionConfig().prediction_type == "sample"
     with pytest.raises(ConfigError, match="prediction_type"):

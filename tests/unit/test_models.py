@@ -7,7 +7,7 @@ import json
 import pytest
 import torch
 
-from safediff_core.models.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from safediff_core.models.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, write_checksums
 from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.safediff import SafeDiffConfig
@@ -171,19 +171,19 @@ def test_checkpoint_round_trip_and_refusals(tmp_path):
         load_checkpoint(tmp_path / "run", expected_config=SafeDiffConfig(tactile=False, **TINY))
     config = json.loads((tmp_path / "run" / "config.json").read_text())
     config["model_config"]["tactile"] = False  # a V config under the V+T method name
-    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    reseal(tmp_path / "run", config)
     with pytest.raises(CheckpointError, match="contradicts method 'safediff'"):
         load_checkpoint(tmp_path / "run")
     config["model_config"]["tactile"], config["model_config"]["force_token_dim"] = True, 32  # other widths
-    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    reseal(tmp_path / "run", config)
     with pytest.raises(CheckpointError, match="weights do not match"):
         load_checkpoint(tmp_path / "run")
     config["method"] = "haptic_act"  # a SafeDiff model under an ACT name: named as a mix-up, not a version
-    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    reseal(tmp_path / "run", config)
     with pytest.raises(CheckpointError, match="the stored model config is a SafeDiffConfig: config.json's method"):
         load_checkpoint(tmp_path / "run")
     config["model_config"]["from_the_future"] = 1
-    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    reseal(tmp_path / "run", config)
     with pytest.raises(CheckpointError, match="written by another safediff version"):
         load_checkpoint(tmp_path / "run")
     with pytest.raises(CheckpointError, match="not a safediff checkpoint"):
@@ -191,21 +191,33 @@ def test_checkpoint_round_trip_and_refusals(tmp_path):
     save_checkpoint(tmp_path / "run", model, "safediff", normalizer())
     config = json.loads((tmp_path / "run" / "config.json").read_text())
     config["weight_encoding"] = "int3"
-    (tmp_path / "run" / "config.json").write_text(json.dumps(config))
+    reseal(tmp_path / "run", config)
     with pytest.raises(CheckpointError, match="unknown weight encoding 'int3'"):
         load_checkpoint(tmp_path / "run")
+
+
+def reseal(run, config: dict) -> None:
+    """Write a deliberately edited ``config.json`` and its checksums again, so the loader's checks behind
+    the checksum (method, config, encoding) are what the test meets."""
+    (run / "config.json").write_text(json.dumps(config))
+    write_checksums(run)
 
 
 @pytest.mark.parametrize(
     ("damage", "message"),
     [
-        ("flip", "SHA-256 is not the one config.json records"),
-        ("truncate", "SHA-256 is not the one config.json records"),
+        ("flip", r"model\.safetensors: its SHA-256 is not the one SHA256SUMS records"),
+        ("truncate", r"model\.safetensors: its SHA-256 is not the one SHA256SUMS records"),
         ("weights_gone", r"model\.safetensors is missing"),
         ("normalizer_gone", r"normalizer\.json is missing"),
-        ("normalizer_garbage", "is not a safediff normaliser"),
+        ("normalizer_garbage", r"normalizer\.json: its SHA-256 is not the one SHA256SUMS records"),
+        ("normalizer_number", r"normalizer\.json: its SHA-256 is not the one SHA256SUMS records"),
+        ("normalizer_short", r"normalizer\.json holds 3 state ranges"),
+        ("config_number", r"config\.json: its SHA-256 is not the one SHA256SUMS records"),
         ("config_garbage", r"config\.json is not valid JSON"),
         ("config_list", r"config\.json holds a list"),
+        ("sums_gone", "SHA256SUMS is missing"),
+        ("sums_flip", r"SHA-256 is not the one SHA256SUMS records"),
     ],
 )
 def test_a_damaged_checkpoint_is_refused_naming_the_file(tmp_path, damage, message):
@@ -224,6 +236,24 @@ def test_a_damaged_checkpoint_is_refused_naming_the_file(tmp_path, damage, messa
         (tmp_path / "run" / "normalizer.json").unlink()
     elif damage == "normalizer_garbage":
         (tmp_path / "run" / "normalizer.json").write_text("{not json")
+    elif damage in ("normalizer_number", "normalizer_short"):
+        stored = json.loads((tmp_path / "run" / "normalizer.json").read_text())
+        if damage == "normalizer_number":
+            stored["label_max"][0] = stored["label_max"][0] + 0.5  # half a metre on one label range
+        else:
+            stored["state_min"], stored["state_max"] = stored["state_min"][:3], stored["state_max"][:3]
+        (tmp_path / "run" / "normalizer.json").write_text(json.dumps(stored))
+        if damage == "normalizer_short":
+            write_checksums(tmp_path / "run")  # sealed as it is: the shape check names it
+    elif damage == "config_number":
+        stored = json.loads(config.read_text())
+        stored["diffusion_config"]["sample_steps"] = 7
+        config.write_text(json.dumps(stored))
+    elif damage == "sums_gone":
+        (tmp_path / "run" / "SHA256SUMS").unlink()
+    elif damage == "sums_flip":
+        sums = tmp_path / "run" / "SHA256SUMS"
+        sums.write_text("0" + sums.read_text()[1:])
     elif damage == "config_garbage":
         config.write_text("{not json")
     elif damage == "config_list":
