@@ -308,3 +308,24 @@ def test_random_damage_to_any_dataset_file_is_refused_or_harmless(reference, tmp
             outcomes["harmless"] += 1
         shutil.rmtree(copy)
     assert outcomes["refused"] > 0
+
+
+def test_an_array_rewritten_in_place_is_refused_and_a_resume_sees_the_change(reference, tmp_path):
+    """Labels rewritten through zarr itself (valid chunks, new values) no longer match the shard's checksum;
+    and the digest a resumed training compares changes with any shard's recorded checksums."""
+    import zarr
+
+    from safediff_core.data.index import content_digest
+
+    copy = tmp_path / "copy"
+    shutil.copytree(reference, copy)
+    before = content_digest(copy, "train")
+    labels = zarr.open_array(str(copy / "train" / "shard_00001.zarr" / "labels"), mode="r+")
+    labels[0] = labels[0] + 0.0625
+    with pytest.raises(DatasetError, match=r"shard_00001\.zarr: array 'labels' does not match its checksum"):
+        read_shard(copy / "train" / "shard_00001.zarr")
+    group = zarr.open_group(str(copy / "train" / "shard_00001.zarr"), mode="r+")
+    digests = dict(group.attrs["array_sha256"])
+    digests["labels"] = "0" * 64
+    group.attrs["array_sha256"] = digests
+    assert content_digest(copy, "train") != before

@@ -78,6 +78,7 @@ def _good(steps=5):
         ({"label": np.full((5, 16, 7), 3.0 / 2.0)}, "'label' quaternions must be unit length"),
         ({"action": np.full((5, 7), np.nan)}, "'action' holds NaN"),
         ({"harmful_force": -np.ones(5)}, "cannot be negative"),
+        ({"ee_twist": np.zeros((5, 6), dtype=complex)}, "'ee_twist' has dtype complex128, expected real numbers"),
     ],
 )
 def test_bad_recordings_are_named(tmp_path, change, message):
