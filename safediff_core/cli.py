@@ -43,7 +43,12 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes", type=int, default=None, help="scenarios to run (default: the profile's)")
     ev.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets defaults)")
     ev.add_argument("--seed", type=int, default=0, help="base seed of the scenario set")
-    ev.add_argument("--disturbance", action="store_true", help="periodic 1.5 Hz, 0.03 m impulses")
+    ev.add_argument("--disturbance", action="store_true", help="periodic 1.5 Hz disturbance (default kind: target)")
+    ev.add_argument(
+        "--disturbance-kind",
+        default=None,
+        help="target (the setpoint jumps 3 cm), door_push, tool_bump or tool_lean (pushes in the physics)",
+    )
     ev.add_argument("--hinge-noise", type=float, default=0.03, help="geometric planner's hinge error (m)")
     ev.add_argument("--lateral-offset", type=float, default=0.0, help="geometric planner's target offset (m)")
     ev.add_argument("--checkpoint", default=None, help="run directory of a trained model")
@@ -134,6 +139,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         episodes=args.episodes if args.episodes is not None else profile.eval_episodes,
         seed=args.seed,
         disturbance=args.disturbance,
+        disturbance_kind=args.disturbance_kind,
         hinge_noise_m=args.hinge_noise,
         lateral_offset_m=args.lateral_offset,
         workers=args.workers if args.workers is not None else profile.workers,

@@ -34,7 +34,7 @@ CASES = (
 def golden_traces() -> pd.DataFrame:
     traces = []
     for i, (method, seed, door, disturbed) in enumerate(CASES):
-        config = EnvConfig(camera=None, disturbance=DisturbanceConfig() if disturbed else None)
+        config = EnvConfig(camera=None, disturbance=DisturbanceConfig(kind="target") if disturbed else None)
         env = DoorOpeningEnv(config)
         planner = OraclePlanner() if method == "oracle" else GeometricPlanner(0.03)
         traces.append(run_episode(env, planner, seed=seed, door_id=door, episode=i).trace)

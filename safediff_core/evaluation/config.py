@@ -28,7 +28,10 @@ class EvalConfig:
     seed: int = 0
     """Base seed of the scenario set (the same for every method)."""
     disturbance: bool = False
-    """Periodic impulsive disturbance (1.5 Hz, 0.03 m) of the commanded target."""
+    """The periodic disturbance (1.5 Hz) of ``disturbance_kind``."""
+    disturbance_kind: str | None = None
+    """Which disturbance (``sim.disturbance.DISTURBANCE_KINDS``, each at its calibrated size); ``None``:
+    the default kind, the setpoint jump (``target``)."""
     hinge_noise_m: float = 0.03
     """Hinge-estimate error of the ``geometric`` and ``admittance`` planners."""
     lateral_offset_m: float = 0.0
@@ -52,6 +55,8 @@ class EvalConfig:
         record["batch"] = self.lockstep  # what ran, so every caller's results match
         if self.sample_steps is None:
             del record["sample_steps"]
+        if self.disturbance_kind is None:
+            del record["disturbance_kind"]
         if self.shifts is None:
             del record["shifts"]
         else:
@@ -74,6 +79,15 @@ class EvalConfig:
         check_count(self.workers, "--workers", maximum=1024)
         check_count(self.batch, "--batch", maximum=4096)
         check_seed(self.seed)
+        if self.disturbance_kind is not None:
+            from safediff_core.sim.disturbance import DISTURBANCE_KINDS
+
+            if not self.disturbance:
+                raise ConfigError("--disturbance-kind needs --disturbance")
+            if self.disturbance_kind not in DISTURBANCE_KINDS:
+                raise ConfigError(
+                    f"unknown disturbance kind {self.disturbance_kind!r}: choose one of {', '.join(DISTURBANCE_KINDS)}"
+                )
         check_finite(self.hinge_noise_m, "--hinge-noise", 0.0, MAX_PLANNER_ERROR_M)
         check_finite(self.lateral_offset_m, "--lateral-offset", -MAX_PLANNER_ERROR_M, MAX_PLANNER_ERROR_M)
         if method.learned and self.checkpoint is None:

@@ -23,8 +23,9 @@ from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.planners import evaluation_threads, make_planner
 from safediff_core.policies import Planner, run_episode
 from safediff_core.policies.rollout import TRACE_COLUMNS, run_episodes_lockstep
+from safediff_core.sim.disturbance import disturbance_of_kind
 from safediff_core.sim.domains import partial_domain
-from safediff_core.sim.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
+from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
 from safediff_core.task.methods import get_method
 from safediff_core.task.metrics import compute_metrics
 from safediff_core.task.scenarios import Scenario, scenario_set
@@ -37,7 +38,7 @@ from safediff_core.utils.threads import set_process_threads, torch_threads
 def make_env_config(config: EvalConfig) -> EnvConfig:
     """Environment of an evaluation: the split's domain and doors; no camera for the non-learned
     planners (they need no image)."""
-    disturbance = DisturbanceConfig() if config.disturbance else None
+    disturbance = disturbance_of_kind(config.disturbance_kind or "target") if config.disturbance else None
     render = get_method(config.method).learned
     if config.shifts is not None:
         domain = partial_domain(config.shifts)

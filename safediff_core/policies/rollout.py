@@ -194,6 +194,7 @@ class EpisodeRecorder:
                     "measured_z": float(measured[2]),
                     "harmful_force_peak": info["harmful_force_peak"],
                     "disturbed": info["disturbed"],
+                    "peak_exempt": info["peak_exempt"],
                     "door_id": env.params.door_id,
                 }
             )

@@ -31,6 +31,7 @@ import pybullet_data
 
 from safediff_core.errors import ConfigError
 from safediff_core.sim.arc import DoorArc, decompose_force
+from safediff_core.sim.disturbance import DisturbanceConfig
 from safediff_core.sim.doors import SEEN_DOOR_IDS, DoorSpec, get_door, write_texture, write_urdf
 from safediff_core.sim.force_sensor import ForceSensor, ForceSensorConfig
 from safediff_core.sim.grasp import grasp_spring
@@ -98,28 +99,6 @@ class CameraConfig:
 
 
 @dataclass(frozen=True)
-class DisturbanceConfig:
-    """The paper's disturbance test: periodic impulses that displace the commanded target."""
-
-    frequency_hz: float = 1.5
-    magnitude_m: float = 0.03
-    duration_s: float = 0.1
-    """How long each impulse displaces the target: one policy tick by default."""
-
-    def __post_init__(self) -> None:
-        if self.frequency_hz <= 0 or self.magnitude_m < 0 or self.duration_s <= 0:
-            raise ConfigError(f"invalid DisturbanceConfig {self}")
-        if self.duration_s >= 1.0 / self.frequency_hz:
-            raise ConfigError("DisturbanceConfig.duration_s must be shorter than the impulse period")
-
-    def onsets(self, until_s: float) -> np.ndarray:
-        """Start times (s) of the impulses up to ``until_s``: one per period, the first after one period
-        (the environment's rule, :meth:`DoorOpeningEnv._disturbance_offset`)."""
-        period = 1.0 / self.frequency_hz
-        return period * np.arange(1, int(until_s // period) + 1)
-
-
-@dataclass(frozen=True)
 class EnvConfig:
     """Everything that defines the environment; one frozen value per experiment."""
 
@@ -139,7 +118,8 @@ class EnvConfig:
     door_ids: tuple[int, ...] = SEEN_DOOR_IDS
     """Doors drawn from when ``reset`` is not told which door to use."""
     disturbance: DisturbanceConfig | None = None
-    """Periodic impulsive disturbance of the commanded target, off by default."""
+    """Periodic disturbance (:mod:`safediff_core.sim.disturbance`: the commanded target's jump, or a push
+    on the door or the tool in the physics), off by default."""
     arc_centre: tuple[float, float, float] = (0.74, 0.0, 0.50)
     """Where the middle of the nominal opening arc is placed (robot base frame, m)."""
     door_yaw_deg: float = 0.0
@@ -418,6 +398,7 @@ class DoorOpeningEnv(gym.Env):
         self._place_robot_at_handle()
         self._controller = ImpedanceController(gains, self._q_rest, float(self._tool_in_link[2]))
         self._disturbance_dirs = self._draw_disturbance_directions()
+        self._pushed = self._push_began = False
         self._tick = 0
         self._time = 0.0
         self._failure: str | None = None
@@ -592,18 +573,43 @@ class DoorOpeningEnv(gym.Env):
         if dist is None:
             return np.zeros((0, 3))
         n = int(math.ceil(self.config.max_duration_s * dist.frequency_hz)) + 1
-        dirs = self.np_random.normal(size=(n, 3))
-        return dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+        return dist.draw_directions(self.np_random, n)
 
     def _disturbance_offset(self, t: float) -> np.ndarray | None:
+        """The commanded target's jump at ``t`` (``kind="target"`` only)."""
         dist = self.config.disturbance
-        if dist is None:
+        if dist is None or dist.kind != "target":
             return None
-        period = 1.0 / dist.frequency_hz
-        k = int(t // period)
-        if k == 0 or t - k * period >= dist.duration_s:
-            return None
-        return dist.magnitude_m * self._disturbance_dirs[k - 1]
+        k = dist.push_index(t)
+        return None if k is None else dist.magnitude_m * self._disturbance_dirs[k]
+
+    def _push_schedule(self, n: int, dt: float) -> list[tuple[float, int] | None]:
+        """Per substep of the coming tick, the push acting at its end time (force in N, push index), or
+        None: the physics pushes (door or tool), on the same accumulated clock as the substep loop."""
+        dist = self.config.disturbance
+        if dist is None or dist.acts_on == "target":
+            return [None] * n
+        schedule, t = [], self._time
+        for _ in range(n):
+            t += dt
+            k = dist.push_index(t)
+            schedule.append(None if k is None else (dist.amplitude(t), k))
+        return schedule
+
+    def _apply_push(self, push: tuple[float, int], door_q: float, link) -> None:
+        """Apply one substep's push in the physics: on the door leaf at the handle along the arc's
+        tangent, or on the tool point."""
+        amplitude, k = push
+        direction = self._disturbance_dirs[k]
+        c = self._client
+        if self.config.disturbance.acts_on == "door":
+            force = amplitude * direction[0] * self.arc.tangent(door_q)
+            point = self.arc.position(door_q)
+            p.applyExternalForce(self._door, 0, force.tolist(), point.tolist(), p.WORLD_FRAME, physicsClientId=c)
+            return
+        point = np.asarray(link[4]) + quat_to_matrix(np.asarray(link[5])) @ self._tool_in_link
+        force = amplitude * direction
+        p.applyExternalForce(self._robot, EE_LINK, force.tolist(), point.tolist(), p.WORLD_FRAME, physicsClientId=c)
 
     def _substep_targets(self, position: np.ndarray, quat: np.ndarray, dt: float) -> list[tuple[float, ...]]:
         """The tick's 500 Hz targets as float tuples: position interpolated linearly and orientation by
@@ -643,7 +649,10 @@ class DoorOpeningEnv(gym.Env):
         tangent_xy = self.arc.tangent_xy
         door_q, door_qd = self._door_angle, self._door_speed
         spring = self._spring_args
-        for target in self._substep_targets(action[:3], target_quat, dt):
+        tick_start = self._time
+        pushes = self._push_schedule(self.config.substeps, dt)
+        self._pushed = False
+        for target, push in zip(self._substep_targets(action[:3], target_quat, dt), pushes, strict=True):
             states = p.getJointStates(robot, ARM_JOINTS, physicsClientId=c)
             q = tuple([s[0] for s in states])
             qd = tuple([s[1] for s in states])
@@ -663,6 +672,9 @@ class DoorOpeningEnv(gym.Env):
                 p.applyExternalForce(door, 1, force, handle, p.WORLD_FRAME, physicsClientId=c)
                 reaction = (-force[0], -force[1], -force[2])
                 p.applyExternalForce(robot, EE_LINK, reaction, tool, p.WORLD_FRAME, physicsClientId=c)
+            if push is not None:
+                self._apply_push(push, door_q, link)
+                self._pushed = True
             p.stepSimulation(physicsClientId=c)
             self._time += dt
             if spring is None:
@@ -684,6 +696,7 @@ class DoorOpeningEnv(gym.Env):
             self._failure = "physics: grasp constraint violated"
         self._force_history = np.roll(self._force_history, -1, axis=0)
         self._force_history[-1] = self._measured
+        self._push_began = self._push_onset_between(tick_start, self._time)
         obs = self._get_obs()
         info = self._get_info(harmful_peak=harmful_peak)
         reward = self.reward_config.reward(self._door_angle - angle_before, info["harmful_force_peak"], self._failure)
@@ -772,6 +785,35 @@ class DoorOpeningEnv(gym.Env):
             obs["image"] = self.render()
         return obs
 
+    def _push_onset_between(self, start: float, end: float) -> bool:
+        dist = self.config.disturbance
+        if dist is None or end <= start:
+            return False
+        period = 1.0 / dist.frequency_hz
+        first = max(1, math.floor(start / period) + 1)
+        return first * period <= end + 1e-12
+
+    def _disturbed_now(self) -> bool:
+        """The sample at this tick's end is a disturbed one: the target is displaced now (``target``), or
+        a push acted during the tick (the physics pushes, which may end before the tick does)."""
+        dist = self.config.disturbance
+        if dist is None:
+            return False
+        if dist.kind == "target":
+            return self._disturbance_offset(self._time) is not None
+        return self._pushed
+
+    def _peak_exempt_now(self) -> bool:
+        """The sample the paper's reading exempts from the peak-force test: a displaced target
+        (``target``, as before the pushes), or the end of the tick in which a push began, before a 10 Hz
+        planner could answer it (the physics pushes)."""
+        dist = self.config.disturbance
+        if dist is None:
+            return False
+        if dist.kind == "target":
+            return self._disturbed_now()
+        return self._push_began
+
     def _get_info(self, harmful_peak: float) -> dict[str, Any]:
         effective, harmful = decompose_force(self._force, self.arc.tangent(self._door_angle))
         return {
@@ -782,7 +824,8 @@ class DoorOpeningEnv(gym.Env):
             "effective_force": effective,
             "harmful_force": harmful,
             "harmful_force_peak": max(harmful_peak, harmful),
-            "disturbed": self._disturbance_offset(self._time) is not None,
+            "disturbed": self._disturbed_now(),
+            "peak_exempt": self._peak_exempt_now(),
             "failure": self._failure,
             "target": self._target.copy(),
         }

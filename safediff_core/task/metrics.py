@@ -8,12 +8,15 @@ Definitions, with our reading of the vague parts (``docs/design.md``, "Reading t
 * **success**: the door passes ``success_angle_deg`` (30 degrees in simulation) and the episode's
   peak **harmful** force stays under ``max_force_n`` (20 N). We read the paper's "peak force" as the
   harmful force because the effective force must grow with hinge friction, which is no safety
-  issue. A physics failure is never a success. Under the impulsive disturbance (notebook 05) the
-  states sampled while an impulse displaces the commanded target (trace column ``disturbed``) are
-  exempt from the peak-force part: the impulse's own force is set by the push and the controller's
-  stiffness (3 cm x 3000 N/m = 90 N), before any planner could react, so counting it would make
-  every method fail, the oracle included. The paper's Table 2 reads the same way: its disturbed
-  rows have SuR 100% with a mean peak force of 28-32 N. Every other metric counts those states.
+  issue. A physics failure is never a success. Under a disturbance (``sim.disturbance``; notebook 05)
+  two readings exist, and the tables show both: (a) every state counts toward the peak, as in calm
+  episodes (``impulse_exempt=False``); (b) the paper's reading, which its disturbed real-robot rows
+  imply (SuR 100% with a mean peak force of 28-32 N, above its 20 N limit): the states in the trace
+  column ``peak_exempt`` are left out of the peak-force part. For the setpoint jump those are the
+  states sampled while the target is displaced (its ~90 N is set by the jump and the controller's
+  stiffness before any planner could react); for a push in the physics, the state at the end of the
+  policy tick in which the push began, before a 10 Hz planner could answer it. Every other metric
+  counts those states. Traces written before ``peak_exempt`` existed use ``disturbed``.
 * **SuR**: successful episodes / all episodes, in %.
 * **AHF** / **MHF**: mean over episodes of each episode's mean / maximum harmful force, in N, over
   *all* episodes (failures included: a failed opening still strained the door).
@@ -41,8 +44,8 @@ class MetricsConfig:
     max_force_n: float = 20.0
     """Peak harmful force allowed in a successful episode."""
     impulse_exempt: bool = True
-    """Leave the states sampled during a disturbance impulse out of the peak-force criterion (see the
-    module docstring); ``False`` is the strict reading, under which no method succeeds when disturbed."""
+    """Reading (b): leave the trace's ``peak_exempt`` states out of the peak-force criterion (see the
+    module docstring); ``False`` is reading (a), every state counted."""
     thresholds_n: tuple[float, ...] = (5.0, 10.0, 15.0)
     """Force thresholds f of SaR-95@f and SaR-80@f."""
     safe_fractions: tuple[int, ...] = (95, 80)
@@ -76,12 +79,13 @@ def success_rule(opened_deg: float, peak_harmful_n: float, failed: bool, config:
 
 def episode_success(trace: pd.DataFrame, config: MetricsConfig, failure: str | None = None) -> bool:
     """Success of one episode's trace: door past the angle, peak harmful force under the limit
-    (outside disturbance impulses, when ``config.impulse_exempt`` and the trace has ``disturbed``)."""
+    (outside the ``peak_exempt`` states, or ``disturbed`` in older traces, when ``config.impulse_exempt``)."""
     if len(trace) == 0 or failure:
         return False
     harmful = trace["harmful_force"]
-    if config.impulse_exempt and "disturbed" in trace.columns:
-        harmful = harmful[~trace["disturbed"].to_numpy(dtype=bool)]
+    exempt = "peak_exempt" if "peak_exempt" in trace.columns else "disturbed"
+    if config.impulse_exempt and exempt in trace.columns:
+        harmful = harmful[~trace[exempt].to_numpy(dtype=bool)]
     peak = float(harmful.max()) if len(harmful) else 0.0
     return success_rule(float(trace["door_angle_deg"].max()), peak, False, config)
 
