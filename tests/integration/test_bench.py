@@ -29,6 +29,13 @@ KEYS = {
 }
 
 
+LOADED_LOW, LOADED_HIGH = 0.3, 3.0
+"""How far a profile's parts may sum from the whole it times with a few repeats each: on a quiet machine
+they agree within 10-20% (``benchmarks/results/*_profile.md``), but the test lane shares two cores with
+the notebooks, and a whole timed while the other worker ran was seen at 2.5x its parts. A profile that
+misses most of the whole or counts it several times over is still caught."""
+
+
 def test_bench_quick_writes_every_key(tmp_path):
     out = tmp_path / "bench.json"
     result = subprocess.run(
@@ -56,7 +63,8 @@ def test_plan_profile_accounts_for_the_plan(tmp_path):
     f = record["figures"]
     assert 0 < f["kernel_ms_per_forward"] < f["profiled_ms_per_forward"]
     assert f["ops_per_forward"] > 100 and f["weights_mb"] > 10
-    assert 0.5 * f["plan_ms"] < f["sample_steps"] * f["forward_ms"] + f["encode_ms"] < 2.0 * f["plan_ms"]
+    parts = f["sample_steps"] * f["forward_ms"] + f["encode_ms"]
+    assert LOADED_LOW * f["plan_ms"] < parts < LOADED_HIGH * f["plan_ms"]
     assert f["torchscript_max_abs_diff"] < 1e-4 and "inductor_forward_ms" not in f
     assert "| plan (eager) |" in (tmp_path / "plan_profile.md").read_text()
 
@@ -70,7 +78,7 @@ def test_train_profile_accounts_for_the_step(tmp_path):
     f = record["figures"]
     parts = f["batch_ms"] + f["forward_ms"] + f["backward_ms"] + f["optimizer_ms"] + f["ema_ms"]
     assert all(f[k] > 0 for k in ("batch_ms", "forward_ms", "backward_ms", "optimizer_ms", "ema_ms"))
-    assert 0.5 * f["step_ms"] < parts < 2.0 * f["step_ms"]
+    assert LOADED_LOW * f["step_ms"] < parts < LOADED_HIGH * f["step_ms"]
     assert 0 < f["image_encoder_forward_backward_ms"] < f["forward_ms"] + f["backward_ms"]
     assert f["reference_repeatable"] is True  # else the identity checks below would mean nothing
     assert isinstance(f["fused_adamw_bit_identical"], bool) and isinstance(f["one_thread_bit_identical"], bool)

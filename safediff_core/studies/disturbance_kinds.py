@@ -1,0 +1,101 @@
+"""Every disturbance kind tried, on the same unseen-door scenarios for every method: calm, the setpoint
+jump, the door push, the bump on the tool and the lean on it (``sim.disturbance``), each success rate
+under both readings of the success rule ((a) every state counted, (b) each push's first tick exempt),
+with 95% scenario-bootstrap intervals.
+
+This is the record of which push poses the paper's second question (does a force-aware planner keep its
+force low and still open the door where a force-blind one does not?), before notebook 05 is rebuilt on
+the one chosen. Rows accumulate in a JSON (an interrupted run resumes; an evaluation is never redone).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.studies.table1 import bootstrap_intervals
+from safediff_core.task.methods import get_method, method_label
+from safediff_core.task.metrics import MetricsConfig
+from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.provenance import git_commit, machine_description
+
+KINDS = ("calm", "target", "door_push", "tool_bump", "tool_lean")
+"""``calm`` is no disturbance; the others are ``sim.disturbance.DISTURBANCE_KINDS`` at their calibrated sizes."""
+REPORTED = ("SuR", "AHF", "MHF")
+
+
+def _scores(traces: pd.DataFrame) -> dict:
+    out = {}
+    for reading, exempt in (("a", False), ("b", True)):
+        table = bootstrap_intervals(traces, config=MetricsConfig(impulse_exempt=exempt)).set_index("metric")
+        for metric in REPORTED:
+            if metric != "SuR" and reading == "b":
+                continue  # forces count every state in both readings
+            key = f"SuR_{reading}" if metric == "SuR" else metric
+            out[key] = float(table.loc[metric, "value"])
+            out[f"{key}_ci"] = [float(table.loc[metric, "low"]), float(table.loc[metric, "high"])]
+    return out
+
+
+def run_kinds(
+    methods: dict[str, Path | None],
+    results: Path,
+    eval_root: Path,
+    kinds: tuple[str, ...] = KINDS,
+    episodes: int = 40,
+    workers: int = 2,
+) -> list[dict]:
+    """Evaluate every (method, kind) on ``episodes`` ``test_unseen`` scenarios (base seed 0); ``methods``
+    maps a method to its checkpoint (``None`` for a reference). Rows go to ``results`` after each one."""
+    results = Path(results)
+    rows = json.loads(results.read_text()) if results.exists() else []
+    done = {(r["method"], r["kind"]) for r in rows}
+    for method, checkpoint in methods.items():
+        for kind in kinds:
+            if (method, kind) in done:
+                continue
+            config = EvalConfig(
+                method=method,
+                split="test_unseen",
+                episodes=episodes,
+                disturbance=kind != "calm",
+                disturbance_kind=None if kind == "calm" else kind,
+                checkpoint=str(checkpoint) if checkpoint is not None else None,
+                workers=workers,
+                batch=20 if get_method(method).learned else 1,
+            )
+            _, traces = evaluate_once(config, Path(eval_root) / f"kinds-{method}-{kind}", progress=False)
+            rows.append(
+                {"method": method, "kind": kind, "episodes": episodes, **_scores(traces), "commit": git_commit()}
+            )
+            write_json_atomic(results, rows)
+    return rows
+
+
+def _cell(row: dict, key: str, digits: int) -> str:
+    low, high = row[f"{key}_ci"]
+    return f"{row[key]:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def kinds_markdown(rows: list[dict], wall_s: float | None = None) -> str:
+    """One table: a row per (method, kind), SuR under both readings, AHF and MHF, with intervals."""
+    lines = [
+        f"Every disturbance kind on {rows[0]['episodes'] if rows else 0} `test_unseen` scenarios (base seed 0, "
+        "the same for every method), 95% scenario-bootstrap intervals. SuR (a): every state counts toward "
+        "the 20 N peak; SuR (b): each push's first policy tick exempt (the setpoint jump: its displaced "
+        f"states). Machine: {machine_description()['processor']}"
+        + (f", {wall_s / 60:.1f} min." if wall_s is not None else "."),
+        "",
+        "| method | disturbance | SuR (a) % | SuR (b) % | AHF (N) | MHF (N) | commit |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        lines.append(
+            f"| {method_label(row['method'])} | {row['kind']} | {_cell(row, 'SuR_a', 0)} | {_cell(row, 'SuR_b', 0)} "
+            f"| {_cell(row, 'AHF', 2)} | {_cell(row, 'MHF', 1)} | `{row['commit'][:8]}` |"
+        )
+    return "\n".join(lines) + "\n"
