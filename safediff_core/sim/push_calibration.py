@@ -126,3 +126,24 @@ def calibration_table(
                 }
             )
     return rows
+
+
+def calibration_markdown(record: dict) -> str:
+    """The calibration table: per kind the median impulse and its range over the doors, then every row."""
+    import pandas as pd
+
+    rows = pd.DataFrame(record["figures"]["rows"])
+    summary = rows.groupby("kind")["impulse_ns"].agg(["median", "min", "max"]).reset_index()
+    lean = record["figures"].get("lean_free_travel_m")
+    lines = [
+        f"Push calibration: the impulse (N s, a 50 ms half-sine) that moves the free body "
+        f"{PAPER_DEVIATION_M * 100:.0f} cm (the handle of a free door for `door_push`, the free tool for "
+        "`tool_bump`; the first push of seed 0), at the randomisation's median hinge friction and stiffness, "
+        f"on every fourth catalogue door. Commit `{record['git_commit'][:12]}`, {record['wall_time_s']:.0f} s.",
+        "",
+        summary.to_markdown(index=False, floatfmt=".3f"),
+        "",
+    ]
+    if lean is not None:
+        lines += [f"For scale: the 25 N lean held 0.3 s moves the free tool {100 * lean:.1f} cm (door 36).", ""]
+    return "\n".join([*lines, rows.to_markdown(index=False, floatfmt=".3f"), ""])
