@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from safediff_core.data.storage import FORMAT_VERSION, DatasetError, read_shard, shard_digest, shard_name
-from safediff_core.utils.atomic import atomic_path, write_text_atomic
+from safediff_core.utils.atomic import atomic_path, read_json_object, write_text_atomic
 
 
 def build_index(split_dir: Path, fingerprint: str | None = None) -> pd.DataFrame:
@@ -115,13 +115,7 @@ def read_generation(split_dir: Path) -> dict:
     record = Path(split_dir) / "generation.json"
     if not record.exists():
         return {}
-    try:
-        data = json.loads(record.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise DatasetError(f"{record} is not valid JSON ({err}): delete it and run generate again") from err
-    if not isinstance(data, dict):
-        raise DatasetError(f"{record} holds a {type(data).__name__}, not a JSON object: delete it and run generate")
-    return data
+    return read_json_object(record, DatasetError, "delete it and run generate again")
 
 
 def write_dataset_card(dataset_dir: Path) -> Path:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import json
 from pathlib import Path
 
 from torch import nn
@@ -23,7 +22,7 @@ from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.weight_encoding import check_encoding, decode_state, encode_state
-from safediff_core.utils.atomic import atomic_path, write_json_atomic
+from safediff_core.utils.atomic import atomic_path, read_json_object, write_json_atomic
 
 CHECKPOINT_FORMAT = 3
 """2: ``config.json`` records the SHA-256 of ``model.safetensors`` (``weights_sha256``), checked on load.
@@ -111,15 +110,7 @@ def _sha256(path: Path) -> str:
 
 def _read_json(path: Path) -> dict:
     """A checkpoint's JSON file as a dict, or a :class:`CheckpointError` naming the file."""
-    if not path.exists():
-        raise CheckpointError(f"{path} is missing: the checkpoint folder is incomplete")
-    try:
-        data = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise CheckpointError(f"{path} is not valid JSON ({err}): the checkpoint is corrupt") from err
-    if not isinstance(data, dict):
-        raise CheckpointError(f"{path} holds a {type(data).__name__}, not a JSON object: the checkpoint is corrupt")
-    return data
+    return read_json_object(path, CheckpointError, "the checkpoint is incomplete or corrupt")
 
 
 def _field_names(cls) -> set[str]:

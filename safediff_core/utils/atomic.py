@@ -90,6 +90,21 @@ def write_text_atomic(path: Path, text: str) -> Path:
     return Path(path)
 
 
+def read_json_object(path: Path, error: type[SafeDiffError], advice: str) -> dict:
+    """The JSON object in ``path``, or one ``error`` naming the file and ending with ``advice`` when it
+    is missing, unreadable, or holds something else than an object."""
+    path = Path(path)
+    if not path.exists():
+        raise error(f"{path} is missing: {advice}")
+    try:
+        data = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise error(f"{path} is not valid JSON ({err}): {advice}") from err
+    if not isinstance(data, dict):
+        raise error(f"{path} holds a {type(data).__name__}, not a JSON object: {advice}")
+    return data
+
+
 def write_json_atomic(path: Path, data, **dumps_options) -> Path:
     """Write ``data`` as indented JSON to ``path`` atomically and return the path."""
     return write_text_atomic(path, json.dumps(data, indent=2, **dumps_options))

@@ -100,6 +100,16 @@ def test_resume_after_sigkill_gives_the_uninterrupted_dataset(reference, tmp_pat
     assert not list((tmp_path / "train").glob(".shard_*")), "temporary shards are cleaned up"
 
 
+def _assert_generate_redoes_one_shard(copy: Path, reference: Path, untouched: str) -> None:
+    """A rerun of ``generate`` re-creates exactly one (the damaged) shard, leaves ``untouched`` as it
+    was, and the dataset then equals the clean one bit for bit."""
+    before = (copy / "train" / untouched).stat().st_mtime_ns
+    report = generate(GenerateConfig(out=copy, workers=1, **SMALL), progress=False)
+    assert report.generated_shards == 1
+    assert (copy / "train" / untouched).stat().st_mtime_ns == before
+    assert dataset_digest(copy / "train") == dataset_digest(reference / "train")
+
+
 def test_corrupt_and_truncated_shards_are_named(reference, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(reference, copy)
@@ -122,11 +132,7 @@ def test_a_missing_chunk_is_named_and_generate_recreates_only_that_shard(referen
     chunk.unlink()
     with pytest.raises(DatasetError, match=r"shard_00002\.zarr: array 'labels' lacks 1 of its"):
         read_shard(shard)
-    untouched = (copy / "train" / "shard_00001.zarr").stat().st_mtime_ns
-    report = generate(GenerateConfig(out=copy, workers=1, **SMALL), progress=False)
-    assert report.generated_shards == 1
-    assert (copy / "train" / "shard_00001.zarr").stat().st_mtime_ns == untouched
-    assert dataset_digest(copy / "train") == dataset_digest(reference / "train")
+    _assert_generate_redoes_one_shard(copy, reference, untouched="shard_00001.zarr")
 
 
 def test_shard_from_another_config_is_refused(reference, tmp_path):
@@ -253,11 +259,7 @@ def test_a_damaged_chunk_of_any_array_is_refused_by_name_and_regenerated(referen
     chunk.write_bytes(bytes(data))
     with pytest.raises(DatasetError, match=rf"shard_00001\.zarr: .*{name}"):
         read_shard(shard, arrays=(name,) if name != "episode_ends" else ())
-    untouched = (copy / "train" / "shard_00002.zarr").stat().st_mtime_ns
-    report = generate(GenerateConfig(out=copy, workers=1, **SMALL), progress=False)
-    assert report.generated_shards == 1
-    assert (copy / "train" / "shard_00002.zarr").stat().st_mtime_ns == untouched
-    assert dataset_digest(copy / "train") == dataset_digest(reference / "train")
+    _assert_generate_redoes_one_shard(copy, reference, untouched="shard_00002.zarr")
 
 
 def test_an_older_shard_format_is_refused_naming_its_version_and_the_command(reference, tmp_path):
