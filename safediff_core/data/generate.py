@@ -179,6 +179,8 @@ def _episode_record(scenario: Scenario, demo, shard: int) -> dict:
 def run_shard(task: ShardTask) -> tuple[int, int]:
     """Generate and write one shard; returns (shard index, episodes). Runs in a worker, planning an
     executor's states on one torch thread (the workers share the cores)."""
+    if task.executor is None:  # the demonstrator alone never loads torch
+        return _run_shard(task)
     with torch_threads(1):
         return _run_shard(task)
 

@@ -14,6 +14,7 @@ import json
 import math
 import os
 import traceback
+from contextlib import nullcontext
 from pathlib import Path
 
 import pandas as pd
@@ -59,7 +60,8 @@ def _init_worker(config: EvalConfig) -> None:
 
 
 def _init_pool_worker(config: EvalConfig) -> None:
-    set_process_threads(evaluation_threads(config))
+    if get_method(config.method).learned:  # a reference planner never loads torch
+        set_process_threads(evaluation_threads(config))
     _init_worker(config)
 
 
@@ -101,7 +103,8 @@ def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFr
     results: list[tuple[int, pd.DataFrame | None, str | None]] = []
     bar = tqdm(total=len(scenarios), desc=f"{config.method}/{config.split}", disable=not progress)
     if config.workers == 1:
-        with torch_threads(evaluation_threads(config)):
+        threads = torch_threads(evaluation_threads(config)) if get_method(config.method).learned else nullcontext()
+        with threads:
             _init_worker(config)
             try:
                 for chunk in chunks:

@@ -226,3 +226,20 @@ def test_an_import_killed_mid_way_leaves_nothing_after_the_next_run(tmp_path):
     (tmp_path / "rec" / "recording.json").write_text(json.dumps({"schema": 1}))
     run_cli("import", "--recordings", str(tmp_path / "rec"), "--out", str(out))  # refused: no episodes
     assert not leftover.exists()
+
+
+def test_a_reference_planners_evaluation_and_demonstrations_never_load_torch(tmp_path):
+    """The oracle and the demonstrator are numpy and PyBullet: loading torch (seconds per worker) for
+    them would only slow every notebook's reference rows and every dataset."""
+    script = (
+        "import sys\n"
+        "from safediff_core.evaluation.config import EvalConfig\n"
+        "from safediff_core.evaluation.evaluate import evaluate\n"
+        "from safediff_core.data.generate import GenerateConfig, generate\n"
+        "evaluate(EvalConfig('oracle', 'test_unseen', 1), progress=False)\n"
+        "assert 'torch' not in sys.modules, 'an oracle evaluation loaded torch'\n"
+        f"generate(GenerateConfig(split='train', out={str(tmp_path)!r}, profile='smoke', episodes=1), progress=False)\n"
+        "assert 'torch' not in sys.modules, 'generating demonstrations loaded torch'\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
