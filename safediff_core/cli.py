@@ -51,6 +51,14 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--hinge-noise", type=float, default=0.03, help="geometric planner's hinge error (m)")
     ev.add_argument("--lateral-offset", type=float, default=0.0, help="geometric planner's target offset (m)")
+    ev.add_argument(
+        "--execute", type=int, default=1, help="planned states executed per plan, 1..L (default 1: replan every tick)"
+    )
+    ev.add_argument(
+        "--force-ablation",
+        default=None,
+        help="learned methods: show the training mean force (mean), another training episode's (other) or zeros",
+    )
     ev.add_argument("--checkpoint", default=None, help="run directory of a trained model")
     ev.add_argument(
         "--pretrained",
@@ -70,6 +78,8 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (the cluster extra)")
     gen.add_argument("--episodes-per-shard", type=int, default=16)
     gen.add_argument("--executor", type=Path, default=None, help="onpolicy split: run directory of the executed model")
+    gen.add_argument("--executor-rule", default=None, help="onpolicy split: a non-learned executor (proprio)")
+    gen.add_argument("--execute", type=int, default=1, help="planned states the executor runs per plan (default 1)")
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help=f"one of {', '.join(learned_methods())}")
     tr.add_argument(
@@ -145,6 +155,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         workers=args.workers if args.workers is not None else profile.workers,
         checkpoint=args.checkpoint,
         batch=args.batch,
+        execute=args.execute,
+        force_ablation=args.force_ablation,
     )
     ensure_output_folder(args.out)
     from safediff_core.evaluation.evaluate import evaluate, write_results  # loads the simulator
@@ -227,6 +239,8 @@ def _generate(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         episodes_per_shard=args.episodes_per_shard,
         executor=args.executor,
+        executor_rule=args.executor_rule,
+        execute=args.execute,
     )
     ensure_output_folder(args.out)
     report = generate(config)

@@ -84,14 +84,19 @@ def record_demonstration(
     horizon: int = 16,
     on_tick: Callable[[DoorOpeningEnv], None] | None = None,
     executor: Planner | None = None,
+    execute: int = 1,
 ) -> Demonstration:
     """Run the perturbed expert for one episode and record every tick.
 
     ``on_tick(env)`` is called after the reset and after every tick (e.g. a meshcat recorder).
-    ``executor``: execute this planner's first state, unperturbed, and label with the oracle
-    (on-policy relabelling, see the module docstring); ``offsets`` then hold how far the executed
-    target was from the oracle's.
+    ``executor``: execute this planner's states, unperturbed, and label with the oracle (on-policy
+    relabelling, see the module docstring); ``offsets`` then hold how far the executed target was
+    from the oracle's. ``execute``: the executor plans every that many ticks and its plan's states
+    run one per tick in between, as in a closed loop that executes chunks (the oracle labels every
+    tick all the same).
     """
+    if execute < 1 or (executor is None and execute != 1):
+        raise ConfigError(f"execute must be >= 1, and > 1 only with an executor; got {execute}")
     if env.config.camera is None:
         raise ConfigError("demonstrations record images: build the environment with a camera")
     obs, _ = env.reset(seed=seed, options={"door_id": door_id})
@@ -115,6 +120,7 @@ def record_demonstration(
     }
     info: dict = {"failure": None}
     done = False
+    chunk: np.ndarray | None = None
     if on_tick is not None:
         on_tick(env)
     while not done:
@@ -125,7 +131,10 @@ def record_demonstration(
             offset = perturbation_offset(env.params, env.arc, angle, t_next)
             action = perturbed_action(label[0], offset, perturbation_rotation(env.params, t_next))
         else:
-            action = np.asarray(executor.plan(obs)[0], dtype=np.float64)
+            step = env.tick % execute
+            if step == 0:
+                chunk = np.asarray(executor.plan(obs), dtype=np.float64)
+            action = chunk[step]
             offset = action[:3] - label[0, :3]
         rows["images"].append(obs["image"])
         rows["states"].append(obs["state"])

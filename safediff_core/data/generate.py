@@ -49,6 +49,18 @@ from safediff_core.utils.locks import folder_lock
 from safediff_core.utils.threads import torch_threads
 
 
+def _proprioceptive_rule():
+    from safediff_core.policies.proprioceptive import ProprioceptivePlanner
+
+    return ProprioceptivePlanner()
+
+
+EXECUTOR_RULES = {"proprio": _proprioceptive_rule}
+"""Non-learned executors of relabelled demonstrations, by name: ``proprio``, the proprioceptive rule
+with the catalogue's one radius for every door, whose chunks miss the arc by what that radius gets
+wrong, the error a vision estimate of the door's size leaves and the force then shows."""
+
+
 @dataclass(frozen=True)
 class GenerateConfig:
     """One generation run of one split."""
@@ -70,16 +82,28 @@ class GenerateConfig:
     executor: Path | None = None
     """Run directory (or checkpoint folder) of a trained planner whose plans are executed while the
     oracle labels: the ``onpolicy`` split's relabelled closed-loop data (DAgger)."""
+    executor_rule: str | None = None
+    """Instead of a trained model, execute a non-learned planner (:data:`EXECUTOR_RULES`) while the
+    oracle labels: demonstrations whose executed plans carry the error that planner makes."""
+    execute: int = 1
+    """Planned states the executor runs per plan (its closed loop's regime); 1 without an executor."""
 
     def __post_init__(self) -> None:
         get_profile(self.profile)
         get_split(self.split)
-        if (self.split == "onpolicy") != (self.executor is not None):
+        executed = self.executor is not None or self.executor_rule is not None
+        if (self.split == "onpolicy") != executed or (self.executor is not None and self.executor_rule is not None):
             raise ConfigError(
-                "the onpolicy split is a trained model's relabelled episodes: generate it with --executor "
-                "RUN_DIR, and only it"
+                "the onpolicy split holds relabelled episodes of one executor: generate it with --executor "
+                "RUN_DIR or --executor-rule NAME, and only it"
             )
-        for name in ("workers", "episodes_per_shard", "horizon", "image_size"):
+        if self.executor_rule is not None and self.executor_rule not in EXECUTOR_RULES:
+            raise ConfigError(
+                f"unknown --executor-rule {self.executor_rule!r}: choose one of {', '.join(EXECUTOR_RULES)}"
+            )
+        if self.execute != 1 and not executed:
+            raise ConfigError("--execute sets the executor's planned states per plan: it needs an executor")
+        for name in ("workers", "episodes_per_shard", "horizon", "image_size", "execute"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.episodes is not None:
@@ -114,6 +138,10 @@ class GenerateConfig:
         parts = (FORMAT_VERSION, self.env_config(), expert, self.split, self.seed, self.episodes_per_shard)
         if self.executor is not None:
             parts += (checkpoint_digest(self.executor),)
+        if self.executor_rule is not None:
+            parts += (("executor_rule", self.executor_rule),)
+        if self.execute != 1:  # only when set, so the fingerprints of earlier datasets stand
+            parts += (("execute", self.execute),)
         return hashlib.sha1(repr(parts).encode()).hexdigest()[:16]
 
 
@@ -137,6 +165,8 @@ class ShardTask:
     env_config: EnvConfig
     horizon: int
     executor: str | None = None
+    executor_rule: str | None = None
+    execute: int = 1
 
 
 @dataclass
@@ -194,12 +224,19 @@ def _run_shard(task: ShardTask) -> tuple[int, int]:
         from safediff_core.policies.learned import LearnedPlanner
 
         executor = LearnedPlanner.from_checkpoint(Path(task.executor))
+    elif task.executor_rule is not None:
+        executor = EXECUTOR_RULES[task.executor_rule]()
     env = DoorOpeningEnv(task.env_config)
     try:
         demos, records = [], []
         for scenario in task.scenarios:
             demo = record_demonstration(
-                env, seed=scenario.seed, door_id=scenario.door_id, horizon=task.horizon, executor=executor
+                env,
+                seed=scenario.seed,
+                door_id=scenario.door_id,
+                horizon=task.horizon,
+                executor=executor,
+                execute=task.execute,
             )
             demos.append(demo)
             records.append(_episode_record(scenario, demo, task.index))
@@ -222,6 +259,8 @@ def _plan(config: GenerateConfig) -> list[ShardTask]:
             env_config=env_config,
             horizon=config.horizon,
             executor=str(config.executor) if config.executor is not None else None,
+            executor_rule=config.executor_rule,
+            execute=config.execute,
         )
         for i, start in enumerate(range(0, len(scenarios), per))
     ]
@@ -332,19 +371,23 @@ def _generate_locked(config: GenerateConfig, progress: bool) -> tuple[list[Shard
 
 def _generation_record(config: GenerateConfig) -> dict:
     """What ``generation.json`` says of a completed split."""
-    return {
-        "split": config.split,
-        "profile": config.profile,
-        "episodes": config.n_episodes,
-        "seed": config.seed,
-        "episodes_per_shard": config.episodes_per_shard,
-        "horizon": config.horizon,
-        "image_size": config.image_size,
-        "executor": str(config.executor) if config.executor is not None else None,
-        "fingerprint": config.fingerprint(),
-        "format_version": FORMAT_VERSION,
-        "command": generate_command(config),
-    }
+    return (
+        {
+            "split": config.split,
+            "profile": config.profile,
+            "episodes": config.n_episodes,
+            "seed": config.seed,
+            "episodes_per_shard": config.episodes_per_shard,
+            "horizon": config.horizon,
+            "image_size": config.image_size,
+            "executor": str(config.executor) if config.executor is not None else None,
+            "fingerprint": config.fingerprint(),
+            "format_version": FORMAT_VERSION,
+            "command": generate_command(config),
+        }
+        | ({"execute": config.execute} if config.execute != 1 else {})
+        | ({"executor_rule": config.executor_rule} if config.executor_rule is not None else {})
+    )
 
 
 def default_dataset_dir(artifacts_dir: Path, profile: str, seed: int = 0, split: str = "train") -> Path:
@@ -395,4 +438,8 @@ def generate_command(config: GenerateConfig) -> str:
         command += f" --episodes-per-shard {config.episodes_per_shard}"
     if config.executor is not None:
         command += f" --executor {config.executor}"
+    if config.executor_rule is not None:
+        command += f" --executor-rule {config.executor_rule}"
+    if config.execute != 1:
+        command += f" --execute {config.execute}"
     return command

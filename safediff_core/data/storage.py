@@ -166,3 +166,22 @@ def shard_digest(path: Path) -> str:
 
     attrs = dict(zarr.open_group(str(path), mode="r").attrs)
     return records_digest([attrs.get("array_sha256"), attrs.get("records_sha256")])
+
+
+def read_episode_arrays(split_dir: Path, name: str, episodes: int) -> list[np.ndarray]:
+    """One per-step array (``name`` of :data:`STEP_ARRAYS`) of the first ``episodes`` episodes of a
+    split, its shards in order, each episode's steps apart."""
+    shards = sorted(Path(split_dir).glob("shard_*.zarr"))
+    if not shards:
+        raise DatasetError(
+            f"{split_dir} holds no shards: generate the split first (python -m safediff_core generate ...)"
+        )
+    out: list[np.ndarray] = []
+    for path in shards:
+        shard = read_shard(path, arrays=(name,))
+        ends = shard["episode_ends"].astype(int)
+        for start, end in zip(np.concatenate([[0], ends[:-1]]), ends, strict=True):
+            out.append(np.asarray(shard[name][start:end]))
+            if len(out) == episodes:
+                return out
+    return out

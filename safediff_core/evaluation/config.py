@@ -17,6 +17,9 @@ MAX_PLANNER_ERROR_M = 0.2
 """The largest hinge error or lateral offset a reference planner takes (m): beyond it the believed arc
 misses the handle by more than the grasp holds, so every episode fails in physics, not in planning."""
 
+MAX_EXECUTE = 64
+"""The most planned states a plan may execute (the planner's own horizon L is checked when it is built)."""
+
 
 @dataclass(frozen=True)
 class EvalConfig:
@@ -47,14 +50,24 @@ class EvalConfig:
     per-shift ablation. ``None``: the split's whole domain."""
     sample_steps: int | None = None
     """DDIM steps per plan of a diffusion method; ``None``: its checkpoint's own setting."""
+    execute: int = 1
+    """Planned states handed to the controller per plan, 1..L (1: replan at every 10 Hz tick, the
+    paper's setting; more: the plan runs open loop for that many ticks, as diffusion policies are
+    usually deployed)."""
+    force_ablation: str | None = None
+    """A learned method shown another force history instead of the measured one
+    (``policies.force_ablation.FORCE_ABLATIONS``: the training mean, another training episode's
+    force, zeros); ``None``: the measured force."""
 
     def record(self) -> dict:
-        """The config as stored in ``metrics.json``; ``shifts`` and ``sample_steps`` only when set, so
-        results stored before those fields existed still match their configuration."""
+        """The config as stored in ``metrics.json``; ``shifts``, ``sample_steps``, ``execute`` and
+        ``force_ablation`` only when set, so results stored before those fields existed still match
+        their configuration."""
         record = asdict(self)
         record["batch"] = self.lockstep  # what ran, so every caller's results match
-        if self.sample_steps is None:
-            del record["sample_steps"]
+        for name, default in (("sample_steps", None), ("execute", 1), ("force_ablation", None)):
+            if record[name] == default:
+                del record[name]
         if self.disturbance_kind is None:
             del record["disturbance_kind"]
         if self.shifts is None:
@@ -94,6 +107,16 @@ class EvalConfig:
             raise ConfigError(f"method {self.method!r} is learned and needs --checkpoint RUN_DIR")
         if self.sample_steps is not None and (not method.learned or self.sample_steps <= 0):
             raise ConfigError(f"sample_steps must be > 0 and given for a learned method, got {self.sample_steps}")
+        check_count(self.execute, "--execute", maximum=MAX_EXECUTE)
+        if self.force_ablation is not None:
+            from safediff_core.policies.force_ablation import FORCE_ABLATIONS
+
+            if not method.learned:
+                raise ConfigError(f"--force-ablation applies to a learned method, not {self.method!r}")
+            if self.force_ablation not in FORCE_ABLATIONS:
+                raise ConfigError(
+                    f"unknown --force-ablation {self.force_ablation!r}: choose one of {', '.join(FORCE_ABLATIONS)}"
+                )
         if self.shifts is not None:
             from safediff_core.sim.domains import SHIFT_GROUPS
 

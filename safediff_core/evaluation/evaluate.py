@@ -49,10 +49,12 @@ def make_env_config(config: EvalConfig) -> EnvConfig:
 
 _worker_envs: list[DoorOpeningEnv] = []
 _worker_planners: list[Planner] = []
+_worker_execute = 1
 
 
 def _init_worker(config: EvalConfig) -> None:
-    global _worker_envs, _worker_planners
+    global _worker_envs, _worker_planners, _worker_execute
+    _worker_execute = config.execute
     planner = make_planner(config)
     size = config.lockstep
     _worker_envs = [DoorOpeningEnv(make_env_config(config)) for _ in range(size)]
@@ -73,7 +75,12 @@ def _close_worker() -> None:
 def _run_scenario(scenario: Scenario) -> tuple[int, pd.DataFrame | None, str | None]:
     try:
         result = run_episode(
-            _worker_envs[0], _worker_planners[0], seed=scenario.seed, door_id=scenario.door_id, episode=scenario.index
+            _worker_envs[0],
+            _worker_planners[0],
+            seed=scenario.seed,
+            door_id=scenario.door_id,
+            episode=scenario.index,
+            execute=_worker_execute,
         )
         return scenario.index, result.trace, None
     except Exception:  # noqa: BLE001 - one broken episode must not lose the set; it is reported
@@ -88,7 +95,9 @@ def _run_chunk(chunk: tuple[Scenario, ...]) -> list[tuple[int, pd.DataFrame | No
 
     size = min(len(chunk), len(_worker_envs))
     try:
-        results = run_episodes_lockstep(_worker_envs[:size], _worker_planners[:size], chunk, plan_many=plan_batch)
+        results = run_episodes_lockstep(
+            _worker_envs[:size], _worker_planners[:size], chunk, plan_many=plan_batch, execute=_worker_execute
+        )
         return [(s.index, r.trace, None) for s, r in zip(chunk, results, strict=True)]
     except Exception:  # noqa: BLE001 - isolate the broken episode, keep the others
         return [_run_scenario(scenario) for scenario in chunk]

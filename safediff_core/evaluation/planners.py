@@ -16,6 +16,7 @@ from safediff_core.task.methods import get_method
 
 if TYPE_CHECKING:
     from safediff_core.policies import Planner
+    from safediff_core.policies.force_ablation import ForceDonors
 
 PlannerBuilder = Callable[[EvalConfig], "Planner"]
 PLANNER_BUILDERS: dict[str, PlannerBuilder] = {}
@@ -53,12 +54,41 @@ def _admittance(config: EvalConfig) -> Planner:
     return AdmittancePlanner(hinge_error_m=config.hinge_noise_m, lateral_offset_m=config.lateral_offset_m)
 
 
+@register_planner("proprio")
+def _proprio(config: EvalConfig) -> Planner:
+    from safediff_core.policies.proprioceptive import ProprioceptivePlanner
+
+    return ProprioceptivePlanner()
+
+
 def _learned(config: EvalConfig) -> Planner:
     from safediff_core.policies.learned import LearnedPlanner
 
-    return LearnedPlanner.from_checkpoint(
+    planner = LearnedPlanner.from_checkpoint(
         Path(config.checkpoint), method=config.method, sample_steps=config.sample_steps
     )
+    if config.force_ablation is None:
+        return planner
+    from safediff_core.policies.force_ablation import ForceAblatedPlanner
+
+    donors = None if config.force_ablation == "zero" else training_force_donors(Path(config.checkpoint))
+    return ForceAblatedPlanner(planner, config.force_ablation, donors, execute=config.execute)
+
+
+def training_force_donors(checkpoint: Path) -> ForceDonors:
+    """The force histories of the first training episodes of the dataset ``checkpoint`` was trained on
+    (its ``config.json`` names it, relative to the project root)."""
+    from safediff_core.data.storage import read_episode_arrays
+    from safediff_core.models.checkpoint import CheckpointError, resolve_checkpoint_dir
+    from safediff_core.paths import project_root
+    from safediff_core.policies.force_ablation import DONOR_EPISODES, ForceDonors
+    from safediff_core.utils.atomic import read_json_object
+
+    folder = resolve_checkpoint_dir(checkpoint)
+    meta = read_json_object(folder / "config.json", CheckpointError, "it is not a safediff checkpoint")
+    dataset = project_root() / meta.get("dataset", "")
+    split = meta.get("split", "train")
+    return ForceDonors.of(read_episode_arrays(dataset / split, "force_histories", DONOR_EPISODES))
 
 
 def evaluation_threads(config: EvalConfig) -> int:
@@ -68,9 +98,16 @@ def evaluation_threads(config: EvalConfig) -> int:
 
 
 def make_planner(config: EvalConfig) -> Planner:
-    """The planner of ``config.method``: its registered builder, or its checkpoint for a learned one."""
+    """The planner of ``config.method``: its registered builder, or its checkpoint for a learned one;
+    refused when it plans fewer states than ``config.execute`` asks to execute."""
     if get_method(config.method).learned:
-        return _learned(config)
-    if config.method not in PLANNER_BUILDERS:
+        planner = _learned(config)
+    elif config.method not in PLANNER_BUILDERS:
         raise ConfigError(f"method {config.method!r} is not learned and has no registered planner builder")
-    return PLANNER_BUILDERS[config.method](config)
+    else:
+        planner = PLANNER_BUILDERS[config.method](config)
+    if config.execute > planner.horizon:
+        raise ConfigError(
+            f"--execute {config.execute} exceeds the {config.method} planner's horizon of {planner.horizon}"
+        )
+    return planner

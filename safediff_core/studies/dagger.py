@@ -40,12 +40,15 @@ each round meets new scenarios."""
 
 
 def onpolicy_config(
-    artifacts_dir: Path, profile: str, executor_run: Path, seed: int = 0, round_index: int = 0
+    artifacts_dir: Path, profile: str, executor_run: Path, seed: int = 0, round_index: int = 0, execute: int = 1
 ) -> GenerateConfig:
     """The generation of one round's on-policy episodes, in a folder named by its fingerprint (which
-    covers the executing model's weights: another model's episodes are another dataset)."""
+    covers the executing model's weights: another model's episodes are another dataset). ``execute``:
+    the planned states the model runs per plan, the closed-loop regime it is relabelled in."""
     base_seed = seed + round_index * ROUND_SEED_STRIDE
-    probe = GenerateConfig(split="onpolicy", out=Path("."), profile=profile, seed=base_seed, executor=executor_run)
+    probe = GenerateConfig(
+        split="onpolicy", out=Path("."), profile=profile, seed=base_seed, executor=executor_run, execute=execute
+    )
     out = dataset_dir(artifacts_dir, profile, f"dataset-onpolicy-{probe.fingerprint()[:8]}")
     return GenerateConfig(
         split="onpolicy",
@@ -54,6 +57,7 @@ def onpolicy_config(
         seed=base_seed,
         workers=get_profile(profile).workers,
         executor=Path(executor_run),
+        execute=execute,
     )
 
 
@@ -66,18 +70,22 @@ def dagger(
     rounds: int = 1,
     seed: int = 0,
     progress: bool = True,
+    execute: int = 1,
 ) -> list[dict]:
     """``rounds`` DAgger rounds from ``start_run`` (a behaviour-cloned run of ``method`` on
     ``dataset_dir``'s ``train`` split). Returns one record per round: the executing run, the
     on-policy split folder it produced, and the run trained on the aggregate. Every step is reused
-    when its folder is complete, so a notebook re-run costs nothing."""
+    when its folder is complete, so a notebook re-run costs nothing. ``execute``: the regime of the
+    closed loop, planned states per plan, for the relabelled episodes and the checkpoint selection."""
     records, added, executor = [], (), Path(start_run)
     for r in range(rounds):
-        config = onpolicy_config(artifacts_dir, profile, executor, seed, r)
+        config = onpolicy_config(artifacts_dir, profile, executor, seed, r, execute)
         generate(config, progress=progress)
         added = (*added, config.split_dir)
         data = TrainingData(Path(dataset_dir), init_from=executor, add=added)
-        run = train_for_profile(data, artifacts_dir, profile, method, seed=seed, progress=progress)
+        run = train_for_profile(
+            data, artifacts_dir, profile, method, seed=seed, progress=progress, rollout_execute=execute
+        )
         records.append({"round": r + 1, "executor": executor, "onpolicy": config.split_dir, "run": run})
         executor = run
     return records

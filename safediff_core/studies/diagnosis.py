@@ -143,6 +143,23 @@ def offset_correlations(data: Offsets) -> dict[str, float]:
     }
 
 
+def label_force_slopes(data: Offsets) -> dict[str, float]:
+    """Least-squares slope (mm/N) of the first label's offset from the tool on the latest force reading,
+    across the arc (radial) and vertically: what the demonstrations teach a planner to do per newton it
+    feels. Compare with ``studies.force_use``'s references (the grasp's give ``1 / K_grasp`` and the
+    series compliance ``1 / K_series`` that undoing a plan error needs)."""
+    force = data.force_histories[:, -1]
+    out = {}
+    for name, column, f in (
+        ("radial", 1, (force * data.radial).sum(1)),
+        ("vertical", 2, force[:, 2]),
+    ):
+        y = 1e3 * data.label_offsets[:, column]
+        fc = f - f.mean()
+        out[f"{name}_mm_per_n"] = float((fc * (y - y.mean())).sum() / max((fc**2).sum(), 1e-300))
+    return out
+
+
 def grasp_probe(episodes: int = 200, seed: int = 0) -> dict:
     """The force probe and the offset correlations for the rigid and the compliant grasp, on the same
     ``train`` scenarios of the main simulator (what ``benchmarks/diagnose_force.py`` records)."""

@@ -77,6 +77,7 @@ _RECORDS = (
     MethodRecord("oracle", "oracle (true arc)", "oracle", False, "#333333"),
     MethodRecord("geometric", "geometric (3 cm hinge error)", "geometric", False, "#9a9a9a"),
     MethodRecord("admittance", "admittance (adaptive, 3 cm start)", "admittance", False, "#8c564b"),
+    MethodRecord("proprio", "proprioceptive rule (state only)", "proprio rule", False, "#c7a27c"),
     MethodRecord(
         "safediff",
         "SafeDiff (V+T)",
@@ -164,7 +165,8 @@ _RECORDS = (
 
 METHODS: dict[str, MethodRecord] = {record.name: record for record in _RECORDS}
 """Every method: the non-learned references (the privileged oracle, the noisy-hinge geometric planner,
-the adaptive admittance planner on the same noisy hinge), then the learned methods. The paper's
+the adaptive admittance planner on the same noisy hinge, the proprioceptive rule that reads the robot
+state alone), then the learned methods. The paper's
 numbers in the records are **the paper's** (transcribed from its Tables 1 and 2), for side-by-side
 comparison only; no result of ours is ever taken from them. Add one with :func:`register_method`."""
 

@@ -96,12 +96,13 @@ class RolloutScorer:
     run in lockstep on up to :data:`ROLLOUT_BATCH` environments and planned in one model batch, as
     ``evaluate --batch`` does."""
 
-    def __init__(self, episodes: int, seed: int, split: str = "val") -> None:
+    def __init__(self, episodes: int, seed: int, split: str = "val", execute: int = 1) -> None:
         from safediff_core.sim.env import DoorOpeningEnv
         from safediff_core.task.scenarios import scenario_set
         from safediff_core.task.splits import get_split
 
         self.scenarios = scenario_set(split, episodes, seed)
+        self.execute = execute
         config = get_split(split).env_config()
         self.envs = [DoorOpeningEnv(config) for _ in range(min(episodes, ROLLOUT_BATCH))]
 
@@ -114,7 +115,7 @@ class RolloutScorer:
 
         planner = LearnedPlanner.for_model(model, normalizer)
         planners = [planner] + [planner.replica() for _ in self.envs[1:]]
-        results = run_episodes_lockstep(self.envs, planners, self.scenarios, plan_many=plan_batch)
+        results = run_episodes_lockstep(self.envs, planners, self.scenarios, plan_many=plan_batch, execute=self.execute)
         traces = pd.concat([r.trace for r in results], ignore_index=True)
         metrics = compute_metrics(traces)
         return {
@@ -396,7 +397,12 @@ def _train(
     )  # fmt: skip
     scorer = None
     if train_config.rollout_episodes:
-        scorer = RolloutScorer(train_config.rollout_episodes, train_config.seed, get_split(data.split).validation)
+        scorer = RolloutScorer(
+            train_config.rollout_episodes,
+            train_config.seed,
+            get_split(data.split).validation,
+            train_config.rollout_execute,
+        )
     first_epoch = len(log_rows)
     start = time.perf_counter() - (log_rows[-1]["seconds"] if log_rows else 0.0)
     epochs = tqdm(
@@ -507,7 +513,8 @@ def _rule(scorer: RolloutScorer | None) -> str:
         return "validation loss"
     rule = MetricsConfig()
     cost = f"AHF + {rule.max_force_n:g} N x fraction of doors left below {rule.success_angle_deg:g} deg"
-    return f"lowest rollout cost ({cost}) on {len(scorer.scenarios)} val scenarios"
+    executing = f", {scorer.execute} planned states executed per plan" if scorer.execute > 1 else ""
+    return f"lowest rollout cost ({cost}) on {len(scorer.scenarios)} val scenarios{executing}"
 
 
 def _save_state(path: Path, model, ema, optimizer, generator, settings, log_rows, best) -> None:

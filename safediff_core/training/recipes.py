@@ -53,12 +53,15 @@ class TrainConfig:
     rollout_every: int = 1
     """Roll out every this many epochs (and always after the last one); ``best/`` is chosen among
     the epochs that were rolled out (Diffusion Policy's ``rollout_every``)."""
+    rollout_execute: int = 1
+    """Planned states the rollouts execute per plan: the regime the model will be evaluated in, so that
+    ``best/`` is chosen on the policy that is evaluated."""
     seed: int = 0
     threads: int = 2
     """Torch intra-op threads on the CPU."""
 
     def __post_init__(self) -> None:
-        for name in ("epochs", "batch_size", "threads", "rollout_every"):
+        for name in ("epochs", "batch_size", "threads", "rollout_every", "rollout_execute"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"TrainConfig.{name} must be > 0, got {getattr(self, name)}")
         if self.lr_schedule not in ("exponential", "cosine"):

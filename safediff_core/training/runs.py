@@ -28,20 +28,28 @@ def run_is_complete(run_dir: Path, profile: str, proxy: bool = False, seed: int 
     return (Path(run_dir) / "best").exists() and len(read_train_log(run_dir)) >= epochs
 
 
-def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingData | Path, seed: int = 0) -> Path:
+def run_dir_for(
+    artifacts_dir: Path, profile: str, method: str, data: TrainingData | Path, seed: int = 0, rollout_execute: int = 1
+) -> Path:
     """Where the notebooks keep a profile's run of ``method``: ``artifacts/<profile>/runs/<method>-<fingerprint>``.
 
     The fingerprint covers the dataset folder, split, fraction and initial checkpoint, the model and
     the training recipe, so notebooks 02 and 03 (and the benchmark) share one run, and a changed
     recipe never resumes an old one. A split that holds fewer episodes than the profile's (the
     preview a fast-path DAgger round trains on) adds its count, so its run is never taken for one
-    trained on the whole split.
+    trained on the whole split. ``rollout_execute``: the planned states per plan its checkpoint is
+    selected in (``TrainConfig.rollout_execute``).
     """
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
-    config = train_config_for_profile(profile, proxy=data.proxy, dagger=data.dagger, seed=seed)
+    config = train_config_for_profile(
+        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute
+    )
     model_config = model_config_for_profile(profile, method)
     init = resolve_checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
-    key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), dataclasses.asdict(config)]
+    recipe = dataclasses.asdict(config)
+    if rollout_execute == 1:  # the default keeps the folder names runs had before the field existed
+        del recipe["rollout_execute"]
+    key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), recipe]
     diffusion = diffusion_config_for_profile(profile, method)
     if diffusion is not None:  # only where it is not the default, so the other profiles' folders keep their names
         key.append(dataclasses.asdict(diffusion))
@@ -57,12 +65,21 @@ def run_dir_for(artifacts_dir: Path, profile: str, method: str, data: TrainingDa
 
 
 def train_for_profile(
-    data: TrainingData | Path, artifacts_dir: Path, profile: str, method: str, seed: int = 0, progress: bool = True
+    data: TrainingData | Path,
+    artifacts_dir: Path,
+    profile: str,
+    method: str,
+    seed: int = 0,
+    progress: bool = True,
+    rollout_execute: int = 1,
 ) -> Path:
-    """Train ``method`` with the profile's recipe unless its run is complete; returns the run folder."""
+    """Train ``method`` with the profile's recipe unless its run is complete; returns the run folder.
+    ``rollout_execute``: select its checkpoint on rollouts that execute that many planned states per plan."""
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
-    run_dir = run_dir_for(artifacts_dir, profile, method, data, seed)
-    config = train_config_for_profile(profile, proxy=data.proxy, dagger=data.dagger, seed=seed)
+    run_dir = run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute)
+    config = train_config_for_profile(
+        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute
+    )
     if run_is_complete(run_dir, profile, data.proxy, seed, data.dagger):
         return run_dir
     model_config = model_config_for_profile(profile, method)

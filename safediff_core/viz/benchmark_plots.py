@@ -231,3 +231,49 @@ def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF"))
     fig.legend(handles=handles, fontsize=8, loc="upper center", ncol=3, frameon=False)
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     return fig
+
+
+def plot_calibration_axis(rows: list[dict], axis: str = "execute", regime: str = "shipped") -> plt.Figure:
+    """The tactile-calibration study along ``axis`` (:mod:`safediff_core.studies.calibration`): SuR and
+    AHF of every variant against the axis value with 95% scenario-bootstrap intervals (the references
+    once, the learned variants of ``regime`` for each training seed), and the V+T - V gap per seed.
+    A force ablation is drawn dashed in its method's colour."""
+    flat = pd.DataFrame(rows)
+    flat = flat[(flat["axis"] == axis) & ((flat["regime"] == "") | (flat["regime"] == regime))]
+    fig, axes = plt.subplots(1, 3, figsize=(13.5, 3.8))
+    colours = method_colours(dict.fromkeys(flat["method"]))
+    for (_, seed), group in flat.groupby(["variant", "train_seed"], sort=False, dropna=False):
+        group = group.sort_values("value")
+        method, ablation = group["method"].iloc[0], group["force_ablation"].iloc[0]
+        ablated = isinstance(ablation, str)
+        label = SHORT_LABELS.get(method, method) + (f", force {ablation}" if ablated else "")
+        label += "" if pd.isna(seed) else f" (seed {int(seed)})"
+        for ax, metric in zip(axes[:2], ("SuR", "AHF"), strict=True):
+            lows = np.array([ci[0] for ci in group[f"{metric}_ci"]])
+            highs = np.array([ci[1] for ci in group[f"{metric}_ci"]])
+            colour = colours[method]
+            style = {"marker": "o", "ms": 3, "ls": "--" if ablated else "-", "color": colour}
+            ax.plot(group["value"], group[metric], label=label, **style)
+            ax.fill_between(group["value"], lows, highs, color=colour, alpha=0.08)
+    learned = flat[flat["regime"] == regime]
+    for seed, group in learned.groupby("train_seed"):
+        vt = group[group["variant"] == "safediff"].set_index("value")
+        v = group[group["variant"] == "safediff_v"].set_index("value")
+        common = sorted(set(vt.index) & set(v.index))
+        if common:
+            sur_gap = vt.loc[common, "SuR"] - v.loc[common, "SuR"]
+            ahf_gap = v.loc[common, "AHF"] - vt.loc[common, "AHF"]
+            axes[2].plot(common, sur_gap, "o-", label=f"SuR gap, seed {int(seed)}")
+            axes[2].plot(common, ahf_gap, "s--", label=f"AHF gap (N), seed {int(seed)}")
+    axes[2].axhline(0.0, color="grey", lw=0.8)
+    titles = ("success rate (%)", "mean harmful force (N)", "V+T ahead of V: SuR points, AHF newtons")
+    for ax, title in zip(axes, titles, strict=True):
+        ax.set_xlabel({"execute": "planned states executed per plan"}.get(axis, axis))
+        ax.set_title(title, fontsize=9)
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(sorted(flat["value"].unique()), [str(v) for v in sorted(flat["value"].unique())])
+    axes[0].set_ylim(0, 105)
+    axes[1].legend(fontsize=6, loc="upper left")
+    axes[2].legend(fontsize=6)
+    fig.tight_layout()
+    return fig

@@ -215,3 +215,37 @@ def test_closed_loop_probe_replaces_one_part_of_the_policy(dataset, tmp_path):
     assert table.loc["oracle orientation", "orientation_err_deg"] < 1e-6 < table.loc["as is", "orientation_err_deg"]
     errors = open_loop_errors(tmp_path / "run" / "best", dataset, "train", episodes=[0])
     assert errors["windows"] > 10 and errors["orientation_err_deg"] > 0.0
+
+
+def test_force_ablations_show_the_training_forces_and_v_ignores_force(dataset, tmp_path):
+    from safediff_core.data.storage import read_episode_arrays
+    from safediff_core.evaluation.config import EvalConfig
+    from safediff_core.evaluation.evaluate import evaluate
+    from safediff_core.evaluation.planners import make_planner
+    from safediff_core.studies.force_use import force_sensitivity
+    from safediff_core.training import TrainConfig, train_planner
+    from safediff_core.training.recipes import diffusion_config_for_profile, model_config_for_profile
+
+    for method in ("safediff", "safediff_v"):
+        train_planner(
+            dataset,
+            tmp_path / method,
+            method=method,
+            model_config=model_config_for_profile("smoke", method),
+            diffusion_config=diffusion_config_for_profile("smoke", method),
+            train_config=TrainConfig(epochs=1, rollout_episodes=0),
+            progress=False,
+        )
+    donors = read_episode_arrays(dataset / "train", "force_histories", 64)
+    config = dict(method="safediff", split="test_unseen", episodes=1, checkpoint=str(tmp_path / "safediff"), execute=2)
+    mean = make_planner(EvalConfig(**config, force_ablation="mean"))
+    measured = np.ones((len(donors[0][0]), 3), dtype=np.float32)
+    np.testing.assert_allclose(mean.replacement(measured), np.concatenate(donors).mean(axis=0), rtol=1e-6)
+    assert not make_planner(EvalConfig(**config, force_ablation="zero")).replacement(measured).any()
+    metrics, traces = evaluate(EvalConfig(**config, force_ablation="other"), progress=False)
+    assert metrics["config"]["force_ablation"] == "other" and metrics["config"]["execute"] == 2
+    assert len(traces) > 0
+    v = force_sensitivity(tmp_path / "safediff_v", episodes=1)
+    vt = force_sensitivity(tmp_path / "safediff", episodes=1)
+    assert v["radial"]["median_mm_per_n"] == 0.0 and v["vertical"]["median_mm_per_n"] == 0.0
+    assert vt["radial"]["q3"] - vt["radial"]["q1"] > 0.0 or vt["vertical"]["q3"] - vt["vertical"]["q1"] > 0.0

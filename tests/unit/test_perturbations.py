@@ -46,3 +46,40 @@ def test_without_a_rotation_the_action_is_the_offset_state():
     state = np.array([0.5, 0.1, 0.9, 0.0, 0.0, 0.38268343, 0.92387953])
     action = perturbed_action(state, np.array([0.0, 0.003, -0.002]), np.zeros(3))
     assert np.array_equal(action[3:], state[3:]) and np.allclose(action[:3], state[:3] + [0.0, 0.003, -0.002])
+
+
+class _CountingPlanner:
+    """Plans the oracle's arc and counts its calls (a stand-in executor)."""
+
+    def __init__(self) -> None:
+        from safediff_core.policies import OraclePlanner
+
+        self._oracle = OraclePlanner()
+        self.horizon = self._oracle.horizon
+        self.plans: list[np.ndarray] = []
+
+    def reset(self, context) -> None:
+        self._oracle.reset(context)
+
+    def plan(self, obs):
+        self.plans.append(self._oracle.plan(obs))
+        return self.plans[-1]
+
+
+def test_an_executor_runs_its_plans_in_chunks_and_the_oracle_labels_every_tick():
+    from safediff_core.data.demonstrator import record_demonstration
+    from safediff_core.errors import ConfigError
+    from safediff_core.sim.env import CameraConfig, DoorOpeningEnv, EnvConfig
+
+    env = DoorOpeningEnv(EnvConfig(camera=CameraConfig(width=8, height=8)))
+    try:
+        executor = _CountingPlanner()
+        demo = record_demonstration(env, seed=0, door_id=4, executor=executor, execute=4)
+        assert len(executor.plans) == -(-demo.length // 4)
+        for tick in range(demo.length):
+            np.testing.assert_allclose(demo.actions[tick], executor.plans[tick // 4][tick % 4], atol=1e-6)
+        assert demo.labels.shape == (demo.length, 16, 7)
+        with pytest.raises(ConfigError, match="execute"):
+            record_demonstration(env, seed=0, door_id=4, execute=4)
+    finally:
+        env.close()

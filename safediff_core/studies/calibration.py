@@ -1,0 +1,190 @@
+"""When does tactile calibration pay? Every planner along the axes where force could matter.
+
+The question of the paper (does force calibrate a vision-guided plan?) has an answer only where the
+observation without force leaves the plan wrong. Each *axis* of the study is a physical setting that
+moves the task towards that regime; at each point every *variant* runs on the same ``test_unseen``
+scenarios:
+
+* the references: the force-blind oracle (true arc), the admittance planner (corrects on the measured
+  force), the proprioceptive rule (robot state only), the geometric planner (noisy hinge);
+* the learned planners: SafeDiff V, SafeDiff V+T, and V+T with its force replaced
+  (``policies.force_ablation``: the training mean, another episode's), which separates what V+T gains
+  from its force input from what it gains otherwise.
+
+Axes (:data:`AXES`): ``execute``, the planned states executed per plan (1 = replan every 10 Hz tick,
+the paper's loop; 8 = half of a 16-state plan open loop, as Diffusion Policy deploys). Between replans
+the plan runs blind, so whatever the observation could not tell about the arc ahead turns into force
+that only the next observation's force reading shows.
+
+Rows accumulate in one JSON (an interrupted run resumes, an evaluation is never redone); each row is
+one (axis, value, variant, training seed) with SuR, AHF and MHF and their 95 % scenario-bootstrap
+intervals.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+from tqdm.auto import tqdm
+
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.studies.table1 import interval_scores
+from safediff_core.task.methods import get_method
+from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.provenance import git_commit, machine_description
+
+AXES = ("execute",)
+"""The axes :func:`run_axis` knows how to set on an evaluation."""
+REPORTED = ("SuR", "AHF", "MHF")
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One row of the study: a method, its checkpoint (learned), what its force is replaced by."""
+
+    method: str
+    checkpoint: Path | None = None
+    force_ablation: str | None = None
+    train_seed: int | None = None
+
+    @property
+    def name(self) -> str:
+        return self.method + (f" (force: {self.force_ablation})" if self.force_ablation else "")
+
+
+def reference_variants(methods: tuple[str, ...] = ("oracle", "admittance", "proprio", "geometric")) -> list[Variant]:
+    return [Variant(m) for m in methods]
+
+
+def learned_variants(
+    checkpoints: Mapping[str, Path], train_seed: int, ablations: tuple[str, ...] = ("mean", "other")
+) -> list[Variant]:
+    """V and V+T from ``checkpoints`` (method -> run), and V+T with each force ablation."""
+    variants = [Variant(m, Path(run), None, train_seed) for m, run in checkpoints.items()]
+    if "safediff" in checkpoints:
+        variants += [Variant("safediff", Path(checkpoints["safediff"]), a, train_seed) for a in ablations]
+    return variants
+
+
+def selected_runs(
+    artifacts_dir: Path, profile: str, execute: int, seed: int, methods: tuple[str, ...] = ("safediff_v", "safediff")
+) -> dict[str, Path]:
+    """V and V+T trained with ``profile``'s recipe and their checkpoints selected on rollouts that execute
+    ``execute`` planned states per plan (trained here unless their runs are complete)."""
+    from safediff_core.data.generate import ensure_dataset
+    from safediff_core.training.runs import train_for_profile
+
+    data = ensure_dataset(artifacts_dir, profile)
+    return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, rollout_execute=execute) for m in methods}
+
+
+def dagger_runs(
+    artifacts_dir: Path, profile: str, start_runs: Mapping[str, Path], execute: int, seed: int
+) -> dict[str, Path]:
+    """Each of ``start_runs`` (method -> run) after one DAgger round in the regime of ``execute``
+    planned states per plan (``studies.dagger``)."""
+    from safediff_core.data.generate import ensure_dataset
+    from safediff_core.studies.dagger import dagger
+
+    data = ensure_dataset(artifacts_dir, profile)
+    return {
+        m: dagger(data, artifacts_dir, profile, m, run, rounds=1, seed=seed, execute=execute)[-1]["run"]
+        for m, run in start_runs.items()
+    }
+
+
+def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int) -> EvalConfig:
+    if axis not in AXES:
+        raise ValueError(f"unknown axis {axis!r}: choose one of {', '.join(AXES)}")
+    learned = get_method(variant.method).learned
+    return EvalConfig(
+        method=variant.method,
+        split="test_unseen",
+        episodes=episodes,
+        seed=seed,
+        checkpoint=str(variant.checkpoint) if variant.checkpoint is not None else None,
+        workers=workers,
+        batch=20 if learned else 1,
+        execute=int(value),
+        force_ablation=variant.force_ablation,
+    )
+
+
+def _key(row: dict) -> tuple:
+    return (row["axis"], row["value"], row["variant"], row["train_seed"], row.get("regime", ""))
+
+
+def run_axis(
+    axis: str,
+    values: tuple[int, ...],
+    variants_at: Callable[[int], list[Variant]],
+    results: Path,
+    eval_root: Path,
+    episodes: int = 40,
+    seed: int = 0,
+    workers: int = 2,
+    regime: str = "",
+) -> list[dict]:
+    """Evaluate ``variants_at(value)`` at every value of ``axis`` on ``episodes`` ``test_unseen``
+    scenarios (base ``seed``); rows go to ``results`` after each evaluation. ``regime`` names how the
+    learned variants' checkpoints were trained (so several regimes share one results file)."""
+    results = Path(results)
+    rows = json.loads(results.read_text()) if results.exists() else []
+    done = {_key(r) for r in rows}
+    for value in tqdm(values, desc=f"calibration/{axis}"):
+        for variant in variants_at(value):
+            row = {"axis": axis, "value": value, "variant": variant.name, "train_seed": variant.train_seed}
+            row["regime"] = regime if get_method(variant.method).learned else ""
+            if _key(row) in done:
+                continue
+            config = _config(axis, value, variant, episodes, seed, workers)
+            folder = f"calibration-{axis}{value}-{variant.method}-{variant.force_ablation or 'measured'}"
+            if variant.train_seed is not None:
+                folder += f"-{row['regime'] or 'run'}-s{variant.train_seed}"
+            _, traces = evaluate_once(config, Path(eval_root) / folder, progress=False)
+            scores = interval_scores(traces, REPORTED)
+            rows.append({**row, "method": variant.method, "force_ablation": variant.force_ablation, **scores})
+            rows[-1]["episodes"] = episodes
+            rows[-1]["commit"] = git_commit()
+            write_json_atomic(results, rows)
+            done.add(_key(row))
+    return rows
+
+
+def _cell(row: pd.Series) -> str:
+    return (
+        f"{row['SuR']:.0f} [{row['SuR_ci'][0]:.0f}, {row['SuR_ci'][1]:.0f}] / "
+        f"{row['AHF']:.2f} [{row['AHF_ci'][0]:.2f}, {row['AHF_ci'][1]:.2f}]"
+    )
+
+
+def calibration_markdown(rows: list[dict], wall_s: float | None = None) -> str:
+    """One table per (axis, regime): a row per variant and training seed, a column per axis value,
+    each cell ``SuR [95 % CI] / AHF [95 % CI]``."""
+    table = pd.DataFrame(rows)
+    lines = [
+        "# When does tactile calibration pay?",
+        "",
+        f"`test_unseen` scenarios (base seed 0, the same for every variant), 95 % scenario-bootstrap intervals; "
+        f"machine: {machine_description()['processor']}" + (f", {wall_s / 60:.1f} min." if wall_s else "."),
+        "Each cell: SuR % [CI] / AHF N [CI]. Force ablations replace V+T's measured force history by the",
+        "training set's mean one (`mean`) or another training episode's at the same tick (`other`).",
+    ]
+    for (axis, regime), group in table.groupby(["axis", "regime"], sort=False):
+        values = sorted(group["value"].unique())
+        title = f"## Axis `{axis}`" + (f", learned planners trained as `{regime}`" if regime else ", references")
+        lines += ["", title, "", "| variant | training seed | " + " | ".join(f"{axis} = {v}" for v in values) + " |"]
+        lines.append("|---|---|" + "---|" * len(values))
+        for (variant, train_seed), rows_of in group.groupby(["variant", "train_seed"], sort=False, dropna=False):
+            by_value = rows_of.set_index("value")
+            cells = [_cell(by_value.loc[v]) if v in by_value.index else "" for v in values]
+            seed = "" if pd.isna(train_seed) else str(int(train_seed))
+            lines.append(f"| {variant} | {seed} | " + " | ".join(cells) + " |")
+    commits = sorted({r["commit"][:8] for r in rows})
+    lines += ["", f"Commits: {', '.join(commits)}."]
+    return "\n".join(lines) + "\n"

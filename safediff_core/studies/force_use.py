@@ -1,0 +1,116 @@
+"""How much does a learned plan move with the force it is shown? "Uses its force" as a number.
+
+Along a closed-loop episode of the planner itself, every plan is made three times from the same
+observation and the same start noise: once as measured, once with ``delta_n`` newtons added to every
+reading of the force history across the arc (radial, horizontal), once added vertically. The shift
+of the first planned state along the same axis, per newton, is the plan's **force sensitivity**
+(mm/N, signed):
+
+    s = ((x_0(F + dF u) - x_0(F)) . u) / dF.
+
+Two references put it in scale. The grasp (stiffness ``K_grasp``) gives way by ``1 / K_grasp`` per
+newton, which is all the demonstrations' labels teach (``studies.diagnosis.label_force_slopes``).
+Undoing a plan error seen as force needs the whole series compliance of arm and grasp, ``1 / K_series
+= 1 / K_arm + 1 / K_grasp``, with the opposite sign (a target pressed into the handle reads as force
+towards it; the fix moves away). A planner that ignores its force has ``s`` near 0; one that calibrates
+its plan on it has ``s`` near ``-1 / K_series``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from safediff_core.policies.learned import LearnedPlanner, plan_batch
+from safediff_core.policies.planners import PlannerContext
+from safediff_core.utils.threads import torch_threads
+
+SENSITIVITY_AXES = ("radial", "vertical")
+
+
+@dataclass(frozen=True)
+class ComplianceReferences:
+    """The two scales of a force sensitivity (mm/N) for a controller and grasp stiffness (N/m)."""
+
+    arm_n_m: float
+    grasp_n_m: float
+
+    @property
+    def grasp_mm_per_n(self) -> float:
+        return 1e3 / self.grasp_n_m
+
+    @property
+    def series_mm_per_n(self) -> float:
+        return 1e3 * (1.0 / self.arm_n_m + 1.0 / self.grasp_n_m)
+
+
+class SensitivityProbe(LearnedPlanner):
+    """A :class:`LearnedPlanner` that plans as evaluated and records, at every plan, the first state's
+    shift per newton of force added radially and vertically (``sensitivities``: rows in mm/N)."""
+
+    def __init__(self, base: LearnedPlanner, delta_n: float = 5.0) -> None:
+        super().__init__(base.model, base.normalizer, base.sample_steps, base.ensemble_decay)
+        self.delta_n = delta_n
+        self.sensitivities: list[tuple[float, float]] = []
+        self._context: PlannerContext | None = None
+
+    def reset(self, context: PlannerContext) -> None:
+        super().reset(context)
+        self._context = context
+
+    def _axes(self) -> tuple[np.ndarray, np.ndarray]:
+        arc = self._context.arc
+        tangent = arc.tangent(self._context.door_angle())
+        return np.cross([0.0, 0.0, 1.0], tangent), np.array([0.0, 0.0, 1.0])
+
+    def plan(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        plan = plan_batch([self], [obs])[0]
+        shifts = []
+        for axis in self._axes():
+            pushed = {**obs, "force_history": obs["force_history"] + (self.delta_n * axis).astype(np.float32)}
+            shifted = plan_batch([self], [pushed])[0]
+            shifts.append(1e3 * float((shifted[0, :3] - plan[0, :3]) @ axis) / self.delta_n)
+        self.sensitivities.append((shifts[0], shifts[1]))
+        return plan
+
+
+def force_sensitivity(
+    checkpoint: Path,
+    split: str = "test_unseen",
+    episodes: int = 8,
+    seed: int = 0,
+    execute: int = 1,
+    delta_n: float = 5.0,
+) -> dict:
+    """The force sensitivity of ``checkpoint``'s planner along its own closed-loop episodes on
+    ``episodes`` scenarios of ``split``: the median and the quartiles per axis (mm/N), beside the
+    compliance references of the split's environment."""
+    from safediff_core.policies import run_episode
+    from safediff_core.sim.env import DoorOpeningEnv
+    from safediff_core.task.scenarios import scenario_set
+    from safediff_core.task.splits import get_split
+
+    if get_split(split).domain == "real_proxy":
+        raise ValueError("force_sensitivity runs on the main simulator's splits")
+    base = LearnedPlanner.from_checkpoint(Path(checkpoint))
+    env_config = get_split(split).env_config()
+    env = DoorOpeningEnv(env_config)
+    probe = SensitivityProbe(base, delta_n)
+    try:
+        with torch_threads(2):
+            for scenario in scenario_set(split, episodes, seed):
+                run_episode(env, probe, seed=scenario.seed, door_id=scenario.door_id, execute=execute)
+    finally:
+        env.close()
+    values = pd.DataFrame(probe.sensitivities, columns=list(SENSITIVITY_AXES))
+    references = ComplianceReferences(env_config.randomization.ee_stiffness[0], env_config.grasp_stiffness)
+    out: dict = {"plans": len(values), "delta_n": delta_n, "execute": execute}
+    for axis in SENSITIVITY_AXES:
+        q1, median, q3 = np.percentile(values[axis], [25, 50, 75])
+        out[axis] = {"median_mm_per_n": float(median), "q1": float(q1), "q3": float(q3)}
+    out["grasp_give_mm_per_n"] = references.grasp_mm_per_n
+    out["series_compliance_mm_per_n"] = references.series_mm_per_n
+    return out
