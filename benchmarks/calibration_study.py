@@ -7,14 +7,19 @@
 ``selected``: V and V+T trained with the ``quick`` recipe per training seed, each checkpoint selected on
 rollouts in the regime it is evaluated in (trained here where missing, ~5 min a run on 2 cores);
 ``dagger``: the ``selected`` models after one DAgger round in the same regime (their own closed loops,
-executing as many planned states per plan, relabelled by the oracle; ``studies.dagger``).
+executing as many planned states per plan, relabelled by the oracle; ``studies.dagger``); ``rule``: the
+``selected`` models trained as long again on the demonstrations plus episodes the proprioceptive rule
+executed in the same chunks, relabelled by the oracle (force that shows a persistent error of the arc,
+labels on the true arc).
 Writes ``benchmarks/results/calibration_study.json`` (resumable, one row per evaluation) and ``.md``
-(``safediff_core.studies.calibration``).
+(``safediff_core.studies.calibration``), and the force sensitivity of each V+T model in its regime to
+``calibration_study_sensitivity.json`` (``studies.force_use``).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -26,7 +31,9 @@ from safediff_core.studies.calibration import (
     dagger_runs,
     learned_variants,
     reference_variants,
+    rule_relabelled_runs,
     run_axis,
+    run_sensitivity,
     selected_runs,
 )
 from safediff_core.utils.atomic import write_text_atomic
@@ -35,24 +42,30 @@ if __name__ == "__main__":
     paths = ProjectPaths.find()
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--axis", default="execute", choices=AXES)
-    parser.add_argument("--values", nargs="+", type=int, default=[1, 2, 4, 8])
-    parser.add_argument("--regime", default="shipped", choices=("shipped", "selected", "dagger"))
+    parser.add_argument("--values", nargs="+", type=int, default=[1, 2, 4, 8], help="axis points (lean_n: N)")
+    parser.add_argument("--regime", default="shipped", choices=("shipped", "selected", "dagger", "rule"))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds (regime selected)")
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--references", nargs="*", default=["oracle", "admittance", "proprio", "geometric"])
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "calibration_study.json")
     args = parser.parse_args()
 
+    sensitivity = args.results.with_name(args.results.stem + "_sensitivity.json")
+
     def variants_at(value: int) -> list:
         variants = reference_variants(tuple(args.references))
+        execute = value if args.axis == "execute" else 1  # the regime the models are selected in
         for seed in args.seeds:
             if args.regime == "shipped":
                 runs = {m: shipped_run("quick", m) for m in ("safediff_v", "safediff")}
             else:
-                runs = selected_runs(paths.artifacts, "quick", value, seed)
+                runs = selected_runs(paths.artifacts, "quick", execute, seed)
             if args.regime == "dagger":
-                runs = dagger_runs(paths.artifacts, "quick", runs, value, seed)
+                runs = dagger_runs(paths.artifacts, "quick", runs, execute, seed)
+            if args.regime == "rule":
+                runs = rule_relabelled_runs(paths.artifacts, "quick", runs, execute, seed)
             variants += learned_variants(runs, seed)
+            run_sensitivity(sensitivity, runs["safediff"], args.axis, value, args.regime, seed)
         return variants
 
     start = time.perf_counter()
@@ -60,5 +73,7 @@ if __name__ == "__main__":
         args.axis, tuple(args.values), variants_at, args.results, eval_dir(paths.artifacts, "quick"),
         episodes=args.episodes, regime=args.regime,
     )  # fmt: skip
-    write_text_atomic(args.results.with_suffix(".md"), calibration_markdown(rows, time.perf_counter() - start))
+    measured = json.loads(sensitivity.read_text()) if sensitivity.exists() else []
+    markdown = calibration_markdown(rows, time.perf_counter() - start, measured)
+    write_text_atomic(args.results.with_suffix(".md"), markdown)
     print(args.results.with_suffix(".md").read_text())

@@ -49,6 +49,12 @@ def _build_parser() -> argparse.ArgumentParser:
         default=None,
         help="target (the setpoint jumps 3 cm), door_push, tool_bump or tool_lean (pushes in the physics)",
     )
+    ev.add_argument(
+        "--disturbance-size",
+        type=float,
+        default=None,
+        help="the disturbance's size in its kind's unit (jump m, push N s, lean N); default: calibrated",
+    )
     ev.add_argument("--hinge-noise", type=float, default=0.03, help="geometric planner's hinge error (m)")
     ev.add_argument("--lateral-offset", type=float, default=0.0, help="geometric planner's target offset (m)")
     ev.add_argument(
@@ -150,6 +156,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         seed=args.seed,
         disturbance=args.disturbance,
         disturbance_kind=args.disturbance_kind,
+        disturbance_size=args.disturbance_size,
         hinge_noise_m=args.hinge_noise,
         lateral_offset_m=args.lateral_offset,
         workers=args.workers if args.workers is not None else profile.workers,

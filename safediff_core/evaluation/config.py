@@ -35,6 +35,9 @@ class EvalConfig:
     disturbance_kind: str | None = None
     """Which disturbance (``sim.disturbance.DISTURBANCE_KINDS``, each at its calibrated size); ``None``:
     the default kind, the setpoint jump (``target``)."""
+    disturbance_size: float | None = None
+    """The disturbance's size in its kind's unit (``sim.disturbance.SIZE_FIELDS``: the jump in m, a
+    push's impulse in N s, the lean's force in N); ``None``: the kind's calibrated size."""
     hinge_noise_m: float = 0.03
     """Hinge-estimate error of the ``geometric`` and ``admittance`` planners."""
     lateral_offset_m: float = 0.0
@@ -58,6 +61,9 @@ class EvalConfig:
     """A learned method shown another force history instead of the measured one
     (``policies.force_ablation.FORCE_ABLATIONS``: the training mean, another training episode's
     force, zeros); ``None``: the measured force."""
+    force_donors: str | None = None
+    """The dataset folder whose ``train`` episodes supply an ablation's forces; ``None``: the dataset
+    the checkpoint was trained on (its ``config.json`` names it)."""
 
     def record(self) -> dict:
         """The config as stored in ``metrics.json``; ``shifts``, ``sample_steps``, ``execute`` and
@@ -65,7 +71,14 @@ class EvalConfig:
         their configuration."""
         record = asdict(self)
         record["batch"] = self.lockstep  # what ran, so every caller's results match
-        for name, default in (("sample_steps", None), ("execute", 1), ("force_ablation", None)):
+        optional = (
+            ("sample_steps", None),
+            ("execute", 1),
+            ("force_ablation", None),
+            ("force_donors", None),
+            ("disturbance_size", None),
+        )
+        for name, default in optional:
             if record[name] == default:
                 del record[name]
         if self.disturbance_kind is None:
@@ -92,15 +105,16 @@ class EvalConfig:
         check_count(self.workers, "--workers", maximum=1024)
         check_count(self.batch, "--batch", maximum=4096)
         check_seed(self.seed)
-        if self.disturbance_kind is not None:
-            from safediff_core.sim.disturbance import DISTURBANCE_KINDS
+        if self.disturbance_kind is not None or self.disturbance_size is not None:
+            from safediff_core.sim.disturbance import DISTURBANCE_KINDS, disturbance_of_kind
 
             if not self.disturbance:
-                raise ConfigError("--disturbance-kind needs --disturbance")
-            if self.disturbance_kind not in DISTURBANCE_KINDS:
+                raise ConfigError("--disturbance-kind and --disturbance-size need --disturbance")
+            if self.disturbance_kind is not None and self.disturbance_kind not in DISTURBANCE_KINDS:
                 raise ConfigError(
                     f"unknown disturbance kind {self.disturbance_kind!r}: choose one of {', '.join(DISTURBANCE_KINDS)}"
                 )
+            disturbance_of_kind(self.disturbance_kind or "target", self.disturbance_size)  # a bad size: one line
         check_finite(self.hinge_noise_m, "--hinge-noise", 0.0, MAX_PLANNER_ERROR_M)
         check_finite(self.lateral_offset_m, "--lateral-offset", -MAX_PLANNER_ERROR_M, MAX_PLANNER_ERROR_M)
         if method.learned and self.checkpoint is None:
@@ -117,6 +131,8 @@ class EvalConfig:
                 raise ConfigError(
                     f"unknown --force-ablation {self.force_ablation!r}: choose one of {', '.join(FORCE_ABLATIONS)}"
                 )
+        if self.force_donors is not None and self.force_ablation in (None, "zero"):
+            raise ConfigError("force_donors supplies the forces of a 'mean' or 'other' force ablation only")
         if self.shifts is not None:
             from safediff_core.sim.domains import SHIFT_GROUPS
 

@@ -39,7 +39,9 @@ from safediff_core.utils.threads import set_process_threads, torch_threads
 def make_env_config(config: EvalConfig) -> EnvConfig:
     """Environment of an evaluation: the split's domain and doors; no camera for the non-learned
     planners (they need no image)."""
-    disturbance = disturbance_of_kind(config.disturbance_kind or "target") if config.disturbance else None
+    disturbance = None
+    if config.disturbance:
+        disturbance = disturbance_of_kind(config.disturbance_kind or "target", config.disturbance_size)
     render = get_method(config.method).learned
     if config.shifts is not None:
         domain = partial_domain(config.shifts)

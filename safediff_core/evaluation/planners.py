@@ -71,24 +71,28 @@ def _learned(config: EvalConfig) -> Planner:
         return planner
     from safediff_core.policies.force_ablation import ForceAblatedPlanner
 
-    donors = None if config.force_ablation == "zero" else training_force_donors(Path(config.checkpoint))
+    donors = None
+    if config.force_ablation != "zero":
+        source = Path(config.force_donors) if config.force_donors is not None else None
+        donors = training_force_donors(Path(config.checkpoint), source)
     return ForceAblatedPlanner(planner, config.force_ablation, donors, execute=config.execute)
 
 
-def training_force_donors(checkpoint: Path) -> ForceDonors:
-    """The force histories of the first training episodes of the dataset ``checkpoint`` was trained on
-    (its ``config.json`` names it, relative to the project root)."""
+def training_force_donors(checkpoint: Path, dataset: Path | None = None) -> ForceDonors:
+    """The force histories of the first ``train`` episodes of ``dataset``, by default the dataset
+    ``checkpoint`` was trained on (its ``config.json`` names it, relative to the project root)."""
     from safediff_core.data.storage import read_episode_arrays
     from safediff_core.models.checkpoint import CheckpointError, resolve_checkpoint_dir
     from safediff_core.paths import project_root
     from safediff_core.policies.force_ablation import DONOR_EPISODES, ForceDonors
     from safediff_core.utils.atomic import read_json_object
 
-    folder = resolve_checkpoint_dir(checkpoint)
-    meta = read_json_object(folder / "config.json", CheckpointError, "it is not a safediff checkpoint")
-    dataset = project_root() / meta.get("dataset", "")
-    split = meta.get("split", "train")
-    return ForceDonors.of(read_episode_arrays(dataset / split, "force_histories", DONOR_EPISODES))
+    split = "train"
+    if dataset is None:
+        folder = resolve_checkpoint_dir(checkpoint)
+        meta = read_json_object(folder / "config.json", CheckpointError, "it is not a safediff checkpoint")
+        dataset, split = project_root() / meta.get("dataset", ""), meta.get("split", "train")
+    return ForceDonors.of(read_episode_arrays(Path(dataset) / split, "force_histories", DONOR_EPISODES))
 
 
 def evaluation_threads(config: EvalConfig) -> int:

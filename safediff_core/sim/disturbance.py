@@ -144,8 +144,15 @@ free body 3 cm (``benchmarks/results/push_calibration.md``: the door push's span
 door's inertia; a test measures the 3 cm again); the lean is sized by its story (module docstring)."""
 
 
-def disturbance_of_kind(kind: str, **overrides) -> DisturbanceConfig:
-    """The calibrated disturbance of ``kind``, with ``overrides`` (a size sweep, say)."""
+SIZE_FIELDS = {"target": "magnitude_m", "door_push": "impulse_ns", "tool_bump": "impulse_ns", "tool_lean": "force_n"}
+"""The field that sizes each kind (m, N s, N s, N): what a strength sweep changes."""
+
+
+def disturbance_of_kind(kind: str, size: float | None = None, **overrides) -> DisturbanceConfig:
+    """The calibrated disturbance of ``kind``, with ``overrides``; ``size`` sets its
+    :data:`SIZE_FIELDS` field (a strength sweep), in that field's unit."""
     if kind not in PUSH_DEFAULTS:
         raise ConfigError(f"unknown disturbance kind {kind!r}: choose one of {', '.join(DISTURBANCE_KINDS)}")
+    if size is not None:
+        overrides = {**overrides, SIZE_FIELDS[kind]: size}
     return DisturbanceConfig(kind=kind, **{**PUSH_DEFAULTS[kind], **overrides})

@@ -14,11 +14,14 @@ scenarios:
 Axes (:data:`AXES`): ``execute``, the planned states executed per plan (1 = replan every 10 Hz tick,
 the paper's loop; 8 = half of a 16-state plan open loop, as Diffusion Policy deploys). Between replans
 the plan runs blind, so whatever the observation could not tell about the arc ahead turns into force
-that only the next observation's force reading shows.
+that only the next observation's force reading shows. ``lean_n``: a person leaning on the arm for 0.3 s
+of every 0.67 s (``sim.disturbance``); the lean moves the tool off the plan, and only the state and
+force of the next tick show where it is pressing.
 
 Rows accumulate in one JSON (an interrupted run resumes, an evaluation is never redone); each row is
 one (axis, value, variant, training seed) with SuR, AHF and MHF and their 95 % scenario-bootstrap
-intervals.
+intervals; under a disturbance also ``SuR_b``, the success rate with each push's first tick exempt
+from the peak test (the paper's reading, ``MetricsConfig.impulse_exempt``).
 """
 
 from __future__ import annotations
@@ -33,13 +36,16 @@ from tqdm.auto import tqdm
 
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
-from safediff_core.studies.table1 import interval_scores
+from safediff_core.studies.table1 import bootstrap_intervals, interval_scores
 from safediff_core.task.methods import get_method
+from safediff_core.task.metrics import MetricsConfig
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
-AXES = ("execute",)
-"""The axes :func:`run_axis` knows how to set on an evaluation."""
+AXES = ("execute", "lean_n")
+"""The axes :func:`run_axis` knows how to set on an evaluation: ``execute`` (planned states per plan)
+and ``lean_n`` (the sustained lean on the tool, ``sim.disturbance``'s ``tool_lean``, at that force in N,
+replanning every tick)."""
 REPORTED = ("SuR", "AHF", "MHF")
 
 
@@ -98,10 +104,55 @@ def dagger_runs(
     }
 
 
+def rule_relabelled_runs(
+    artifacts_dir: Path,
+    profile: str,
+    start_runs: Mapping[str, Path],
+    execute: int,
+    seed: int,
+    rule: str = "proprio",
+) -> dict[str, Path]:
+    """Each of ``start_runs`` trained one DAgger-length round further on the demonstrations plus
+    episodes that a non-learned ``rule`` executed in chunks of ``execute`` states, relabelled by the
+    oracle (``data.generate.EXECUTOR_RULES``): the force of those chunks shows the rule's persistent
+    error of the arc, and the labels are the true arc, which is what implicit calibration asks a planner
+    to learn. The episodes are the ``onpolicy`` split's seen-door scenarios of base ``seed``."""
+    from safediff_core.data.generate import GenerateConfig, ensure_dataset, generate
+    from safediff_core.paths import dataset_dir
+    from safediff_core.task.profiles import get_profile
+    from safediff_core.training import TrainingData, train_for_profile
+
+    data = ensure_dataset(artifacts_dir, profile)
+    probe = GenerateConfig(
+        split="onpolicy", out=Path("."), profile=profile, seed=seed, executor_rule=rule, execute=execute
+    )
+    out = dataset_dir(artifacts_dir, profile, f"dataset-onpolicy-{probe.fingerprint()[:8]}")
+    config = GenerateConfig(
+        split="onpolicy",
+        out=out,
+        profile=profile,
+        seed=seed,
+        workers=get_profile(profile).workers,
+        executor_rule=rule,
+        execute=execute,
+    )
+    generate(config, progress=False)
+    runs = {}
+    for method, start in start_runs.items():
+        training = TrainingData(Path(data), init_from=Path(start), add=(config.split_dir,))
+        runs[method] = train_for_profile(
+            training, artifacts_dir, profile, method, seed=seed, progress=False, rollout_execute=execute
+        )
+    return runs
+
+
 def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int) -> EvalConfig:
     if axis not in AXES:
         raise ValueError(f"unknown axis {axis!r}: choose one of {', '.join(AXES)}")
     learned = get_method(variant.method).learned
+    setting = {"execute": int(value)} if axis == "execute" else {}
+    if axis == "lean_n":
+        setting = {"disturbance": True, "disturbance_kind": "tool_lean", "disturbance_size": float(value)}
     return EvalConfig(
         method=variant.method,
         split="test_unseen",
@@ -110,9 +161,18 @@ def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, w
         checkpoint=str(variant.checkpoint) if variant.checkpoint is not None else None,
         workers=workers,
         batch=20 if learned else 1,
-        execute=int(value),
         force_ablation=variant.force_ablation,
+        **setting,
     )
+
+
+def _scores(traces: pd.DataFrame, disturbed: bool) -> dict:
+    scores = interval_scores(traces, REPORTED)
+    if disturbed:
+        exempt = bootstrap_intervals(traces, config=MetricsConfig(impulse_exempt=True)).set_index("metric")
+        scores["SuR_b"] = float(exempt.loc["SuR", "value"])
+        scores["SuR_b_ci"] = [float(exempt.loc["SuR", "low"]), float(exempt.loc["SuR", "high"])]
+    return scores
 
 
 def _key(row: dict) -> tuple:
@@ -147,7 +207,7 @@ def run_axis(
             if variant.train_seed is not None:
                 folder += f"-{row['regime'] or 'run'}-s{variant.train_seed}"
             _, traces = evaluate_once(config, Path(eval_root) / folder, progress=False)
-            scores = interval_scores(traces, REPORTED)
+            scores = _scores(traces, disturbed=config.disturbance)
             rows.append({**row, "method": variant.method, "force_ablation": variant.force_ablation, **scores})
             rows[-1]["episodes"] = episodes
             rows[-1]["commit"] = git_commit()
@@ -156,23 +216,43 @@ def run_axis(
     return rows
 
 
+def run_sensitivity(
+    results: Path, checkpoint: Path, axis: str, value: int, regime: str, train_seed: int, episodes: int = 4
+) -> list[dict]:
+    """The force sensitivity (``studies.force_use``) of the V+T ``checkpoint`` in the regime of
+    ``value``, appended to ``results`` unless that (axis, value, regime, seed) is there."""
+    from safediff_core.studies.force_use import force_sensitivity
+
+    results = Path(results)
+    rows = json.loads(results.read_text()) if results.exists() else []
+    key = (axis, value, regime, train_seed)
+    if any((r["axis"], r["value"], r["regime"], r["train_seed"]) == key for r in rows):
+        return rows
+    record = force_sensitivity(checkpoint, episodes=episodes, execute=value if axis == "execute" else 1)
+    rows.append({"axis": axis, "value": value, "regime": regime, "train_seed": train_seed, **record})
+    rows[-1]["commit"] = git_commit()
+    write_json_atomic(results, rows)
+    return rows
+
+
 def _cell(row: pd.Series) -> str:
-    return (
-        f"{row['SuR']:.0f} [{row['SuR_ci'][0]:.0f}, {row['SuR_ci'][1]:.0f}] / "
-        f"{row['AHF']:.2f} [{row['AHF_ci'][0]:.2f}, {row['AHF_ci'][1]:.2f}]"
-    )
+    sur = f"{row['SuR']:.0f} [{row['SuR_ci'][0]:.0f}, {row['SuR_ci'][1]:.0f}]"
+    if isinstance(row.get("SuR_b_ci"), list):
+        sur += f" (b: {row['SuR_b']:.0f})"
+    return sur + f" / {row['AHF']:.2f} [{row['AHF_ci'][0]:.2f}, {row['AHF_ci'][1]:.2f}]"
 
 
-def calibration_markdown(rows: list[dict], wall_s: float | None = None) -> str:
+def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitivity: list[dict] = ()) -> str:
     """One table per (axis, regime): a row per variant and training seed, a column per axis value,
-    each cell ``SuR [95 % CI] / AHF [95 % CI]``."""
+    each cell ``SuR [95 % CI] / AHF [95 % CI]``; then V+T's force sensitivity per regime and value."""
     table = pd.DataFrame(rows)
     lines = [
         "# When does tactile calibration pay?",
         "",
         f"`test_unseen` scenarios (base seed 0, the same for every variant), 95 % scenario-bootstrap intervals; "
         f"machine: {machine_description()['processor']}" + (f", {wall_s / 60:.1f} min." if wall_s else "."),
-        "Each cell: SuR % [CI] / AHF N [CI]. Force ablations replace V+T's measured force history by the",
+        "Each cell: SuR % [CI] / AHF N [CI]; under a disturbance SuR counts every state (reading a) and (b: )",
+        "exempts each push's first tick. Force ablations replace V+T's measured force history by the",
         "training set's mean one (`mean`) or another training episode's at the same tick (`other`).",
     ]
     for (axis, regime), group in table.groupby(["axis", "regime"], sort=False):
@@ -185,6 +265,29 @@ def calibration_markdown(rows: list[dict], wall_s: float | None = None) -> str:
             cells = [_cell(by_value.loc[v]) if v in by_value.index else "" for v in values]
             seed = "" if pd.isna(train_seed) else str(int(train_seed))
             lines.append(f"| {variant} | {seed} | " + " | ".join(cells) + " |")
-    commits = sorted({r["commit"][:8] for r in rows})
+    if sensitivity:
+        first = sensitivity[0]
+        lines += [
+            "",
+            "## V+T's force sensitivity in its regime (`studies.force_use`)",
+            "",
+            f"mm the first planned state moves per N added to the force history (median [quartiles] over the "
+            f"plans of its own closed loop on a few `test_unseen` scenarios); the grasp's give is "
+            f"{first['grasp_give_mm_per_n']:.3f} mm/N, undoing a plan error needs "
+            f"-{first['series_compliance_mm_per_n']:.3f}.",
+            "",
+            "| axis | value | regime | training seed | plans | radial mm/N | vertical mm/N |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for r in sensitivity:
+            cells = [
+                f"{r[a]['median_mm_per_n']:+.3f} [{r[a]['q1']:+.3f}, {r[a]['q3']:+.3f}]" for a in ("radial", "vertical")
+            ]
+            lines.append(
+                f"| {r['axis']} | {r['value']} | {r['regime']} | {r['train_seed']} | {r['plans']} | "
+                + " | ".join(cells)
+                + " |"
+            )
+    commits = sorted({r["commit"][:8] for r in [*rows, *sensitivity]})
     lines += ["", f"Commits: {', '.join(commits)}."]
     return "\n".join(lines) + "\n"

@@ -18,6 +18,7 @@ its plan on it has ``s`` near ``-1 / K_series``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -114,3 +115,32 @@ def force_sensitivity(
     out["grasp_give_mm_per_n"] = references.grasp_mm_per_n
     out["series_compliance_mm_per_n"] = references.series_mm_per_n
     return out
+
+
+def force_use_reading(scores: Mapping[str, Mapping[str, float]], sensitivity: Mapping, slopes: Mapping) -> str:
+    """A generated reading of the three measurements: ``scores`` maps ``safediff``, ``safediff_v`` and
+    the ablated keys ``safediff:mean`` / ``safediff:other`` to metrics (``SuR``, ``AHF``);
+    ``sensitivity`` is :func:`force_sensitivity`'s record and ``slopes`` ``label_force_slopes``'s."""
+    vt, v = scores["safediff"], scores["safediff_v"]
+    ablated = {k.split(":")[1]: s for k, s in scores.items() if k.startswith("safediff:")}
+    moved = max(abs(vt["AHF"] - s["AHF"]) for s in ablated.values()) if ablated else float("nan")
+    radial = sensitivity["radial"]["median_mm_per_n"]
+    lines = [
+        f"- **Ablation.** V+T {vt['SuR']:.0f}% / {vt['AHF']:.2f} N, V {v['SuR']:.0f}% / {v['AHF']:.2f} N; with its "
+        "force replaced "
+        + ", ".join(f"by the {k} {s['SuR']:.0f}% / {s['AHF']:.2f} N" for k, s in ablated.items())
+        + f": the force input moves V+T's AHF by at most {moved:.2f} N.",
+        f"- **Sensitivity.** Its first planned state moves {radial:+.3f} mm per N across the arc and "
+        f"{sensitivity['vertical']['median_mm_per_n']:+.3f} mm/N vertically; undoing a plan error seen as force "
+        f"would take -{sensitivity['series_compliance_mm_per_n']:.2f} mm/N, the grasp gives "
+        f"{sensitivity['grasp_give_mm_per_n']:.2f} mm/N.",
+        f"- **Labels.** The demonstrations' first label moves {slopes['radial_mm_per_n']:+.3f} mm/N radially and "
+        f"{slopes['vertical_mm_per_n']:+.3f} mm/N vertically with the force, nearer "
+        + (
+            "the grasp's give than the correction of a plan error: that is all they teach a planner to do."
+            if abs(abs(slopes["radial_mm_per_n"]) - sensitivity["grasp_give_mm_per_n"])
+            < abs(abs(slopes["radial_mm_per_n"]) - sensitivity["series_compliance_mm_per_n"])
+            else "the correction of a plan error than the grasp's give: they teach the correction."
+        ),
+    ]
+    return "\n".join(lines)

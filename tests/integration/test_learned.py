@@ -242,6 +242,8 @@ def test_force_ablations_show_the_training_forces_and_v_ignores_force(dataset, t
     measured = np.ones((len(donors[0][0]), 3), dtype=np.float32)
     np.testing.assert_allclose(mean.replacement(measured), np.concatenate(donors).mean(axis=0), rtol=1e-6)
     assert not make_planner(EvalConfig(**config, force_ablation="zero")).replacement(measured).any()
+    named = make_planner(EvalConfig(**config, force_ablation="mean", force_donors=str(dataset)))
+    np.testing.assert_array_equal(named.replacement(measured), mean.replacement(measured))
     metrics, traces = evaluate(EvalConfig(**config, force_ablation="other"), progress=False)
     assert metrics["config"]["force_ablation"] == "other" and metrics["config"]["execute"] == 2
     assert len(traces) > 0

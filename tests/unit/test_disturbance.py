@@ -3,6 +3,8 @@ only through what they observe."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -85,3 +87,13 @@ def test_a_push_is_seen_only_through_state_and_force_and_marks_its_first_tick(ki
     assert moved > 0.5, "the push shows in the force reading at the next tick"
     calm_env.close()
     pushed_env.close()
+
+
+def test_a_size_sets_each_kinds_own_field_and_nothing_else():
+    from safediff_core.sim.disturbance import PUSH_DEFAULTS, SIZE_FIELDS, disturbance_of_kind
+
+    for kind, field_name in SIZE_FIELDS.items():
+        sized, default = disturbance_of_kind(kind, 0.01), disturbance_of_kind(kind)
+        assert getattr(sized, field_name) == 0.01
+        assert dataclasses.replace(sized, **{field_name: getattr(default, field_name)}) == default
+    assert set(SIZE_FIELDS) == set(PUSH_DEFAULTS)

@@ -1,0 +1,37 @@
+"""The tactile-calibration study: one row per evaluation, resumable, its table and figure."""
+
+from __future__ import annotations
+
+import json
+
+import matplotlib
+
+from safediff_core.studies.calibration import calibration_markdown, reference_variants, run_axis
+
+matplotlib.use("Agg")
+
+
+def test_the_study_writes_a_row_per_cell_and_resumes_without_redoing_one(tmp_path):
+    results = tmp_path / "study.json"
+    variants = lambda value: reference_variants(("oracle", "proprio"))  # noqa: E731
+    rows = run_axis("execute", (1, 8), variants, results, tmp_path / "eval", episodes=2, workers=1)
+    assert [(r["value"], r["variant"]) for r in rows] == [(1, "oracle"), (1, "proprio"), (8, "oracle"), (8, "proprio")]
+    assert json.loads(results.read_text()) == rows
+    for row in rows:
+        assert row["SuR_ci"][0] <= row["SuR"] <= row["SuR_ci"][1] and row["AHF"] > 0
+    by_cell = {(r["value"], r["variant"]): r for r in rows}
+    assert by_cell[8, "oracle"]["AHF"] > by_cell[1, "oracle"]["AHF"], "open-loop chunks cost the oracle force too"
+    stamp = results.stat().st_mtime_ns
+    assert run_axis("execute", (1, 8), variants, results, tmp_path / "eval", episodes=2, workers=1) == rows
+    assert results.stat().st_mtime_ns == stamp, "nothing re-evaluated, nothing rewritten"
+    markdown = calibration_markdown(rows)
+    assert "| oracle |  | 100 [100, 100] / " in markdown and "execute = 8" in markdown
+
+
+def test_the_study_figure_draws_every_variant(tmp_path):
+    from safediff_core.viz.benchmark_plots import plot_calibration_axis
+
+    variants = lambda value: reference_variants(("oracle",))  # noqa: E731
+    rows = run_axis("execute", (1, 2), variants, tmp_path / "s.json", tmp_path / "eval", episodes=1, workers=1)
+    fig = plot_calibration_axis(rows, "execute", "shipped")
+    assert [line.get_label() for line in fig.axes[0].lines] == ["oracle"]
