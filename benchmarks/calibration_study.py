@@ -10,7 +10,8 @@ rollouts in the regime it is evaluated in (trained here where missing, ~5 min a 
 executing as many planned states per plan, relabelled by the oracle; ``studies.dagger``); ``rule``: the
 ``selected`` models trained as long again on the demonstrations plus episodes the proprioceptive rule
 executed in the same chunks, relabelled by the oracle (force that shows a persistent error of the arc,
-labels on the true arc).
+labels on the true arc); ``push``: V and V+T trained on demonstrations under the calibrated lean on the
+tool whose labels compensate each lean once it has begun (for the ``lean_n`` axis).
 Writes ``benchmarks/results/calibration_study.json`` (resumable, one row per evaluation) and ``.md``
 (``safediff_core.studies.calibration``), and the force sensitivity of each V+T model in its regime to
 ``calibration_study_sensitivity.json`` (``studies.force_use``).
@@ -30,6 +31,7 @@ from safediff_core.studies.calibration import (
     calibration_markdown,
     dagger_runs,
     learned_variants,
+    push_trained_runs,
     reference_variants,
     rule_relabelled_runs,
     run_axis,
@@ -43,7 +45,7 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--axis", default="execute", choices=AXES)
     parser.add_argument("--values", nargs="+", type=int, default=[1, 2, 4, 8], help="axis points (lean_n: N)")
-    parser.add_argument("--regime", default="shipped", choices=("shipped", "selected", "dagger", "rule"))
+    parser.add_argument("--regime", default="shipped", choices=("shipped", "selected", "dagger", "rule", "push"))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds (regime selected)")
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--references", nargs="*", default=["oracle", "admittance", "proprio", "geometric"])
@@ -58,6 +60,8 @@ if __name__ == "__main__":
         for seed in args.seeds:
             if args.regime == "shipped":
                 runs = {m: shipped_run("quick", m) for m in ("safediff_v", "safediff")}
+            elif args.regime == "push":
+                runs = push_trained_runs(paths.artifacts, "quick", seed)
             else:
                 runs = selected_runs(paths.artifacts, "quick", execute, seed)
             if args.regime == "dagger":
@@ -65,7 +69,8 @@ if __name__ == "__main__":
             if args.regime == "rule":
                 runs = rule_relabelled_runs(paths.artifacts, "quick", runs, execute, seed)
             variants += learned_variants(runs, seed)
-            run_sensitivity(sensitivity, runs["safediff"], args.axis, value, args.regime, seed)
+            if args.axis == "execute":  # the probe plans calm: its regime is the executed states
+                run_sensitivity(sensitivity, runs["safediff"], args.axis, value, args.regime, seed)
         return variants
 
     start = time.perf_counter()

@@ -85,6 +85,8 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--episodes-per-shard", type=int, default=16)
     gen.add_argument("--executor", type=Path, default=None, help="onpolicy split: run directory of the executed model")
     gen.add_argument("--executor-rule", default=None, help="onpolicy split: a non-learned executor (proprio)")
+    gen.add_argument("--disturbance-kind", default=None, help="demonstrations under this disturbance (tool_lean)")
+    gen.add_argument("--disturbance-size", type=float, default=None, help="its size in its kind's unit")
     gen.add_argument("--execute", type=int, default=1, help="planned states the executor runs per plan (default 1)")
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help=f"one of {', '.join(learned_methods())}")
@@ -247,6 +249,8 @@ def _generate(args: argparse.Namespace) -> int:
         episodes_per_shard=args.episodes_per_shard,
         executor=args.executor,
         executor_rule=args.executor_rule,
+        disturbance_kind=args.disturbance_kind,
+        disturbance_size=args.disturbance_size,
         execute=args.execute,
     )
     ensure_output_folder(args.out)

@@ -9,6 +9,11 @@ together with the forces this causes. Each episode therefore has 5-6 perturbatio
 oracle's plan, the next ``L`` safe states on the true arc, never the perturbed target: the model
 must learn to map "I feel this force" to "the safe states are over there".
 
+**Under a push on the tool** (an environment with a ``tool_lean`` or ``tool_bump`` disturbance) the
+demonstrator knows the push it applies, and its labels compensate it (:func:`push_compensated`):
+each safe state moves against the push's harmful part by ``P / K``, so the arm's spring cancels what
+the handle would otherwise take. The planner only feels the push through the handle's force.
+
 **On-policy relabelling** (DAgger, Ross et al. 2011): with an ``executor`` (a trained planner) the
 executed target is the executor's first planned state instead of the perturbed oracle's, and the
 label is still the oracle's plan. The oracle's plan is a function of the observation and the true
@@ -64,6 +69,25 @@ def perturbation_rotation(params: EpisodeParams, t: float) -> np.ndarray:
         if t >= t0:
             rotation += np.exp(-k * (t - t0)) * np.asarray(vector)
     return rotation
+
+
+def push_compensated(label: np.ndarray, env: DoorOpeningEnv, arc: DoorArc, angle: float) -> np.ndarray:
+    """The oracle's plan with each state moved against the part of a tool push that would press the
+    handle across its arc: by ``-P_harmful / K`` at the end of the tick the state is executed in (``K``
+    the episode's Cartesian stiffness), so that the arm's spring cancels the push where the grasp
+    would otherwise take it as harmful force. Only a push that has begun by now is compensated: one the
+    observation has felt, which a planner could answer; a push yet to come is not foreseen. A planner
+    that sees the push only through the force it causes must learn this offset from the force history:
+    implicit calibration under disturbance."""
+    tangent = arc.tangent(angle)
+    out = label.copy()
+    hz, k = env.config.control_hz, float(env.params.ee_stiffness)
+    now = env.tick / hz
+    for j in range(len(label)):
+        push = env.privileged_tool_push((env.tick + j + 1) / hz, begun_by=now)
+        harmful = push - float(push @ tangent) * tangent
+        out[j, :3] -= harmful / k
+    return out
 
 
 def perturbed_action(label_state: np.ndarray, offset: np.ndarray, rotation: np.ndarray) -> np.ndarray:
@@ -126,6 +150,8 @@ def record_demonstration(
     while not done:
         angle = env.privileged_door_angle()  # the true hinge angle, recorded for the dataset's metadata
         label = planner.plan(obs)
+        if env.config.disturbance is not None and env.config.disturbance.acts_on == "tool":
+            label = push_compensated(label, env, env.arc, angle)
         if executor is None:
             t_next = (env.tick + 1) / env.config.control_hz
             offset = perturbation_offset(env.params, env.arc, angle, t_next)

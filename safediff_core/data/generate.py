@@ -82,6 +82,11 @@ class GenerateConfig:
     executor: Path | None = None
     """Run directory (or checkpoint folder) of a trained planner whose plans are executed while the
     oracle labels: the ``onpolicy`` split's relabelled closed-loop data (DAgger)."""
+    disturbance_kind: str | None = None
+    """Demonstrations under a periodic disturbance (``sim.disturbance``, e.g. ``tool_lean``) whose labels
+    compensate the push the demonstrator applies (``data.demonstrator.push_compensated``); ``None``: calm."""
+    disturbance_size: float | None = None
+    """The disturbance's size in its kind's unit; ``None``: the kind's calibrated size."""
     executor_rule: str | None = None
     """Instead of a trained model, execute a non-learned planner (:data:`EXECUTOR_RULES`) while the
     oracle labels: demonstrations whose executed plans carry the error that planner makes."""
@@ -101,6 +106,12 @@ class GenerateConfig:
             raise ConfigError(
                 f"unknown --executor-rule {self.executor_rule!r}: choose one of {', '.join(EXECUTOR_RULES)}"
             )
+        if self.disturbance_size is not None and self.disturbance_kind is None:
+            raise ConfigError("--disturbance-size needs --disturbance-kind")
+        if self.disturbance_kind is not None:
+            from safediff_core.sim.disturbance import disturbance_of_kind
+
+            disturbance_of_kind(self.disturbance_kind, self.disturbance_size)  # a bad kind or size: one line
         if self.execute != 1 and not executed:
             raise ConfigError("--execute sets the executor's planned states per plan: it needs an executor")
         for name in ("workers", "episodes_per_shard", "horizon", "image_size", "execute"):
@@ -127,8 +138,14 @@ class GenerateConfig:
         return Path(self.out) / self.split
 
     def env_config(self) -> EnvConfig:
-        """The split's domain (main simulator or real-proxy) with its doors, at ``image_size``."""
-        return get_split(self.split).env_config(image_size=self.image_size)
+        """The split's domain (main simulator or real-proxy) with its doors, at ``image_size``, under
+        the disturbance if one is set."""
+        disturbance = None
+        if self.disturbance_kind is not None:
+            from safediff_core.sim.disturbance import disturbance_of_kind
+
+            disturbance = disturbance_of_kind(self.disturbance_kind, self.disturbance_size)
+        return get_split(self.split).env_config(image_size=self.image_size, disturbance=disturbance)
 
     def fingerprint(self) -> str:
         """What makes two shards interchangeable: format, environment, the demonstrator's settings,
@@ -440,6 +457,10 @@ def generate_command(config: GenerateConfig) -> str:
         command += f" --executor {config.executor}"
     if config.executor_rule is not None:
         command += f" --executor-rule {config.executor_rule}"
+    if config.disturbance_kind is not None:
+        command += f" --disturbance-kind {config.disturbance_kind}"
+    if config.disturbance_size is not None:
+        command += f" --disturbance-size {config.disturbance_size:g}"
     if config.execute != 1:
         command += f" --execute {config.execute}"
     return command

@@ -329,6 +329,20 @@ class DoorOpeningEnv(gym.Env):
         every dataset stay bit-identical."""
         return float(np.float32(self._door_angle))
 
+    def privileged_tool_push(self, t: float, begun_by: float = math.inf) -> np.ndarray:
+        """The external force (world, N) a tool push of the episode's disturbance applies at time ``t``
+        if that push had begun by ``begun_by`` (zero otherwise, outside a push, and for a push on the
+        door or a setpoint jump), privileged: the demonstrator compensates the push it applies."""
+        dist = self.config.disturbance
+        if dist is None or dist.acts_on != "tool":
+            return np.zeros(3)
+        k = dist.push_index(t)
+        if k is None or k >= len(self._disturbance_dirs):  # none, or past the episode's time limit
+            return np.zeros(3)
+        if (k + 1) / dist.frequency_hz > begun_by:
+            return np.zeros(3)
+        return dist.amplitude(t) * self._disturbance_dirs[k]
+
     @property
     def true_force(self) -> np.ndarray:
         """The true force on the handle after the last tick (world frame, N), before any sensor model."""

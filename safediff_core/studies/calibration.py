@@ -146,6 +146,37 @@ def rule_relabelled_runs(
     return runs
 
 
+def push_trained_runs(
+    artifacts_dir: Path,
+    profile: str,
+    seed: int,
+    kind: str = "tool_lean",
+    size: float | None = None,
+    methods: tuple[str, ...] = ("safediff_v", "safediff"),
+) -> dict[str, Path]:
+    """V and V+T trained with ``profile``'s recipe on demonstrations under the periodic push ``kind``
+    (at ``size``, default its calibrated one) whose labels compensate each push once it has begun
+    (``data.demonstrator.push_compensated``): the same scenarios as the calm training set, in a
+    dataset folder of its own."""
+    from safediff_core.data.generate import GenerateConfig, generate
+    from safediff_core.paths import dataset_dir
+    from safediff_core.task.profiles import get_profile
+    from safediff_core.training.runs import train_for_profile
+
+    probe = GenerateConfig(split="train", out=Path("."), profile=profile, disturbance_kind=kind, disturbance_size=size)
+    out = dataset_dir(artifacts_dir, profile, f"dataset-{kind}-{probe.fingerprint()[:8]}")
+    config = GenerateConfig(
+        split="train",
+        out=out,
+        profile=profile,
+        workers=get_profile(profile).workers,
+        disturbance_kind=kind,
+        disturbance_size=size,
+    )
+    generate(config, progress=False)
+    return {m: train_for_profile(out, artifacts_dir, profile, m, seed=seed, progress=False) for m in methods}
+
+
 def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int) -> EvalConfig:
     if axis not in AXES:
         raise ValueError(f"unknown axis {axis!r}: choose one of {', '.join(AXES)}")
@@ -228,7 +259,9 @@ def run_sensitivity(
     key = (axis, value, regime, train_seed)
     if any((r["axis"], r["value"], r["regime"], r["train_seed"]) == key for r in rows):
         return rows
-    record = force_sensitivity(checkpoint, episodes=episodes, execute=value if axis == "execute" else 1)
+    if axis != "execute":
+        raise ValueError(f"the force sensitivity probe plans calm episodes: it has no {axis!r} axis")
+    record = force_sensitivity(checkpoint, episodes=episodes, execute=value)
     rows.append({"axis": axis, "value": value, "regime": regime, "train_seed": train_seed, **record})
     rows[-1]["commit"] = git_commit()
     write_json_atomic(results, rows)
@@ -291,3 +324,73 @@ def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitiv
     commits = sorted({r["commit"][:8] for r in [*rows, *sensitivity]})
     lines += ["", f"Commits: {', '.join(commits)}."]
     return "\n".join(lines) + "\n"
+
+
+REFERENCE_PARTS = {
+    "admittance (arc fit + force)": {},
+    "arc fit only (gain 0)": {"gain": 0.0},
+    "force only (fit held at the prior)": {"prior_weight": 1.0},
+    "oracle compensating felt pushes (privileged)": None,
+}
+"""The admittance planner with one of its two parts switched off (``policies.admittance``), to show
+which (the arc refitted to the travelled tool positions, or the relief of the measured harmful force)
+carries it where others fail; and, under a push, the oracle that also knows each push once it has begun
+and moves its plan against it (``data.demonstrator.push_compensated``): what a planner that feels the
+push at 10 Hz and answers it perfectly could reach. ``None`` marks that privileged planner."""
+
+
+class _PushCompensatingOracle:
+    """The oracle whose plans compensate each tool push once it has begun (privileged: it reads the
+    push from the environment), the labels of the push demonstrations."""
+
+    def __init__(self, env) -> None:
+        from safediff_core.policies import OraclePlanner
+
+        self._oracle, self._env = OraclePlanner(), env
+        self.horizon = self._oracle.horizon
+
+    def reset(self, context) -> None:
+        self._oracle.reset(context)
+
+    def plan(self, obs):
+        from safediff_core.data.demonstrator import push_compensated
+
+        env = self._env
+        return push_compensated(self._oracle.plan(obs), env, env.arc, env.privileged_door_angle())
+
+
+def reference_parts(
+    values: tuple[int, ...], episodes: int = 40, seed: int = 0, lean_n: float | None = None
+) -> list[dict]:
+    """Each of :data:`REFERENCE_PARTS` on the study's ``test_unseen`` scenarios at each number of
+    planned states executed per plan, calm or under the lean on the tool at ``lean_n`` N; one row
+    each, with 95 % scenario-bootstrap intervals (and ``SuR_b``, each push's first tick exempt)."""
+    import dataclasses
+
+    from safediff_core.policies import AdmittanceConfig, AdmittancePlanner, run_episode
+    from safediff_core.sim.disturbance import disturbance_of_kind
+    from safediff_core.sim.env import DoorOpeningEnv
+    from safediff_core.task.scenarios import scenario_set
+    from safediff_core.task.splits import get_split
+
+    disturbance = disturbance_of_kind("tool_lean", lean_n) if lean_n is not None else None
+    env = DoorOpeningEnv(get_split("test_unseen").env_config(render=False, disturbance=disturbance))
+    rows = []
+    try:
+        for value in values:
+            for name, change in REFERENCE_PARTS.items():
+                if change is None:
+                    if lean_n is None:
+                        continue  # without a push it is the oracle
+                    planner = _PushCompensatingOracle(env)
+                else:
+                    planner = AdmittancePlanner(admittance=dataclasses.replace(AdmittanceConfig(), **change))
+                traces = [
+                    run_episode(env, planner, seed=s.seed, door_id=s.door_id, episode=s.index, execute=value).trace
+                    for s in scenario_set("test_unseen", episodes, seed)
+                ]
+                scores = _scores(pd.concat(traces, ignore_index=True), disturbed=lean_n is not None)
+                rows.append({"execute": value, "lean_n": lean_n, "variant": name, "episodes": episodes, **scores})
+    finally:
+        env.close()
+    return rows

@@ -97,3 +97,36 @@ def test_a_size_sets_each_kinds_own_field_and_nothing_else():
         assert getattr(sized, field_name) == 0.01
         assert dataclasses.replace(sized, **{field_name: getattr(default, field_name)}) == default
     assert set(SIZE_FIELDS) == set(PUSH_DEFAULTS)
+
+
+def test_labels_compensate_a_lean_once_it_has_begun_and_never_before():
+    from safediff_core.data.demonstrator import push_compensated
+    from safediff_core.policies import OraclePlanner, PlannerContext
+
+    lean = disturbance_of_kind("tool_lean")
+    env = DoorOpeningEnv(EnvConfig(camera=None, disturbance=lean))
+    try:
+        obs, _ = env.reset(seed=2, options={"door_id": 4})
+        oracle = OraclePlanner()
+        oracle.reset(PlannerContext.of(env, np.random.default_rng(0)))
+        hz, onset = env.config.control_hz, lean.onsets(10.0)[0]
+        while env.tick / hz < onset + 0.1:  # one tick into the first lean
+            obs, *_ = env.step(oracle.plan(obs)[0])
+        label = oracle.plan(obs)
+        moved = push_compensated(label, env, env.arc, env.privileged_door_angle())
+        k, tangent = env.params.ee_stiffness, env.arc.tangent(env.privileged_door_angle())
+        for j in range(len(label)):
+            push = env.privileged_tool_push((env.tick + j + 1) / hz)
+            begun = push_index_start(lean, (env.tick + j + 1) / hz) <= env.tick / hz
+            expected = -(push - (push @ tangent) * tangent) / k if begun else np.zeros(3)
+            np.testing.assert_allclose(moved[j, :3] - label[j, :3], expected, atol=1e-12)
+        assert np.abs(moved[0, :3] - label[0, :3]).max() > 0.003, "a 25 N lean moves the next state by mm"
+        assert np.array_equal(moved[:, 3:], label[:, 3:])
+    finally:
+        env.close()
+
+
+def push_index_start(config, t: float) -> float:
+    """Onset time (s) of the push acting at ``t`` (inf when none acts)."""
+    k = config.push_index(t)
+    return float("inf") if k is None else (k + 1) / config.frequency_hz
