@@ -11,7 +11,8 @@ executing as many planned states per plan, relabelled by the oracle; ``studies.d
 ``selected`` models trained as long again on the demonstrations plus episodes the proprioceptive rule
 executed in the same chunks, relabelled by the oracle (force that shows a persistent error of the arc,
 labels on the true arc); ``push``: V and V+T trained on demonstrations under the calibrated lean on the
-tool whose labels compensate each lean once it has begun (for the ``lean_n`` axis).
+tool whose labels compensate each lean once it has begun (for the ``lean_n`` axis); ``push4``: the same
+trained 4 epochs, each checkpoint selected on validation rollouts under the lean.
 Writes ``benchmarks/results/calibration_study.json`` (resumable, one row per evaluation) and ``.md``
 (``safediff_core.studies.calibration``), and the force sensitivity of each V+T model in its regime to
 ``calibration_study_sensitivity.json`` (``studies.force_use``).
@@ -45,7 +46,8 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--axis", default="execute", choices=AXES)
     parser.add_argument("--values", nargs="+", type=int, default=[1, 2, 4, 8], help="axis points (lean_n: N)")
-    parser.add_argument("--regime", default="shipped", choices=("shipped", "selected", "dagger", "rule", "push"))
+    regimes = ("shipped", "selected", "dagger", "rule", "push", "push4")
+    parser.add_argument("--regime", default="shipped", choices=regimes)
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds (regime selected)")
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--references", nargs="*", default=["oracle", "admittance", "proprio", "geometric"])
@@ -62,6 +64,8 @@ if __name__ == "__main__":
                 runs = {m: shipped_run("quick", m) for m in ("safediff_v", "safediff")}
             elif args.regime == "push":
                 runs = push_trained_runs(paths.artifacts, "quick", seed)
+            elif args.regime == "push4":
+                runs = push_trained_runs(paths.artifacts, "quick", seed, epochs=4, select_under_push=True)
             else:
                 runs = selected_runs(paths.artifacts, "quick", execute, seed)
             if args.regime == "dagger":

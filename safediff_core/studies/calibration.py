@@ -153,11 +153,14 @@ def push_trained_runs(
     kind: str = "tool_lean",
     size: float | None = None,
     methods: tuple[str, ...] = ("safediff_v", "safediff"),
+    epochs: int | None = None,
+    select_under_push: bool = False,
 ) -> dict[str, Path]:
     """V and V+T trained with ``profile``'s recipe on demonstrations under the periodic push ``kind``
     (at ``size``, default its calibrated one) whose labels compensate each push once it has begun
     (``data.demonstrator.push_compensated``): the same scenarios as the calm training set, in a
-    dataset folder of its own."""
+    dataset folder of its own. ``epochs``: train longer than the recipe; ``select_under_push``: pick
+    the checkpoint on validation rollouts under the same push."""
     from safediff_core.data.generate import GenerateConfig, generate
     from safediff_core.paths import dataset_dir
     from safediff_core.task.profiles import get_profile
@@ -174,7 +177,8 @@ def push_trained_runs(
         disturbance_size=size,
     )
     generate(config, progress=False)
-    return {m: train_for_profile(out, artifacts_dir, profile, m, seed=seed, progress=False) for m in methods}
+    recipe = {"epochs": epochs, "rollout_disturbance": kind if select_under_push else None}
+    return {m: train_for_profile(out, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
 
 
 def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int) -> EvalConfig:

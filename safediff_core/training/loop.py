@@ -96,14 +96,21 @@ class RolloutScorer:
     run in lockstep on up to :data:`ROLLOUT_BATCH` environments and planned in one model batch, as
     ``evaluate --batch`` does."""
 
-    def __init__(self, episodes: int, seed: int, split: str = "val", execute: int = 1) -> None:
+    def __init__(
+        self, episodes: int, seed: int, split: str = "val", execute: int = 1, disturbance: str | None = None
+    ) -> None:
         from safediff_core.sim.env import DoorOpeningEnv
         from safediff_core.task.scenarios import scenario_set
         from safediff_core.task.splits import get_split
 
         self.scenarios = scenario_set(split, episodes, seed)
-        self.execute = execute
-        config = get_split(split).env_config()
+        self.execute, self.disturbance = execute, disturbance
+        push = None
+        if disturbance is not None:
+            from safediff_core.sim.disturbance import disturbance_of_kind
+
+            push = disturbance_of_kind(disturbance)
+        config = get_split(split).env_config(disturbance=push)
         self.envs = [DoorOpeningEnv(config) for _ in range(min(episodes, ROLLOUT_BATCH))]
 
     def score(self, model: torch.nn.Module, normalizer) -> dict[str, float]:
@@ -402,6 +409,7 @@ def _train(
             train_config.seed,
             get_split(data.split).validation,
             train_config.rollout_execute,
+            train_config.rollout_disturbance,
         )
     first_epoch = len(log_rows)
     start = time.perf_counter() - (log_rows[-1]["seconds"] if log_rows else 0.0)
@@ -514,7 +522,8 @@ def _rule(scorer: RolloutScorer | None) -> str:
     rule = MetricsConfig()
     cost = f"AHF + {rule.max_force_n:g} N x fraction of doors left below {rule.success_angle_deg:g} deg"
     executing = f", {scorer.execute} planned states executed per plan" if scorer.execute > 1 else ""
-    return f"lowest rollout cost ({cost}) on {len(scorer.scenarios)} val scenarios{executing}"
+    pushed = f", under the {scorer.disturbance} disturbance" if scorer.disturbance is not None else ""
+    return f"lowest rollout cost ({cost}) on {len(scorer.scenarios)} val scenarios{executing}{pushed}"
 
 
 def _save_state(path: Path, model, ema, optimizer, generator, settings, log_rows, best) -> None:

@@ -56,6 +56,9 @@ class TrainConfig:
     rollout_execute: int = 1
     """Planned states the rollouts execute per plan: the regime the model will be evaluated in, so that
     ``best/`` is chosen on the policy that is evaluated."""
+    rollout_disturbance: str | None = None
+    """The rollouts run under this disturbance kind (``sim.disturbance``, at its calibrated size), the
+    regime the model will be evaluated in; ``None``: calm."""
     seed: int = 0
     threads: int = 2
     """Torch intra-op threads on the CPU."""
@@ -71,6 +74,10 @@ class TrainConfig:
         if self.warmup_steps < 0 or self.rollout_episodes < 0:
             raise ConfigError("TrainConfig.warmup_steps and rollout_episodes must be >= 0")
         check_seed(self.seed)
+        if self.rollout_disturbance is not None:
+            from safediff_core.sim.disturbance import disturbance_of_kind
+
+            disturbance_of_kind(self.rollout_disturbance)  # an unknown kind: one line
 
 
 CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}
@@ -79,6 +86,11 @@ ROLLOUT_EPISODES = {"smoke": 2, "quick": 40, "full": 40, "paper": 100}
 at ``quick`` picked the wrong checkpoint: their ranking of epochs was the reverse of the 40-scenario
 test set's, and a success more or less (12.5 points of SuR) decided it. ``full`` keeps ``quick``'s
 40, so that its training is ``quick``'s recipe."""
+
+
+REGIME_FIELDS = {"rollout_execute": 1, "rollout_disturbance": None}
+"""Fields of the rollouts' regime and their defaults: a run at the defaults keeps the folder name it had
+before the fields existed (``training.runs.run_dir_for`` leaves them out of its fingerprint)."""
 
 
 def train_config_for_profile(profile_name: str, proxy: bool = False, dagger: bool = False, **overrides) -> TrainConfig:

@@ -16,20 +16,30 @@ from safediff_core.task.profiles import get_profile
 from safediff_core.task.splits import get_split
 from safediff_core.training.loop import TrainingData, train_planner
 from safediff_core.training.recipes import (
+    REGIME_FIELDS,
     diffusion_config_for_profile,
     model_config_for_profile,
     train_config_for_profile,
 )
 
 
-def run_is_complete(run_dir: Path, profile: str, proxy: bool = False, seed: int = 0, dagger: bool = False) -> bool:
-    """The run has its selected checkpoint and has trained every epoch of the profile's recipe."""
-    epochs = train_config_for_profile(profile, proxy=proxy, dagger=dagger, seed=seed).epochs
+def run_is_complete(
+    run_dir: Path, profile: str, proxy: bool = False, seed: int = 0, dagger: bool = False, epochs: int | None = None
+) -> bool:
+    """The run has its selected checkpoint and has trained every epoch of the profile's recipe (or
+    ``epochs``, where its recipe was given more)."""
+    epochs = epochs or train_config_for_profile(profile, proxy=proxy, dagger=dagger, seed=seed).epochs
     return (Path(run_dir) / "best").exists() and len(read_train_log(run_dir)) >= epochs
 
 
 def run_dir_for(
-    artifacts_dir: Path, profile: str, method: str, data: TrainingData | Path, seed: int = 0, rollout_execute: int = 1
+    artifacts_dir: Path,
+    profile: str,
+    method: str,
+    data: TrainingData | Path,
+    seed: int = 0,
+    rollout_execute: int = 1,
+    **recipe_overrides,
 ) -> Path:
     """Where the notebooks keep a profile's run of ``method``: ``artifacts/<profile>/runs/<method>-<fingerprint>``.
 
@@ -38,17 +48,19 @@ def run_dir_for(
     recipe never resumes an old one. A split that holds fewer episodes than the profile's (the
     preview a fast-path DAgger round trains on) adds its count, so its run is never taken for one
     trained on the whole split. ``rollout_execute``: the planned states per plan its checkpoint is
-    selected in (``TrainConfig.rollout_execute``).
+    selected in (``TrainConfig.rollout_execute``); ``recipe_overrides``: other fields of the recipe
+    (``epochs``, ``rollout_disturbance``).
     """
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
     config = train_config_for_profile(
-        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute
+        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute, **recipe_overrides
     )
     model_config = model_config_for_profile(profile, method)
     init = resolve_checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
     recipe = dataclasses.asdict(config)
-    if rollout_execute == 1:  # the default keeps the folder names runs had before the field existed
-        del recipe["rollout_execute"]
+    for name, default in REGIME_FIELDS.items():  # at their defaults, runs keep their earlier folder names
+        if recipe[name] == default:
+            del recipe[name]
     key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), recipe]
     diffusion = diffusion_config_for_profile(profile, method)
     if diffusion is not None:  # only where it is not the default, so the other profiles' folders keep their names
@@ -72,15 +84,17 @@ def train_for_profile(
     seed: int = 0,
     progress: bool = True,
     rollout_execute: int = 1,
+    **recipe_overrides,
 ) -> Path:
     """Train ``method`` with the profile's recipe unless its run is complete; returns the run folder.
-    ``rollout_execute``: select its checkpoint on rollouts that execute that many planned states per plan."""
+    ``rollout_execute``: select its checkpoint on rollouts that execute that many planned states per
+    plan; ``recipe_overrides``: other recipe fields (``epochs``, ``rollout_disturbance``)."""
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
-    run_dir = run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute)
+    run_dir = run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute, **recipe_overrides)
     config = train_config_for_profile(
-        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute
+        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute, **recipe_overrides
     )
-    if run_is_complete(run_dir, profile, data.proxy, seed, data.dagger):
+    if run_is_complete(run_dir, profile, data.proxy, seed, data.dagger, config.epochs):
         return run_dir
     model_config = model_config_for_profile(profile, method)
     diffusion = diffusion_config_for_profile(profile, method)

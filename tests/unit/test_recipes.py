@@ -126,3 +126,23 @@ def test_full_trains_quicks_recipe_from_three_seeds_on_more_scenarios():
     assert full.train_episodes == quick.train_episodes
     assert full.eval_episodes > quick.eval_episodes
     assert len(full.train_seeds) == 3 and quick.train_seeds == (0,)
+
+
+def test_the_rollout_regime_names_its_own_run_folders_and_the_default_keeps_the_old_ones(tmp_path):
+    from safediff_core.errors import ConfigError
+    from safediff_core.training import TrainConfig
+    from safediff_core.training.runs import run_dir_for
+
+    data = tmp_path / "dataset-0000"
+    default = run_dir_for(tmp_path, "quick", "safediff", data)
+    assert run_dir_for(tmp_path, "quick", "safediff", data, 0, 1, rollout_disturbance=None) == default
+    regimes = {
+        run_dir_for(tmp_path, "quick", "safediff", data, 0, 8),
+        run_dir_for(tmp_path, "quick", "safediff", data, 0, 1, rollout_disturbance="tool_lean"),
+        run_dir_for(tmp_path, "quick", "safediff", data, 0, 1, epochs=4),
+    }
+    assert len(regimes) == 3 and default not in regimes
+    with pytest.raises(ConfigError, match="unknown disturbance kind"):
+        TrainConfig(rollout_disturbance="gust")
+    with pytest.raises(ConfigError, match="rollout_execute"):
+        TrainConfig(rollout_execute=0)
