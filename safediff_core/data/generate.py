@@ -424,6 +424,17 @@ PREVIEW_EPISODES = 48
 A whole number of shards, so a later generation of the whole split keeps them and adds the rest."""
 
 
+def fingerprinted_config(artifacts_dir: Path, profile: str, prefix: str, **fields) -> GenerateConfig:
+    """A generation of ``profile`` with ``fields`` into ``artifacts/<profile>/<prefix>-<fingerprint>``
+    (the folder named by what shapes its data, so another configuration never reuses it), on the
+    profile's workers."""
+    from safediff_core.paths import dataset_dir
+
+    probe = GenerateConfig(out=Path("."), profile=profile, **fields)
+    out = dataset_dir(artifacts_dir, profile, f"{prefix}-{probe.fingerprint()[:8]}")
+    return dataclasses.replace(probe, out=out, workers=get_profile(profile).workers)
+
+
 def ensure_dataset(
     artifacts_dir: Path, profile: str, seed: int = 0, episodes: int | None = None, progress: bool = True
 ) -> Path:

@@ -117,25 +117,12 @@ def rule_relabelled_runs(
     oracle (``data.generate.EXECUTOR_RULES``): the force of those chunks shows the rule's persistent
     error of the arc, and the labels are the true arc, which is what implicit calibration asks a planner
     to learn. The episodes are the ``onpolicy`` split's seen-door scenarios of base ``seed``."""
-    from safediff_core.data.generate import GenerateConfig, ensure_dataset, generate
-    from safediff_core.paths import dataset_dir
-    from safediff_core.task.profiles import get_profile
+    from safediff_core.data.generate import ensure_dataset, fingerprinted_config, generate
     from safediff_core.training import TrainingData, train_for_profile
 
     data = ensure_dataset(artifacts_dir, profile)
-    probe = GenerateConfig(
-        split="onpolicy", out=Path("."), profile=profile, seed=seed, executor_rule=rule, execute=execute
-    )
-    out = dataset_dir(artifacts_dir, profile, f"dataset-onpolicy-{probe.fingerprint()[:8]}")
-    config = GenerateConfig(
-        split="onpolicy",
-        out=out,
-        profile=profile,
-        seed=seed,
-        workers=get_profile(profile).workers,
-        executor_rule=rule,
-        execute=execute,
-    )
+    fields = {"split": "onpolicy", "seed": seed, "executor_rule": rule, "execute": execute}
+    config = fingerprinted_config(artifacts_dir, profile, "dataset-onpolicy", **fields)
     generate(config, progress=False)
     runs = {}
     for method, start in start_runs.items():
@@ -161,24 +148,17 @@ def push_trained_runs(
     (``data.demonstrator.push_compensated``): the same scenarios as the calm training set, in a
     dataset folder of its own. ``epochs``: train longer than the recipe; ``select_under_push``: pick
     the checkpoint on validation rollouts under the same push."""
-    from safediff_core.data.generate import GenerateConfig, generate
-    from safediff_core.paths import dataset_dir
-    from safediff_core.task.profiles import get_profile
+    from safediff_core.data.generate import fingerprinted_config, generate
     from safediff_core.training.runs import train_for_profile
 
-    probe = GenerateConfig(split="train", out=Path("."), profile=profile, disturbance_kind=kind, disturbance_size=size)
-    out = dataset_dir(artifacts_dir, profile, f"dataset-{kind}-{probe.fingerprint()[:8]}")
-    config = GenerateConfig(
-        split="train",
-        out=out,
-        profile=profile,
-        workers=get_profile(profile).workers,
-        disturbance_kind=kind,
-        disturbance_size=size,
-    )
+    fields = {"split": "train", "disturbance_kind": kind, "disturbance_size": size}
+    config = fingerprinted_config(artifacts_dir, profile, f"dataset-{kind}", **fields)
     generate(config, progress=False)
     recipe = {"epochs": epochs, "rollout_disturbance": kind if select_under_push else None}
-    return {m: train_for_profile(out, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
+    return {
+        m: train_for_profile(config.out, artifacts_dir, profile, m, seed=seed, progress=False, **recipe)
+        for m in methods
+    }
 
 
 def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int) -> EvalConfig:

@@ -23,12 +23,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from safediff_core.data.generate import GenerateConfig, generate
+from safediff_core.data.generate import GenerateConfig, fingerprinted_config, generate
 from safediff_core.data.index import load_index
 from safediff_core.data.storage import read_shard
-from safediff_core.paths import dataset_dir
 from safediff_core.studies.table1 import compare_methods
-from safediff_core.task.profiles import get_profile
 from safediff_core.training import TrainingData, train_for_profile
 
 DAGGER = "+dagger"
@@ -45,20 +43,8 @@ def onpolicy_config(
     """The generation of one round's on-policy episodes, in a folder named by its fingerprint (which
     covers the executing model's weights: another model's episodes are another dataset). ``execute``:
     the planned states the model runs per plan, the closed-loop regime it is relabelled in."""
-    base_seed = seed + round_index * ROUND_SEED_STRIDE
-    probe = GenerateConfig(
-        split="onpolicy", out=Path("."), profile=profile, seed=base_seed, executor=executor_run, execute=execute
-    )
-    out = dataset_dir(artifacts_dir, profile, f"dataset-onpolicy-{probe.fingerprint()[:8]}")
-    return GenerateConfig(
-        split="onpolicy",
-        out=out,
-        profile=profile,
-        seed=base_seed,
-        workers=get_profile(profile).workers,
-        executor=Path(executor_run),
-        execute=execute,
-    )
+    fields = {"split": "onpolicy", "seed": seed + round_index * ROUND_SEED_STRIDE, "executor": Path(executor_run)}
+    return fingerprinted_config(artifacts_dir, profile, "dataset-onpolicy", **fields, execute=execute)
 
 
 def dagger(
