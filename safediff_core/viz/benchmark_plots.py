@@ -261,16 +261,18 @@ def plot_calibration_axis(rows: list[dict], axis: str = "execute", regime: str =
         v = group[group["variant"] == "safediff_v"].set_index("value")
         common = sorted(set(vt.index) & set(v.index))
         if common:
-            sur_gap = vt.loc[common, "SuR"] - v.loc[common, "SuR"]
             ahf_gap = v.loc[common, "AHF"] - vt.loc[common, "AHF"]
+            sur = "SuR_b" if "SuR_b" in vt.columns and vt["SuR_b"].notna().all() else "SuR"
+            sur_gap = vt.loc[common, sur] - v.loc[common, sur]
             axes[2].plot(common, sur_gap, "o-", label=f"SuR gap, seed {int(seed)}")
             axes[2].plot(common, ahf_gap, "s--", label=f"AHF gap (N), seed {int(seed)}")
     axes[2].axhline(0.0, color="grey", lw=0.8)
     titles = ("success rate (%)", "mean harmful force (N)", "V+T ahead of V: SuR points, AHF newtons")
     for ax, title in zip(axes, titles, strict=True):
-        ax.set_xlabel({"execute": "planned states executed per plan"}.get(axis, axis))
+        ax.set_xlabel({"execute": "planned states executed per plan", "lean_n": "lean on the tool (N)"}.get(axis, axis))
         ax.set_title(title, fontsize=9)
-        ax.set_xscale("log", base=2)
+        if axis == "execute":
+            ax.set_xscale("log", base=2)
         ax.set_xticks(sorted(flat["value"].unique()), [str(v) for v in sorted(flat["value"].unique())])
     axes[0].set_ylim(0, 105)
     axes[1].legend(fontsize=6, loc="upper left")
