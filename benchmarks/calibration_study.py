@@ -14,7 +14,8 @@ labels on the true arc); ``push``: V and V+T trained on demonstrations under the
 tool whose labels compensate each lean once it has begun (for the ``lean_n`` axis); ``push4``: the same
 trained 4 epochs, each checkpoint selected on validation rollouts under the lean.
 Writes ``benchmarks/results/calibration_study.json`` (resumable, one row per evaluation) and ``.md``
-(``safediff_core.studies.calibration``), and the force sensitivity of each V+T model in its regime to
+(``safediff_core.studies.calibration``), the figure of the axis and regime run
+(``calibration_study_<axis>_<regime>.png``), and the force sensitivity of each V+T model in its regime to
 ``calibration_study_sensitivity.json`` (``studies.force_use``).
 """
 
@@ -22,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths, eval_dir
@@ -39,7 +39,8 @@ from safediff_core.studies.calibration import (
     run_sensitivity,
     selected_runs,
 )
-from safediff_core.utils.atomic import write_text_atomic
+from safediff_core.utils.atomic import atomic_path, write_text_atomic
+from safediff_core.viz.benchmark_plots import plot_calibration_axis
 
 if __name__ == "__main__":
     paths = ProjectPaths.find()
@@ -77,12 +78,14 @@ if __name__ == "__main__":
                 run_sensitivity(sensitivity, runs["safediff"], args.axis, value, args.regime, seed)
         return variants
 
-    start = time.perf_counter()
     rows = run_axis(
         args.axis, tuple(args.values), variants_at, args.results, eval_dir(paths.artifacts, "quick"),
         episodes=args.episodes, regime=args.regime,
     )  # fmt: skip
     measured = json.loads(sensitivity.read_text()) if sensitivity.exists() else []
-    markdown = calibration_markdown(rows, time.perf_counter() - start, measured)
+    markdown = calibration_markdown(rows, sensitivity=measured)  # rows of many calls: no one wall time
     write_text_atomic(args.results.with_suffix(".md"), markdown)
+    figure = args.results.with_name(f"{args.results.stem}_{args.axis}_{args.regime}.png")
+    with atomic_path(figure) as tmp:
+        plot_calibration_axis(rows, args.axis, args.regime).savefig(tmp, dpi=110, bbox_inches="tight", format="png")
     print(args.results.with_suffix(".md").read_text())
