@@ -1,6 +1,8 @@
 """Table 1 over training seeds at a profile: every learned method trained from each of its seeds.
 
     python benchmarks/seed_table.py --profile full
+    python benchmarks/seed_table.py --profile full --disturbance-kind tool_lean --splits test_unseen \
+        --methods oracle geometric admittance proprio safediff_v safediff --force-ablations mean other
 
 Trains every learned method from the profile's training seeds (``full``: 0, 1, 2) on the profile's
 dataset (generated if missing; finished trainings are reused from ``artifacts/<profile>/runs``),
@@ -8,6 +10,8 @@ scores each selected checkpoint and the non-learned references on the profile's 
 test splits (``full``: 150 each, base seed 0), and writes ``benchmarks/results/seed_table_<profile>.json``
 after every evaluation (an interrupted run resumes), and ``.md`` and ``.png`` (every seed's SuR and
 AHF with its interval, the paper's beside them) at the end (see ``safediff_core.studies.seed_table``).
+The second command is notebook 05's table: the same runs under the periodic lean on the arm, V+T also
+with its force ablated, into ``seed_table_full_tool_lean.*``.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import argparse
 import time
 from pathlib import Path
 
+from safediff_core.errors import ConfigError
 from safediff_core.studies.seed_table import SeedTableConfig, run_seed_table, seed_table_markdown, seed_table_path
 from safediff_core.utils.atomic import write_text_atomic
 from safediff_core.viz.benchmark_plots import plot_seed_table
@@ -26,10 +31,25 @@ if __name__ == "__main__":
     parser.add_argument("--seeds", type=int, nargs="+", help="training seeds instead of the profile's")
     parser.add_argument("--episodes", type=int, help="scenarios per split instead of the profile's")
     parser.add_argument("--artifacts", type=Path, default=Path("artifacts"))
-    parser.add_argument("--results", type=Path, help="default: benchmarks/results/seed_table_<profile>.json")
+    parser.add_argument("--results", type=Path, help="default: benchmarks/results/seed_table_<profile>[_<kind>].json")
+    parser.add_argument("--methods", nargs="+", help="default: every method")
+    parser.add_argument("--splits", nargs="+", help="default: both test splits")
+    parser.add_argument("--disturbance-kind", help="every evaluation under this periodic disturbance")
+    parser.add_argument("--force-ablations", nargs="*", default=[], help="V+T also with its force replaced so")
     args = parser.parse_args()
-    config = SeedTableConfig(args.profile, seeds=tuple(args.seeds) if args.seeds else None, episodes=args.episodes)
-    results = args.results or seed_table_path(args.profile)
+    given = {"methods": args.methods, "splits": args.splits}
+    try:
+        config = SeedTableConfig(
+            args.profile,
+            seeds=tuple(args.seeds) if args.seeds else None,
+            episodes=args.episodes,
+            disturbance_kind=args.disturbance_kind,
+            force_ablations=tuple(args.force_ablations),
+            **{k: tuple(v) for k, v in given.items() if v},
+        )
+    except ConfigError as error:
+        parser.error(str(error))
+    results = args.results or seed_table_path(args.profile, disturbance_kind=args.disturbance_kind)
     start = time.perf_counter()
     rows = run_seed_table(config, args.artifacts, results)
     write_text_atomic(results.with_suffix(".md"), seed_table_markdown(rows, wall_s=time.perf_counter() - start))

@@ -43,7 +43,11 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes", type=int, default=None, help="scenarios to run (default: the profile's)")
     ev.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets defaults)")
     ev.add_argument("--seed", type=int, default=0, help="base seed of the scenario set")
-    ev.add_argument("--disturbance", action="store_true", help="periodic 1.5 Hz disturbance (default kind: target)")
+    ev.add_argument(
+        "--disturbance",
+        action="store_true",
+        help="periodic 1.5 Hz disturbance (default kind: tool_lean, 25 N on the arm)",
+    )
     ev.add_argument(
         "--disturbance-kind",
         default=None,

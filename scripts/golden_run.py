@@ -38,7 +38,9 @@ EVALUATIONS = (
     ("safediff", "test_unseen", False),
     ("safediff", "test_unseen", True),
 )
-"""(method, split, disturbed) of every evaluation; the learned one plans with the golden run's model."""
+"""(method, split, disturbed) of every evaluation; the learned one plans with the golden run's model. The
+disturbed ones are pinned to the setpoint jump (``target``), the disturbance the golden traces were
+first recorded with, whatever the default kind."""
 VOLATILE_METRICS = ("wall_time_s",)
 """Metrics keys that are not results (how long it took)."""
 LOCAL_CONFIG = ("checkpoint",)
@@ -94,7 +96,7 @@ def golden_run(out: Path, episodes: int) -> list[tuple[str, str]]:
         name = f"{method}_{split}" + ("_disturbed" if disturbed else "")
         target = out / "eval" / name
         if not (target / "metrics.json").exists():
-            extra = ["--disturbance"] if disturbed else []
+            extra = ["--disturbance", "--disturbance-kind", "target"] if disturbed else []
             extra += ["--checkpoint", str(run / "best")] if method == "safediff" else []
             cli(
                 "evaluate", "--method", method, "--split", split, *SMOKE, "--episodes", str(episodes),

@@ -13,7 +13,8 @@ import numpy as np
 import pandas as pd
 
 from safediff_core.policies import GeometricPlanner, OraclePlanner, run_episode
-from safediff_core.sim.env import DisturbanceConfig, DoorOpeningEnv, EnvConfig
+from safediff_core.sim.disturbance import disturbance_of_kind
+from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
 
 GOLDEN_PATH = Path(__file__).parent / "data" / "golden_traces.parquet"
 FORCE_TOLERANCE_N = EnvConfig().grasp_stiffness * 1e-6
@@ -34,7 +35,7 @@ CASES = (
 def golden_traces() -> pd.DataFrame:
     traces = []
     for i, (method, seed, door, disturbed) in enumerate(CASES):
-        config = EnvConfig(camera=None, disturbance=DisturbanceConfig(kind="target") if disturbed else None)
+        config = EnvConfig(camera=None, disturbance=disturbance_of_kind("target") if disturbed else None)
         env = DoorOpeningEnv(config)
         planner = OraclePlanner() if method == "oracle" else GeometricPlanner(0.03)
         traces.append(run_episode(env, planner, seed=seed, door_id=door, episode=i).trace)

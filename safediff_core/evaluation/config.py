@@ -34,7 +34,7 @@ class EvalConfig:
     """The periodic disturbance (1.5 Hz) of ``disturbance_kind``."""
     disturbance_kind: str | None = None
     """Which disturbance (``sim.disturbance.DISTURBANCE_KINDS``, each at its calibrated size); ``None``:
-    the default kind, the setpoint jump (``target``)."""
+    the default kind (``sim.disturbance.DEFAULT_KIND``, the 25 N lean on the arm)."""
     disturbance_size: float | None = None
     """The disturbance's size in its kind's unit (``sim.disturbance.SIZE_FIELDS``: the jump in m, a
     push's impulse in N s, the lean's force in N); ``None``: the kind's calibrated size."""
@@ -68,7 +68,7 @@ class EvalConfig:
     def record(self) -> dict:
         """The config as stored in ``metrics.json``; ``shifts``, ``sample_steps``, ``execute`` and
         ``force_ablation`` only when set, so results stored before those fields existed still match
-        their configuration."""
+        their configuration; a disturbed run names the kind that ran."""
         record = asdict(self)
         record["batch"] = self.lockstep  # what ran, so every caller's results match
         optional = (
@@ -81,13 +81,22 @@ class EvalConfig:
         for name, default in optional:
             if record[name] == default:
                 del record[name]
-        if self.disturbance_kind is None:
+        if not self.disturbance:
             del record["disturbance_kind"]
+        else:  # the kind that ran, so a stored run of another default kind never matches
+            record["disturbance_kind"] = self.resolved_disturbance_kind
         if self.shifts is None:
             del record["shifts"]
         else:
             record["shifts"] = list(self.shifts)
         return record
+
+    @property
+    def resolved_disturbance_kind(self) -> str:
+        """``disturbance_kind``, or the default kind where it is ``None``."""
+        from safediff_core.sim.disturbance import DEFAULT_KIND
+
+        return self.disturbance_kind or DEFAULT_KIND
 
     @property
     def lockstep(self) -> int:
@@ -114,7 +123,7 @@ class EvalConfig:
                 raise ConfigError(
                     f"unknown disturbance kind {self.disturbance_kind!r}: choose one of {', '.join(DISTURBANCE_KINDS)}"
                 )
-            disturbance_of_kind(self.disturbance_kind or "target", self.disturbance_size)  # a bad size: one line
+            disturbance_of_kind(self.resolved_disturbance_kind, self.disturbance_size)  # a bad size: one line
         check_finite(self.hinge_noise_m, "--hinge-noise", 0.0, MAX_PLANNER_ERROR_M)
         check_finite(self.lateral_offset_m, "--lateral-offset", -MAX_PLANNER_ERROR_M, MAX_PLANNER_ERROR_M)
         if method.learned and self.checkpoint is None:

@@ -41,7 +41,7 @@ def make_env_config(config: EvalConfig) -> EnvConfig:
     planners (they need no image)."""
     disturbance = None
     if config.disturbance:
-        disturbance = disturbance_of_kind(config.disturbance_kind or "target", config.disturbance_size)
+        disturbance = disturbance_of_kind(config.resolved_disturbance_kind, config.disturbance_size)
     render = get_method(config.method).learned
     if config.shifts is not None:
         domain = partial_domain(config.shifts)

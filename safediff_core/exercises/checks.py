@@ -160,27 +160,35 @@ def check_bootstrap_interval(bootstrap_interval: Callable) -> None:
 
 
 def check_recovery_time(recovery_time: Callable) -> None:
-    """``recovery_time(t, harmful, onset, end, threshold) -> seconds or NaN`` against
-    ``studies.disturbance.recovery_times`` (the definition of notebook 05's section 4)."""
+    """``recovery_time(t, harmful, first_onset, end, next_onset, margin) -> seconds or NaN`` against
+    ``studies.disturbance.recovery_times`` (the definition of notebook 05's section 5)."""
     import pandas as pd
 
+    from safediff_core.sim.disturbance import DisturbanceConfig
     from safediff_core.studies.disturbance import recovery_times
 
-    t = np.round(np.arange(0.0, 2.0, 0.1), 10)
-    calm = np.ones_like(t)
-    _close(recovery_time(t, calm, 0.5, 1.2, 5.0), 0.0, "a force that never exceeds the threshold recovers at once")
-    spike = np.where((t > 0.55) & (t < 0.85), 10.0, 1.0)
-    _close(recovery_time(t, spike, 0.5, 1.2, 5.0), 0.4, "above from 0.6 to 0.8 s, back under at 0.9 s", atol=1e-9)
-    stuck = np.where(t > 0.55, 10.0, 1.0)
-    _close(recovery_time(t, stuck, 0.5, 1.2, 5.0), np.nan, "still above at the next impulse: never recovered (NaN)")
+    t = np.round(np.arange(1, 31) * 0.1, 10)  # 0.1 .. 3.0 s, one state per policy tick
+    calm = np.where(t < 0.7, 3.0, 4.5)
+    _close(recovery_time(t, calm, 0.7, 1.0, 1.4, 2.0), 0.0, "within 2 N of the pre-push level (3 N) at once")
+    spike = np.where((t > 0.65) & (t < 1.25), 12.0, 1.0)
+    _close(recovery_time(t, spike, 0.7, 1.0, 1.4, 2.0), 0.3, "above until 1.2 s, back at 1.3 s", atol=1e-9)
+    stuck = np.where(t > 0.65, 12.0, 1.0)
+    _close(recovery_time(t, stuck, 0.7, 1.0, 1.4, 2.0), np.nan, "not back before the next push: never (NaN)")
+    skewed = np.where(t < 0.7, [0.5, 9.0, 1.0, 1.5, 2.0, 0.5] + [0.0] * 24, 4.0)
+    _close(recovery_time(t, skewed, 0.7, 1.0, 1.4, 2.0), np.nan, "the level is the median (1.25 N), not the mean")
+    push = DisturbanceConfig(frequency_hz=1.5, duration_s=0.3)
+    onsets = push.onsets(3.0)
     rng = np.random.default_rng(0)
-    onsets = np.array([0.3, 0.9, 1.5])
     for _ in range(20):
         harmful = np.abs(rng.normal(4.0, 3.0, len(t)))
-        expected = recovery_times(pd.DataFrame({"episode": 0, "t": t, "harmful_force": harmful}), onsets, 5.0)
-        ends = [*onsets[1:], np.inf]
-        got = [recovery_time(t, harmful, onset, end, 5.0) for onset, end in zip(onsets, ends, strict=True)]
-        _close(got, expected["recovery_s"].to_numpy(), "a random trace, impulses at 0.3, 0.9 and 1.5 s", atol=1e-9)
+        expected = recovery_times(pd.DataFrame({"episode": 0, "t": t, "harmful_force": harmful}), push, 2.0)
+        nexts = [*onsets[1:], np.inf]
+        got = [
+            recovery_time(t, harmful, onsets[0], onset + push.duration_s, after, 2.0)
+            for onset, after in zip(onsets, nexts, strict=True)
+            if (t > onset + push.duration_s - 1e-6).any()
+        ]
+        _close(got, expected["recovery_s"].to_numpy(), "a random trace, 0.3 s pushes at 1.5 Hz", atol=1e-9)
 
 
 def check_dagger_aggregate(dagger_aggregate: Callable) -> None:

@@ -50,16 +50,16 @@ def bootstrap_interval(values: np.ndarray, resamples: int, rng: np.random.Genera
     return float(low), float(high)
 
 
-def recovery_time(t: np.ndarray, harmful: np.ndarray, onset: float, end: float, threshold: float) -> float:
-    """Within (onset, end]: 0 if the force never exceeds ``threshold``; else the time from the onset to
-    the first state under it after the first one above; NaN if there is none."""
-    window = (t > onset) & (t <= end)
-    above = harmful[window] > threshold
-    if not above.any():
-        return 0.0
-    first = int(np.argmax(above))
-    below = np.where(~above[first:])[0]
-    return float(t[window][first + below[0]] - onset) if below.size else float("nan")
+def recovery_time(
+    t: np.ndarray, harmful: np.ndarray, first_onset: float, end: float, next_onset: float, margin: float
+) -> float:
+    """The level is the median force before the first push; among the states from the push's end up
+    to the next push, the first within ``margin`` of it (at most ``level + margin``), minus ``end``;
+    NaN if there is none."""
+    level = np.median(harmful[t < first_onset - 1e-6])
+    window = (t > end - 1e-6) & (t < next_onset - 1e-6)
+    back = np.where(harmful[window] <= level + margin)[0]
+    return float(t[window][back[0]] - end) if back.size else float("nan")
 
 
 def dagger_aggregate(dataset: list, visited: list, expert: Callable) -> list:

@@ -3,6 +3,12 @@
 Every kind repeats at ``frequency_hz`` (the paper: 1.5 Hz), the first push one period after the start,
 each with a direction drawn per push from the episode's seed. What differs is where it acts:
 
+* ``tool_lean`` (a person leaning on the arm), **the default** (:data:`DEFAULT_KIND`): a sustained
+  force of ``force_n`` on the tool for ``duration_s`` of every period, horizontal direction drawn per
+  push, square in time with 20 ms ramps. Sized by its story, not by travel: 25 N is a firm push of a
+  hand (a 2.5 kg weight), held for 0.3 s; the 3 cm of the paper would be a 90 N lean on a tool held at
+  3000 N/m. Its first policy tick is felt before a 10 Hz planner can answer; the rest of it is what a
+  planner that reads the force can relieve, and one that does not cannot.
 * ``target`` (the paper's protocol as first built): for ``duration_s`` the **commanded target** jumps by
   ``magnitude_m`` (3 cm) in a direction drawn on the sphere. The impedance controller turns it into
   ~K x 3 cm = 90 N before any planner can act, so it measures the injection, not the planners; kept for
@@ -14,10 +20,6 @@ each with a direction drawn per push from the episode's seed. What differs is wh
 * ``tool_bump`` (a bump against the arm): the same pulse on the tool, in a horizontal direction drawn
   per push, sized so the free tool (the arm holding its target, no grasp) travels 3 cm
   (:func:`free_tool_travel`).
-* ``tool_lean`` (a person leaning on the arm): a sustained force of ``force_n`` on the tool for
-  ``duration_s`` of every period, horizontal direction drawn per push, square in time with 20 ms
-  ramps. Sized by its story, not by travel: 25 N is a firm push of a hand (a 2.5 kg weight), held for
-  0.3 s; the 3 cm of the paper would be a 90 N lean on a tool held at 3000 N/m.
 
 The pushes act in the physics: a planner sees them only through the next tick's robot state and force
 readings. Nothing about a push is in the observation or the planner's context.
@@ -32,7 +34,11 @@ import numpy as np
 
 from safediff_core.errors import ConfigError
 
-DISTURBANCE_KINDS = ("target", "door_push", "tool_bump", "tool_lean")
+DISTURBANCE_KINDS = ("tool_lean", "target", "door_push", "tool_bump")
+DEFAULT_KIND = "tool_lean"
+"""What ``evaluate --disturbance`` and notebook 05 run: the one kind of the four that a planner can
+answer and that separates a force-aware planner from a force-blind one
+(``benchmarks/results/disturbance_kinds.md``; the physical reasons in ``docs/design.md``)."""
 PULSES = ("half_sine", "square")
 DIRECTIONS = ("sphere", "horizontal", "tangent")
 RAMP_S = 0.02
@@ -41,22 +47,23 @@ RAMP_S = 0.02
 
 @dataclass(frozen=True)
 class DisturbanceConfig:
-    """One kind of periodic disturbance (see the module docstring). Build a kind's calibrated defaults
-    with :func:`disturbance_of_kind`; the plain default is the setpoint jump, as before the pushes."""
+    """One kind of periodic disturbance (see the module docstring). The plain default is the default
+    kind, the 25 N lean; build another kind's calibrated sizes with :func:`disturbance_of_kind`
+    (``DisturbanceConfig(kind="target")`` alone would keep the lean's duration and direction)."""
 
-    kind: str = "target"
+    kind: str = DEFAULT_KIND
     frequency_hz: float = 1.5
     magnitude_m: float = 0.03
     """``target``: how far the commanded target jumps (m)."""
-    duration_s: float = 0.1
+    duration_s: float = 0.3
     """How long each push acts: one policy tick for ``target``."""
     impulse_ns: float = 0.0
     """``door_push`` and ``tool_bump``: the impulse of each pulse (N s)."""
-    force_n: float = 0.0
+    force_n: float = 25.0
     """``tool_lean``: the force held during each push (N)."""
     pulse: str = "square"
     """``half_sine`` or ``square`` (with :data:`RAMP_S` ramps); ``target`` is a jump, whatever this says."""
-    direction: str = "sphere"
+    direction: str = "horizontal"
     """``sphere`` (``target``), ``horizontal`` (the tool pushes) or ``tangent`` (the door push, either sign)."""
 
     def __post_init__(self) -> None:
@@ -133,15 +140,17 @@ def _finite(value) -> bool:
     return isinstance(value, int | float) and math.isfinite(value)
 
 
+_IMPULSE = {"duration_s": 0.05, "pulse": "half_sine", "force_n": 0.0}
 PUSH_DEFAULTS: dict[str, dict] = {
-    "target": {},
-    "door_push": {"duration_s": 0.05, "pulse": "half_sine", "direction": "tangent", "impulse_ns": 1.65},
-    "tool_bump": {"duration_s": 0.05, "pulse": "half_sine", "direction": "horizontal", "impulse_ns": 7.14},
-    "tool_lean": {"duration_s": 0.3, "pulse": "square", "direction": "horizontal", "force_n": 25.0},
+    "target": {"duration_s": 0.1, "direction": "sphere", "force_n": 0.0},
+    "door_push": {**_IMPULSE, "direction": "tangent", "impulse_ns": 1.65},
+    "tool_bump": {**_IMPULSE, "direction": "horizontal", "impulse_ns": 7.14},
+    "tool_lean": {},
 }
-"""Each kind's sizes. The impulses are the median over catalogue doors of the impulse that moves the
-free body 3 cm (``benchmarks/results/push_calibration.md``: the door push's spans 1.26-1.95 N s with the
-door's inertia; a test measures the 3 cm again); the lean is sized by its story (module docstring)."""
+"""Each kind's sizes beside the plain defaults (the lean's). The impulses are the median over catalogue
+doors of the impulse that moves the free body 3 cm (``benchmarks/results/push_calibration.md``: the
+door push's spans 1.26-1.95 N s with the door's inertia; a test measures the 3 cm again); the lean is
+sized by its story (module docstring)."""
 
 
 SIZE_FIELDS = {"target": "magnitude_m", "door_push": "impulse_ns", "tool_bump": "impulse_ns", "tool_lean": "force_n"}

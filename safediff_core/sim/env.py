@@ -800,12 +800,17 @@ class DoorOpeningEnv(gym.Env):
         return obs
 
     def _push_onset_between(self, start: float, end: float) -> bool:
+        """A push began in the tick (``start``, ``end``]: the tick whose sample is the first to have felt
+        it, before a 10 Hz planner could answer. Both edges are moved back by half a physics step, so an
+        onset that coincides with a tick's end (every third push at 1.5 Hz and 10 Hz, up to the clock's
+        rounding) belongs to the next tick, the one in which the push acts, and every onset to exactly
+        one tick."""
         dist = self.config.disturbance
         if dist is None or end <= start:
             return False
-        period = 1.0 / dist.frequency_hz
-        first = max(1, math.floor(start / period) + 1)
-        return first * period <= end + 1e-12
+        period, edge = 1.0 / dist.frequency_hz, 0.5 / self.config.physics_hz
+        first = max(1, math.floor((start - edge) / period) + 1)
+        return first * period <= end - edge
 
     def _disturbed_now(self) -> bool:
         """The sample at this tick's end is a disturbed one: the target is displaced now (``target``), or

@@ -8,6 +8,10 @@ selected checkpoint on the same scenarios of both test splits, and the non-learn
 (they have no training seed). Rows are kept in a JSON file, saved after each evaluation, so an
 interrupted table resumes with what it lacks. :func:`seed_table_summary` gives the mean and the
 range across seeds; :func:`seed_table_markdown` writes both with the paper's numbers beside them.
+
+The same table runs under a disturbance (``SeedTableConfig.disturbance_kind``: notebook 05's, over
+three training seeds), optionally with V+T's force ablated beside each of its seeds
+(``force_ablations``): its rows then carry the success rate under both readings of the success rule.
 """
 
 from __future__ import annotations
@@ -21,23 +25,27 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from safediff_core.data.generate import ensure_dataset
+from safediff_core.errors import ConfigError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.paths import ProjectPaths, eval_dir
 from safediff_core.studies.paper_tables import paper_table1
-from safediff_core.studies.table1 import interval_scores
+from safediff_core.studies.table1 import bootstrap_intervals, interval_scores
 from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS, REFERENCE_METHODS
+from safediff_core.task.metrics import MetricsConfig
 from safediff_core.task.profiles import get_profile
-from safediff_core.task.splits import TEST_SPLITS
+from safediff_core.task.splits import TEST_SPLITS, get_split
 from safediff_core.training.runs import read_train_log, run_dir_for, run_is_complete, train_for_profile
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
 
-def seed_table_path(profile: str, results_dir: Path | None = None) -> Path:
+def seed_table_path(profile: str, results_dir: Path | None = None, disturbance_kind: str | None = None) -> Path:
     """Where ``benchmarks/seed_table.py`` keeps a profile's table (committed, with each row's commit and
-    machine): ``results_dir``, else the project's ``benchmarks/results``."""
-    return Path(results_dir or ProjectPaths.find().benchmark_results) / f"seed_table_{profile}.json"
+    machine): ``results_dir``, else the project's ``benchmarks/results``; a disturbed table's name ends
+    in its kind."""
+    name = f"seed_table_{profile}" + (f"_{disturbance_kind}" if disturbance_kind else "")
+    return Path(results_dir or ProjectPaths.find().benchmark_results) / f"{name}.json"
 
 
 REPORTED = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@10")
@@ -48,14 +56,32 @@ REPORTED = ("SuR", "AHF", "MHF", "SaR95@5", "SaR80@10")
 class SeedTableConfig:
     """What one seed table runs: ``profile`` sizes the data, training and scenario sets; ``seeds``
     (default: the profile's training seeds) are the training seeds of every learned method; every
-    method is scored on ``episodes`` scenarios (default: the profile's) of each split, base seed
-    ``scenario_seed``."""
+    method is scored on ``episodes`` scenarios (default: the profile's) of each of ``splits``, base seed
+    ``scenario_seed``, under the periodic push ``disturbance_kind`` (``None``: calm); each V+T seed is
+    also scored with its force replaced as each of ``force_ablations`` says."""
 
     profile: str = "full"
     methods: tuple[str, ...] = REFERENCE_METHODS + LEARNED_METHODS
     seeds: tuple[int, ...] | None = None
     episodes: int | None = None
     scenario_seed: int = 0
+    splits: tuple[str, ...] = TEST_SPLITS
+    disturbance_kind: str | None = None
+    force_ablations: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        from safediff_core.policies.force_ablation import FORCE_ABLATIONS
+        from safediff_core.sim.disturbance import DISTURBANCE_KINDS
+
+        for split in self.splits:
+            get_split(split)
+        if self.disturbance_kind is not None and self.disturbance_kind not in DISTURBANCE_KINDS:
+            raise ConfigError(f"SeedTableConfig.disturbance_kind must be one of {', '.join(DISTURBANCE_KINDS)}")
+        bad = [a for a in self.force_ablations if a not in FORCE_ABLATIONS]
+        if bad:
+            raise ConfigError(
+                f"SeedTableConfig.force_ablations: unknown {bad}; choose from {', '.join(FORCE_ABLATIONS)}"
+            )
 
     @property
     def training_seeds(self) -> tuple[int, ...]:
@@ -65,24 +91,35 @@ class SeedTableConfig:
     def scenarios(self) -> int:
         return self.episodes if self.episodes is not None else get_profile(self.profile).eval_episodes
 
-    def units(self) -> list[tuple[str, int | None]]:
-        """(method, training seed) pairs in run order; ``None`` for a method without training."""
+    def units(self) -> list[tuple[str, int | None, str | None]]:
+        """(method, training seed, force ablation) in run order; ``None`` for a method without training
+        and for the measured force."""
         return [
-            (method, seed)
+            (method, seed, ablation)
             for method in self.methods
             for seed in (self.training_seeds if method in LEARNED_METHODS else (None,))
+            for ablation in ((None, *self.force_ablations) if method == "safediff" else (None,))
         ]
 
 
-def committed_seed_table(profile: str = "full", results_dir: Path | None = None) -> list[dict] | None:
-    """The rows of the committed seed table at ``profile`` (``None`` if none was committed): what a
-    notebook shows instead of re-running the study, which takes over an hour and a half on 2 cores."""
-    path = seed_table_path(profile, results_dir)
+def committed_seed_table(
+    profile: str = "full", results_dir: Path | None = None, disturbance_kind: str | None = None
+) -> list[dict] | None:
+    """The rows of the committed seed table at ``profile``, calm or under ``disturbance_kind`` (``None``
+    if none was committed): what a notebook shows instead of re-running the study, which takes over an
+    hour and a half on 2 cores."""
+    path = seed_table_path(profile, results_dir, disturbance_kind)
     return json.loads(path.read_text()) if path.exists() else None
 
 
-def row_key(method: str, seed: int | None, split: str) -> str:
-    return f"{method}-s{seed}-{split}" if seed is not None else f"{method}-{split}"
+def row_key(method: str, seed: int | None, split: str, force_ablation: str | None = None) -> str:
+    name = method + (f"-force_{force_ablation}" if force_ablation else "")
+    return f"{name}-s{seed}-{split}" if seed is not None else f"{name}-{split}"
+
+
+def variant_label(method: str, force_ablation: str | None = None) -> str:
+    """A row's method label, with its force ablation where it has one."""
+    return METHOD_LABELS[method] + (f" (force: {force_ablation})" if force_ablation else "")
 
 
 def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, progress: bool = True) -> list[dict]:
@@ -97,8 +134,8 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
     done = {row["key"] for row in rows}
     profile = get_profile(config.profile)
     data = None
-    for method, seed in tqdm(config.units(), desc="seed table", disable=not progress):
-        if all(row_key(method, seed, split) in done for split in TEST_SPLITS):
+    for method, seed, ablation in tqdm(config.units(), desc="seed table", disable=not progress):
+        if all(row_key(method, seed, split, ablation) in done for split in config.splits):
             continue
         start = time.perf_counter()
         run = None
@@ -108,8 +145,8 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
             trained_before = run_is_complete(run_dir, config.profile, seed=seed)
             run = train_for_profile(data, artifacts_dir, config.profile, method, seed=seed, progress=progress)
         train_s = time.perf_counter() - start
-        for split in TEST_SPLITS:
-            key = row_key(method, seed, split)
+        for split in config.splits:
+            key = row_key(method, seed, split, ablation)
             if key in done:
                 continue
             commit = git_commit()  # before the work: the code it ran, whatever is committed meanwhile
@@ -122,8 +159,12 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
                 workers=profile.workers,
                 batch=profile.eval_batch,
                 checkpoint=str(run / "best") if run is not None else None,
+                disturbance=config.disturbance_kind is not None,
+                disturbance_kind=config.disturbance_kind,
+                force_ablation=ablation,
             )
-            out_dir = eval_dir(artifacts_dir, config.profile) / f"seeds-{key}"
+            kind = f"{config.disturbance_kind}-" if config.disturbance_kind else ""
+            out_dir = eval_dir(artifacts_dir, config.profile) / f"seeds-{kind}{key}"
             metrics, traces = evaluate_once(eval_config, out_dir, progress)
             row = {
                 "key": key,
@@ -135,10 +176,15 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
                 "scenario_seed": config.scenario_seed,
                 "failed_episodes": len(metrics.get("errors", {})),
                 **interval_scores(traces, REPORTED),
+                **(_strict_success(traces) if config.disturbance_kind else {}),
                 "eval_seconds": round(time.perf_counter() - eval_start, 1),
                 "commit": commit,
                 "machine": machine_description(),
             }
+            if config.disturbance_kind:
+                row.update(disturbance_kind=config.disturbance_kind)
+            if ablation:
+                row.update(force_ablation=ablation)
             if run is not None:
                 log = read_train_log(run)
                 row.update(
@@ -153,12 +199,27 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
     return rows
 
 
+def _strict_success(traces: pd.DataFrame) -> dict:
+    """SuR under reading (a) of the success rule (every state counts toward the peak), with its interval."""
+    row = bootstrap_intervals(traces, config=MetricsConfig(impulse_exempt=False)).set_index("metric").loc["SuR"]
+    return {"SuR_a": float(row["value"]), "SuR_a_ci": [float(row["low"]), float(row["high"])]}
+
+
+def _reported(rows: list[dict]) -> list[str]:
+    return [*REPORTED, *(["SuR_a"] if rows and all("SuR_a" in r for r in rows) else [])]
+
+
 def seed_table_summary(rows: list[dict]) -> pd.DataFrame:
-    """One row per (split, method): the number of training seeds and, per reported metric, the
-    mean, min and max across them (a non-learned method: one row, min = max = mean)."""
+    """One row per (split, method, force ablation; the index's ``method`` is the method's key with
+    ``:ablation`` appended where it has one): the number of training seeds and, per reported metric,
+    the mean, min and max across them (a non-learned method: one row, min = max = mean)."""
     flat = pd.DataFrame(rows)
+    ablation = flat["force_ablation"] if "force_ablation" in flat else pd.Series(None, index=flat.index)
+    flat["method"] = [
+        m if not isinstance(a, str) else f"{m}:{a}" for m, a in zip(flat["method"], ablation, strict=True)
+    ]
     grouped = flat.groupby(["split", "method"], sort=False)
-    out = grouped[list(REPORTED)].agg(["mean", "min", "max"])
+    out = grouped[_reported(rows)].agg(["mean", "min", "max"])
     out.insert(0, ("seeds", ""), grouped["seed"].count())
     return out
 
@@ -166,6 +227,8 @@ def seed_table_summary(rows: list[dict]) -> pd.DataFrame:
 def seed_gaps(rows: list[dict], a: str, b: str, split: str, metric: str = "SuR") -> pd.DataFrame:
     """``metric`` of ``a`` minus ``b`` on ``split`` for every training seed both have (seed i with seed i)."""
     flat = pd.DataFrame(rows)
+    if "force_ablation" in flat:
+        flat = flat[flat["force_ablation"].isna()]
     flat = flat[flat["split"] == split].set_index(["method", "seed"])[metric]
     seeds = sorted(set(flat.loc[a].index) & set(flat.loc[b].index))
     return pd.DataFrame(
@@ -192,14 +255,23 @@ def _cell(row: dict, key: str) -> str:
 
 
 def seed_table_markdown(rows: list[dict], wall_s: float | None = None) -> str:
-    """The seed table as markdown: across seeds with the paper's numbers, the V+T-vs-V gap per seed,
-    then every run with its scenario-bootstrap intervals."""
+    """The seed table as markdown: across seeds with the paper's numbers (calm tables only: the paper's
+    Table 1 is calm), the V+T-vs-V gap per seed, then every run with its scenario-bootstrap intervals."""
     first = rows[0]
+    kind = first.get("disturbance_kind")
     seeds = sorted({r["seed"] for r in rows if r["seed"] is not None})
     commits = sorted({r["commit"][:12] for r in rows})
+    splits = sorted({r["split"] for r in rows})
     head = [
-        f"Table 1 over training seeds (`benchmarks/seed_table.py`), profile `{first['profile']}`: every "
-        f"method on {first['episodes']} scenarios of each test split (base seed {first['scenario_seed']}), "
+        f"Table 1 over training seeds (`benchmarks/seed_table.py`), profile `{first['profile']}`"
+        + (
+            f", **under the periodic `{kind}` disturbance** (SuR: reading (b) of the success rule, each push's "
+            "first policy tick exempt from the peak; SuR (a): every state counts)"
+            if kind
+            else ""
+        )
+        + f": every method on {first['episodes']} scenarios of {', '.join(f'`{s}`' for s in splits)} "
+        f"(base seed {first['scenario_seed']}), "
         f"each learned method trained from seeds {', '.join(map(str, seeds))} and scored at its selected "
         f"checkpoint. Commit(s) {', '.join(f'`{c}`' for c in commits)}; "
         f"machine: {first['machine'].get('processor')}, {first['machine'].get('cpu_count')} cores"
@@ -207,34 +279,46 @@ def seed_table_markdown(rows: list[dict], wall_s: float | None = None) -> str:
         + ".",
         "",
         "Across training seeds: mean (min-max); SuR and SaR in %, forces in N (a SaR counts successes "
-        "only: a seed without one is left out of its mean, n/a where no seed has one). The paper's column is "
-        "**the paper's** Table 1 (one run, 4,438-4,580 scenarios per split), for comparison only.",
+        "only: a seed without one is left out of its mean, n/a where no seed has one)."
+        + (
+            ""
+            if kind
+            else " The paper's column is **the paper's** Table 1 (one run, 4,438-4,580 scenarios per split), "
+            "for comparison only."
+        ),
         "",
     ]
     paper = paper_table1().set_index(["method", "split"])
     summary = seed_table_summary(rows)
+    reported = _reported(rows)
+    names = {"SuR_a": "SuR (a)"}
     lines = head + [
-        "| split | method | seeds | SuR | AHF | MHF | SaR95@5 | SaR80@10 | paper SuR / AHF |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"| split | method | seeds | {' | '.join(names.get(k, k) for k in reported)} |"
+        + ("" if kind else " paper SuR / AHF |"),
+        "|---" * (3 + len(reported) + (0 if kind else 1)) + "|",
     ]
-    for (split, method), s in summary.iterrows():
-        cells = [_mean_range(s, k, k.startswith(("SuR", "SaR"))) for k in REPORTED]
-        ref = paper.loc[(method, split)] if (method, split) in paper.index else None
-        ref_cell = f"{ref['SuR']:.1f} / {ref['AHF']:.2f}" if ref is not None else "-"
-        lines.append(
-            f"| {split} | {METHOD_LABELS[method]} | {int(s[('seeds', '')]) or '-'} | {' | '.join(cells)} | {ref_cell} |"
-        )
+    for (split, key), s in summary.iterrows():
+        cells = [_mean_range(s, k, k.startswith(("SuR", "SaR"))) for k in reported]
+        method, _, ablation = key.partition(":")
+        ref = paper.loc[(method, split)] if (method, split) in paper.index and not ablation else None
+        ref_cell = "" if kind else (f" {ref['SuR']:.1f} / {ref['AHF']:.2f} |" if ref is not None else " - |")
+        label = variant_label(method, ablation or None)
+        lines.append(f"| {split} | {label} | {int(s[('seeds', '')]) or '-'} | {' | '.join(cells)} |{ref_cell}")
     if {"safediff", "safediff_v"} <= {r["method"] for r in rows}:
         gaps = seed_gaps(rows, "safediff", "safediff_v", "test_unseen")
+        ahf = seed_gaps(rows, "safediff", "safediff_v", "test_unseen", "AHF")
+        paper_gap = "" if kind else " (the paper: 81.0 - 51.5 = 29.5)"
         lines += [
             "",
-            "SafeDiff V+T minus V, SuR points on `test_unseen` per training seed (the paper: 81.0 - 51.5 = 29.5):",
+            f"SafeDiff V+T minus V on `test_unseen` per training seed, SuR points and AHF{paper_gap}:",
             "",
-            "| seed | V+T SuR | V SuR | gap |",
-            "|---|---|---|---|",
+            "| seed | V+T SuR | V SuR | gap | V+T AHF | V AHF | gap (N) |",
+            "|---|---|---|---|---|---|---|",
         ]
         lines += [
-            f"| {int(g.seed)} | {g.safediff:.1f} | {g.safediff_v:.1f} | {g.gap:+.1f} |" for g in gaps.itertuples()
+            f"| {int(g.seed)} | {g.safediff:.1f} | {g.safediff_v:.1f} | {g.gap:+.1f} "
+            f"| {a.safediff:.2f} | {a.safediff_v:.2f} | {a.gap:+.2f} |"
+            for g, a in zip(gaps.itertuples(), ahf.itertuples(), strict=True)
         ]
     lines += [
         "",
@@ -243,12 +327,16 @@ def seed_table_markdown(rows: list[dict], wall_s: float | None = None) -> str:
         "| split | method | seed | SuR | AHF | MHF | SaR95@5 | failed | train s | eval s |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in sorted(rows, key=lambda r: (r["split"], r["method"], -1 if r["seed"] is None else r["seed"])):
+
+    def order(r: dict) -> tuple:
+        return r["split"], r["method"], r.get("force_ablation") or "", -1 if r["seed"] is None else r["seed"]
+
+    for r in sorted(rows, key=order):
         cells = [_cell(r, k) for k in ("SuR", "AHF", "MHF", "SaR95@5")]
         train = f"{r['train_seconds']:.0f}" if "train_seconds" in r else "-"
         seed = "-" if r["seed"] is None else int(r["seed"])
         lines.append(
-            f"| {r['split']} | {METHOD_LABELS[r['method']]} | {seed} | {' | '.join(cells)} "
+            f"| {r['split']} | {variant_label(r['method'], r.get('force_ablation'))} | {seed} | {' | '.join(cells)} "
             f"| {r['failed_episodes']} | {train} | {r['eval_seconds']:.0f} |"
         )
     return "\n".join(lines) + "\n"

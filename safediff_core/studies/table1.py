@@ -57,13 +57,14 @@ def benchmark_table(
     seed: int = 0,
     names: tuple[str, str] = ("method", "split"),
     metrics: tuple[str, ...] | None = None,
+    config: MetricsConfig | None = None,
 ) -> pd.DataFrame:
     """Long table: one row per (key, metric) with value and 95% interval; ``names`` are the columns of
     the two parts of each key (Table 1: method and split; Table 2: recipe and cell), ``metrics`` the
-    metrics kept (all when ``None``)."""
+    metrics kept (all when ``None``), ``config`` the metrics' definitions (default: the paper's)."""
     parts = []
     for (first, second), trace in traces.items():
-        part = bootstrap_intervals(trace, resamples, seed)
+        part = bootstrap_intervals(trace, resamples, seed, config)
         if metrics is not None:
             part = part[part["metric"].isin(metrics)]
         part.insert(0, names[1], second)

@@ -61,16 +61,22 @@ def plot_benchmark_bars(
 
 
 def plot_disturbance_traces(
-    traces: dict[str, pd.DataFrame], onsets: np.ndarray, threshold_n: float = 5.0, limit_n: float = 20.0
+    traces: dict[str, pd.DataFrame],
+    windows: tuple[np.ndarray, np.ndarray],
+    first_tick_s: float = 0.1,
+    limit_n: float = 20.0,
 ) -> plt.Figure:
-    """Harmful force over time under the impulsive disturbance, one panel per method (shared axes),
-    the impulse onsets as grey lines and the door angle on a twin axis (the paper's appendix figure)."""
+    """Harmful force over time under the periodic push, one panel per method (shared axes): each push
+    shaded from its onset to its end (``windows``, from ``studies.disturbance.push_windows``), its
+    first policy tick (exempt from the peak under reading b) darker, the 20 N limit dashed and the
+    door angle on a twin axis (the paper's appendix figure)."""
+    onsets, ends = windows
     fig, axes = plt.subplots(len(traces), 1, figsize=(8, 1.5 * len(traces) + 0.6), sharex=True, squeeze=False)
     for ax, (label, trace) in zip(axes[:, 0], traces.items(), strict=True):
-        for onset in onsets:
-            ax.axvline(onset, color="0.75", lw=0.8)
+        for onset, end in zip(onsets, ends, strict=True):
+            ax.axvspan(onset, end, color="0.9", lw=0)
+            ax.axvspan(onset, min(end, onset + first_tick_s), color="0.75", lw=0)
         ax.plot(trace["t"], trace["harmful_force"], color="tab:red", lw=1.4)
-        ax.axhline(threshold_n, color="tab:red", ls=":", lw=0.8)
         ax.axhline(limit_n, color="black", ls="--", lw=0.8)
         ax.set_ylabel("N", fontsize=8)
         ax.set_title(label, fontsize=9, loc="left")
@@ -79,17 +85,18 @@ def plot_disturbance_traces(
         angle.set_ylim(0, 45)
         angle.tick_params(labelsize=7)
     axes[-1, 0].set_xlabel(
-        "time (s); grey: impulse onsets, red dotted: 5 N, black dashed: 20 N, blue: door angle (deg)"
+        "time (s); shaded: pushes (darker: first policy tick), black dashed: 20 N, blue: door angle (deg)"
     )
     fig.tight_layout()
     return fig
 
 
-def plot_recovery(recovery: dict[str, pd.Series], threshold_n: float = 5.0) -> plt.Figure:
-    """Share of impulses recovered from (harmful force back under ``threshold_n``) against the time
-    since the onset, one step curve per method (keys of :data:`SHORT_LABELS`). An impulse never
-    recovered from within its period is censored: the curve stops short of 100% by that share,
-    instead of the impulse silently dropping out as it would from a box plot of the recovered ones."""
+def plot_recovery(recovery: dict[str, pd.Series], margin_n: float = 2.0) -> plt.Figure:
+    """Share of pushes recovered from (harmful force back within ``margin_n`` of the episode's pre-push
+    level) against the time since the push ended, one step curve per method (keys of
+    :data:`SHORT_LABELS`). A push never recovered from before the next is censored: the curve stops
+    short of 100% by that share, instead of the push silently dropping out as it would from a box plot
+    of the recovered ones."""
     fig, ax = plt.subplots(figsize=(7.5, 3.4))
     colours = method_colours(recovery)
     horizon = max((float(s.max()) for s in recovery.values() if s.notna().any()), default=1.0)
@@ -107,8 +114,8 @@ def plot_recovery(recovery: dict[str, pd.Series], threshold_n: float = 5.0) -> p
             lw=1.6,
             label=f"{SHORT_LABELS.get(key, key)} ({never:.0f}% never)",
         )
-    ax.set_xlabel("time since the impulse's onset (s)")
-    ax.set_ylabel(f"impulses with harmful < {threshold_n:g} N again (%)")
+    ax.set_xlabel("time since the push ended (s)")
+    ax.set_ylabel(f"pushes back within {margin_n:g} N\nof the pre-push level (%)")
     ax.set_ylim(0, 100)
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
@@ -187,12 +194,18 @@ def plot_shift_ablation(long: pd.DataFrame, home: dict[str, dict[str, float]], l
 def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF")) -> plt.Figure:
     """The seed table (:mod:`safediff_core.studies.seed_table`) per split and metric: one dot per
     training seed with its 95% scenario-bootstrap interval, a bar at the mean across seeds, and the
-    paper's value as a black tick. The spread of the dots is what one training run cannot show."""
+    paper's value as a black tick (calm tables only: the paper's Table 1 is calm); V+T with its force
+    ablated is a bar of its own in a shade of V+T's colour. The spread of the dots is what one training
+    run cannot show."""
     flat = pd.DataFrame(rows)
+    if "force_ablation" in flat:
+        ablated = flat["force_ablation"].notna()
+        flat.loc[ablated, "method"] = flat.loc[ablated, "method"] + "+force " + flat.loc[ablated, "force_ablation"]
     splits = [s for s in TEST_SPLITS if s in set(flat["split"])]
     methods = list(dict.fromkeys(flat["method"]))
     colours = method_colours(methods)
-    paper = paper_table1().set_index(["method", "split"])
+    calm = "disturbance_kind" not in flat or flat["disturbance_kind"].isna().all()
+    paper = paper_table1().set_index(["method", "split"]) if calm else pd.DataFrame(index=pd.MultiIndex.from_tuples([]))
     fig, axes = plt.subplots(len(splits), len(metrics), figsize=(4.2 * len(metrics), 3.2 * len(splits)), squeeze=False)
     for r, split in enumerate(splits):
         for c, metric in enumerate(metrics):
@@ -216,7 +229,8 @@ def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF"))
                     )
                 if (method, split) in paper.index:
                     ax.scatter(i, paper.loc[(method, split), metric], marker="_", s=220, color="black", zorder=3)
-            ax.set_xticks(range(len(methods)), [SHORT_LABELS.get(m, m) for m in methods], rotation=60, ha="right")
+            labels = [" ".join([SHORT_LABELS.get(m.split("+")[0], m), *m.split("+")[1:]]) for m in methods]
+            ax.set_xticks(range(len(methods)), labels, rotation=60, ha="right")
             ax.tick_params(axis="x", labelsize=7)
             percent = metric.startswith(("SuR", "SaR"))
             if percent:

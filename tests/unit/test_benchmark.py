@@ -68,19 +68,37 @@ def test_wide_table_shows_value_and_interval():
     )
 
 
-def test_recovery_time_counts_from_the_onset_until_back_under_the_threshold():
+def test_recovery_counts_from_the_push_end_until_back_near_the_pre_push_level():
+    from safediff_core.sim.disturbance import DisturbanceConfig
     from safediff_core.studies.disturbance import recovery_times
 
-    t = np.round(np.arange(1, 31) * 0.1, 1)  # 0.1 .. 3.0 s
-    harmful = np.full(t.shape, 2.0)
-    harmful[(t > 1.0) & (t <= 1.3)] = 12.0  # impulse at 1.0 s: above 5 N for 0.3 s, back at 1.4 s
-    harmful[t > 2.0] = 9.0  # impulse at 2.0 s: never back under 5 N before the episode ends
-    trace = pd.DataFrame({"episode": 0, "t": t, "harmful_force": harmful})
-    rec = recovery_times(trace, np.array([0.5, 1.0, 2.0, 5.0]), threshold_n=5.0).set_index("onset_s")
-    assert rec.loc[0.5, "recovery_s"] == 0.0
-    assert rec.loc[1.0, "recovery_s"] == pytest.approx(0.4)
-    assert np.isnan(rec.loc[2.0, "recovery_s"])
-    assert 5.0 not in rec.index  # after the episode ended
+    push = DisturbanceConfig(frequency_hz=1.0, duration_s=0.3)  # pushes at 1, 2, 3 s, each 0.3 s
+    t = np.round(np.arange(1, 36) * 0.1, 1)  # 0.1 .. 3.5 s
+    harmful = np.full(t.shape, 4.0)  # a method whose calm force sits at 4 N
+    harmful[(t > 1.0) & (t <= 1.5)] = 15.0  # back within 2 N of 4 N at 1.6 s: 0.3 s after the end
+    harmful[(t > 2.0) & (t <= 2.3)] = 15.0  # back at once at the end (2.4 s after the 2.3 s end)
+    harmful[t > 3.0] = 6.5  # 2.5 N above its level until the episode ends: never
+    rec = recovery_times(pd.DataFrame({"episode": 0, "t": t, "harmful_force": harmful}), push).set_index("push")
+    assert rec["level_n"].eq(4.0).all()
+    assert rec.loc[0, "recovery_s"] == pytest.approx(0.3)
+    assert rec.loc[1, "recovery_s"] == pytest.approx(0.1)  # the first state after 2.3 s is at 2.4 s
+    assert np.isnan(rec.loc[2, "recovery_s"])
+    lower = harmful.copy()
+    lower[t > 3.0] = 0.5  # below its own level: recovered
+    assert (
+        recovery_times(pd.DataFrame({"episode": 0, "t": t, "harmful_force": lower}), push)["recovery_s"].iloc[2] == 0.0
+    )
+
+
+def test_a_push_still_felt_at_the_next_one_is_never_recovered_and_one_past_the_episode_is_skipped():
+    from safediff_core.sim.disturbance import DisturbanceConfig
+    from safediff_core.studies.disturbance import recovery_times
+
+    push = DisturbanceConfig(frequency_hz=1.0, duration_s=0.3)
+    t = np.round(np.arange(1, 23) * 0.1, 1)  # 0.1 .. 2.2 s: the second push ends after the episode
+    harmful = np.where(t > 1.0, 9.0, 1.0)
+    rec = recovery_times(pd.DataFrame({"episode": 0, "t": t, "harmful_force": harmful}), push)
+    assert rec["push"].tolist() == [0] and np.isnan(rec["recovery_s"].iloc[0])
 
 
 def test_disturbance_onsets_follow_the_period():
@@ -105,18 +123,19 @@ def test_each_resample_scores_what_the_episode_metrics_give_on_its_episodes():
     assert np.isnan(resampled["SaR95@5"][2]), "no success in the draw: SaR is undefined"
 
 
-def test_the_success_rule_exempts_forces_during_impulses_only():
+def test_the_success_rule_table_shows_both_readings_and_where_the_peaks_are():
     from safediff_core.studies.disturbance import success_rule_table
 
-    trace = make_trace(0, [2.0] * 8 + [30.0, 30.0] + [3.0] * 10, 40.0)  # 30 N only while pushed
+    trace = make_trace(0, [2.0] * 8 + [30.0, 12.0] + [3.0] * 10, 40.0)  # 30 N in the push's first tick only
     trace["disturbed"] = [False] * 8 + [True, True] + [False] * 10
+    trace["peak_exempt"] = [False] * 8 + [True, False] + [False] * 10
     row = success_rule_table({"safediff": trace}).iloc[0]
-    assert row["SuR, impulses exempt (%)"] == 100.0 and row["SuR, strict (%)"] == 0.0
-    assert row["mean peak during impulses (N)"] == 30.0 and row["mean peak between impulses (N)"] == 3.0
-    assert row["states during impulses (%)"] == 10.0
+    assert row["SuR (b), first tick exempt (%)"] == 100.0 and row["SuR (a), every state (%)"] == 0.0
+    assert row["mean peak, exempt states (N)"] == 30.0 and row["mean peak, other states (N)"] == 12.0
+    assert row["states exempt (%)"] == 5.0
 
 
-def test_the_q2_verdict_needs_the_lowest_disturbed_force_and_the_best_success():
+def test_the_q2_reading_asks_whether_the_push_poses_the_question_and_whether_v_t_answers_it():
     from safediff_core.studies.disturbance import q2_reading
     from safediff_core.task.methods import LEARNED_METHODS, REFERENCE_METHODS
 
@@ -131,9 +150,13 @@ def test_the_q2_verdict_needs_the_lowest_disturbed_force_and_the_best_success():
         return pd.DataFrame(rows)
 
     recovery = {m: pd.DataFrame({"recovery_s": [0.2, np.nan]}) for m in (*REFERENCE_METHODS, *LEARNED_METHODS)}
-    best = q2_reading(long({"safediff": 3.0}, {"safediff": 90.0}), recovery)
-    assert best.holds and best.learned_rank[0] == "safediff" and best.never_recovered["safediff"] == 50.0
-    assert "holds among the learned methods" in best.markdown()
+    best = q2_reading(long({"safediff": 2.9, "oracle": 9.0}, {"safediff": 90.0, "oracle": 20.0}), recovery)
+    assert best.holds and best.posed and best.answered and best.learned_rank[0] == "safediff"
+    assert best.never_recovered["safediff"] == 50.0
+    assert "holds among the learned methods" in best.markdown() and "ahead of V by the bar" in best.markdown()
+    near = q2_reading(long({"safediff": 3.1, "safediff_v": 6.0}, {"safediff": 99.0, "safediff_v": 80.0}), recovery)
+    assert near.holds and not near.answered, "19 SuR points and 2.9 N ahead of V miss the bar"
+    assert not near.posed, "admittance and oracle alike: the push does not pose the question"
     assert not q2_reading(long({"safediff": 3.0}, {"safediff": 70.0}), recovery).holds  # opens the door less
     assert not q2_reading(long({"safediff": 7.0}, {"safediff": 90.0}), recovery).holds  # more force
     assert "does not hold" in q2_reading(long({"safediff": 7.0}, {}), recovery).markdown()

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from safediff_core.errors import ConfigError
-from safediff_core.sim.disturbance import DisturbanceConfig, disturbance_of_kind
+from safediff_core.sim.disturbance import DEFAULT_KIND, DisturbanceConfig, disturbance_of_kind
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
 from safediff_core.sim.push_calibration import PAPER_DEVIATION_M, free_travel
 
@@ -30,8 +30,11 @@ def test_a_bad_disturbance_names_its_field(field, value):
         DisturbanceConfig(**{"kind": "tool_lean", "direction": "horizontal", field: value})
 
 
-def test_the_plain_default_is_the_setpoint_jump_and_a_door_push_acts_along_the_arc():
-    assert DisturbanceConfig().kind == "target" and DisturbanceConfig().acts_on == "target"
+def test_the_plain_default_is_the_lean_and_a_door_push_acts_along_the_arc():
+    assert DisturbanceConfig() == disturbance_of_kind(DEFAULT_KIND) == disturbance_of_kind("tool_lean")
+    assert DisturbanceConfig().acts_on == "tool" and DisturbanceConfig().force_n == 25.0
+    jump = disturbance_of_kind("target")
+    assert (jump.acts_on, jump.duration_s, jump.direction, jump.magnitude_m) == ("target", 0.1, "sphere", 0.03)
     with pytest.raises(ConfigError, match="tangent"):
         DisturbanceConfig(kind="door_push", direction="horizontal")
 
@@ -79,6 +82,11 @@ def test_a_push_is_seen_only_through_state_and_force_and_marks_its_first_tick(ki
     assert pushed["peak_exempt"].iloc[first] and not pushed["peak_exempt"].iloc[first + 1]
     onsets = disturbance_of_kind(kind).onsets(float(pushed["t"].iloc[-1]))
     assert pushed["peak_exempt"].sum() == len(onsets), "one exempt state per push: its first tick's"
+    assert np.any(np.isclose(onsets, 2.0)), "the scenario reaches a push that begins on a tick's end"
+    exempt = pushed[pushed["peak_exempt"]]
+    first_felt = [pushed["t"][pushed["t"] > onset + 1e-3].iloc[0] for onset in onsets]
+    assert np.allclose(exempt["t"], first_felt), "the first state after each onset, 2.1 s for the push at 2.0 s"
+    assert exempt["disturbed"].all(), "an exempt state's tick felt its push"
     before = slice(0, first)
     assert np.allclose(pushed["harmful_force"].iloc[before], calm["harmful_force"].iloc[before]), "calm until the push"
     moved = abs(pushed["force_x"].iloc[first] - calm["force_x"].iloc[first]) + abs(

@@ -69,17 +69,18 @@ def test_truncation_at_time_limit():
 
 def test_disturbance_displaces_the_target():
     from safediff_core.policies import OraclePlanner, run_episode
-    from safediff_core.sim.env import DisturbanceConfig
+    from safediff_core.sim.disturbance import disturbance_of_kind
 
     calm_env = DoorOpeningEnv(EnvConfig(camera=None))
-    rough_env = DoorOpeningEnv(EnvConfig(camera=None, disturbance=DisturbanceConfig()))
+    jump = disturbance_of_kind("target")
+    rough_env = DoorOpeningEnv(EnvConfig(camera=None, disturbance=jump))
     calm = run_episode(calm_env, OraclePlanner(), seed=0, door_id=3).trace
     rough = run_episode(rough_env, OraclePlanner(), seed=0, door_id=3).trace
     assert rough.harmful_force_peak.max() > calm.harmful_force_peak.max() + 10.0
     assert not calm.disturbed.any()
     # A state is flagged when its sample time lies inside an impulse, [onset, onset + duration); a
     # sample exactly at an impulse edge (t = 2.0 or 2.1 s) depends on the accumulated 500 Hz clock.
-    onsets, duration = DisturbanceConfig().onsets(rough.t.max()), DisturbanceConfig().duration_s
+    onsets, duration = jump.onsets(rough.t.max()), jump.duration_s
     for t, flagged in zip(rough.t, rough.disturbed, strict=True):
         near = any(o - 1e-6 <= t <= o + duration + 1e-6 for o in onsets)
         clearly_inside = any(o + 1e-6 < t < o + duration - 1e-6 for o in onsets)

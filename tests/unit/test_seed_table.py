@@ -104,3 +104,39 @@ def test_the_committed_full_table_covers_every_method_seed_and_split():
     expected |= {row_key(m, seed, s) for m in LEARNED_METHODS for seed in seeds for s in TEST_SPLITS}
     assert keys == expected
     assert all(r["episodes"] == get_profile("full").eval_episodes and r["failed_episodes"] == 0 for r in rows)
+
+
+def test_a_disturbed_table_runs_v_t_ablated_beside_each_seed_and_refuses_a_bad_field():
+    from safediff_core.errors import ConfigError
+    from safediff_core.studies.seed_table import seed_table_path
+
+    config = SeedTableConfig("full", methods=("oracle", "safediff"), seeds=(0, 1), force_ablations=("mean",))
+    assert config.units() == [
+        ("oracle", None, None),
+        ("safediff", 0, None),
+        ("safediff", 0, "mean"),
+        ("safediff", 1, None),
+        ("safediff", 1, "mean"),
+    ]
+    assert seed_table_path("full", disturbance_kind="tool_lean").name == "seed_table_full_tool_lean.json"
+    with pytest.raises(ConfigError, match="SeedTableConfig.force_ablations"):
+        SeedTableConfig(force_ablations=("nope",))
+    with pytest.raises(ConfigError, match="SeedTableConfig.disturbance_kind"):
+        SeedTableConfig(disturbance_kind="earthquake")
+
+
+def test_a_disturbed_table_shows_both_readings_the_ablated_rows_and_no_paper_column():
+    lean = [r | {"disturbance_kind": "tool_lean", "SuR_a": r["SuR"] - 10.0, "SuR_a_ci": [0.0, 1.0]} for r in ROWS]
+    ablated = [
+        _row("safediff", s, "test_unseen", 60.0, 5.0)
+        | {"key": row_key("safediff", s, "test_unseen", "mean"), "force_ablation": "mean"}
+        | {"disturbance_kind": "tool_lean", "SuR_a": 50.0, "SuR_a_ci": [0.0, 1.0]}
+        for s in range(3)
+    ]
+    summary = seed_table_summary(lean + ablated).loc["test_unseen"]
+    assert summary.loc["safediff:mean", ("SuR", "mean")] == 60.0 and summary.loc["safediff", ("SuR", "mean")] == 80.0
+    assert summary.loc["safediff", ("SuR_a", "mean")] == pytest.approx(70.0)
+    text = seed_table_markdown(lean + ablated)
+    assert "`tool_lean` disturbance" in text and "SuR (a)" in text and "SafeDiff (V+T) (force: mean)" in text
+    assert "paper" not in text, "the paper's Table 1 is calm: none of its numbers beside disturbed rows"
+    assert "| 1 | 80.0 | 85.0 | -5.0 |" in text, "the V+T - V gaps pair the measured-force rows only"

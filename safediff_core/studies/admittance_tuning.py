@@ -1,0 +1,117 @@
+"""The admittance planner's gains under a push, tuned on ``val`` only: how far a force-aware planner at
+10 Hz gets without learning.
+
+The planner's defaults were chosen calm (``benchmarks/results/design_decisions.md``). Under a sustained
+lean the relief it accumulates is what answers the push, and what outlives it when the lean ends, so
+its gain (how much of the measured harmful displacement one call relieves) and leak (how fast an old
+relief decays) are the two knobs. :func:`gain_grid` scores every pair of a grid on ``val`` scenarios,
+each row saved as it finishes (resumable); :func:`best_gains` picks the pair with the highest success
+under reading (b), then the lowest AHF. Test scenarios are only for the pair chosen.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pandas as pd
+from tqdm.auto import tqdm
+
+from safediff_core.policies import AdmittanceConfig, AdmittancePlanner, run_episode
+from safediff_core.sim.disturbance import disturbance_of_kind
+from safediff_core.sim.env import DoorOpeningEnv
+from safediff_core.studies.table1 import bootstrap_intervals
+from safediff_core.task.metrics import MetricsConfig
+from safediff_core.task.scenarios import scenario_set
+from safediff_core.task.splits import get_split
+from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.provenance import git_commit
+
+
+def _scores(traces: pd.DataFrame) -> dict:
+    out = {}
+    for key, exempt in (("SuR_a", False), ("SuR_b", True)):
+        table = bootstrap_intervals(traces, config=MetricsConfig(impulse_exempt=exempt)).set_index("metric")
+        out[key], out[f"{key}_ci"] = (
+            float(table.loc["SuR", "value"]),
+            [
+                float(table.loc["SuR", "low"]),
+                float(table.loc["SuR", "high"]),
+            ],
+        )
+        if exempt:
+            for metric in ("AHF", "MHF"):
+                out[metric] = float(table.loc[metric, "value"])
+                out[f"{metric}_ci"] = [float(table.loc[metric, "low"]), float(table.loc[metric, "high"])]
+    return out
+
+
+def score_gains(
+    gain: float, leak: float, split: str, episodes: int, kind: str = "tool_lean", size: float | None = None
+) -> dict:
+    """The admittance planner at (``gain``, ``leak``) on ``episodes`` scenarios of ``split`` (base seed 0)
+    under the periodic push ``kind`` at ``size``: SuR under both readings, AHF and MHF with intervals."""
+    admittance = dataclasses.replace(AdmittanceConfig(), gain=gain, leak=leak)
+    env = DoorOpeningEnv(get_split(split).env_config(render=False, disturbance=disturbance_of_kind(kind, size)))
+    try:
+        planner = AdmittancePlanner(admittance=admittance)
+        traces = [
+            run_episode(env, planner, seed=s.seed, door_id=s.door_id, episode=s.index).trace
+            for s in scenario_set(split, episodes, 0)
+        ]
+    finally:
+        env.close()
+    return _scores(pd.concat(traces, ignore_index=True))
+
+
+def gain_grid(
+    gains: tuple[float, ...],
+    leaks: tuple[float, ...],
+    results: Path,
+    split: str = "val",
+    episodes: int = 40,
+    kind: str = "tool_lean",
+    size: float | None = None,
+    progress: bool = True,
+) -> list[dict]:
+    """Every (gain, leak) of the grid on ``split``, one row each, kept in ``results`` (resumable)."""
+    results = Path(results)
+    rows = json.loads(results.read_text()) if results.exists() else []
+    done = {(r["gain"], r["leak"], r["split"], r["kind"], r["size"]) for r in rows}
+    grid = [(g, leak) for g in gains for leak in leaks if (g, leak, split, kind, size) not in done]
+    for gain, leak in tqdm(grid, desc=f"admittance gains on {split}", disable=not progress):
+        scores = score_gains(gain, leak, split, episodes, kind, size)
+        rows.append(
+            {"gain": gain, "leak": leak, "split": split, "kind": kind, "size": size, "episodes": episodes}
+            | scores
+            | {"commit": git_commit()}
+        )
+        write_json_atomic(results, rows)
+    return rows
+
+
+def best_gains(rows: list[dict], split: str = "val") -> tuple[float, float]:
+    """The (gain, leak) with the highest SuR under reading (b) on ``split``, then the lowest AHF."""
+    candidates = [r for r in rows if r["split"] == split]
+    best = max(candidates, key=lambda r: (r["SuR_b"], -r["AHF"]))
+    return best["gain"], best["leak"]
+
+
+def gains_markdown(rows: list[dict]) -> str:
+    """Every row: split, gain, leak, SuR (a) and (b), AHF, MHF with intervals."""
+
+    def cell(row: dict, key: str, digits: int) -> str:
+        low, high = row[f"{key}_ci"]
+        return f"{row[key]:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+    lines = [
+        "| split | gain | leak | SuR (a) % | SuR (b) % | AHF (N) | MHF (N) | commit |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['split']} | {r['gain']:g} | {r['leak']:g} | {cell(r, 'SuR_a', 0)} | {cell(r, 'SuR_b', 0)} "
+            f"| {cell(r, 'AHF', 2)} | {cell(r, 'MHF', 1)} | `{r['commit'][:8]}` |"
+        )
+    return "\n".join(lines) + "\n"
