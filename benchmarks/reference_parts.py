@@ -39,18 +39,18 @@ if __name__ == "__main__":
         f"# The force-aware reference's parts ({args.episodes} `test_unseen` scenarios, base seed 0; commits "
         f"{', '.join(sorted({r['commit'][:12] for r in rows}))})",
         "",
-        "SuR % [95% CI] (every state counted; under the lean also (b): each push's first tick exempt) / AHF N",
+        "SuR % [95% CI] (under the lean, reading (b): each push's first tick exempt; SuR (a): every state) / AHF N",
         "[95% CI] / MHF N. The lean: `tool_lean` of `sim.disturbance` at that force, 0.3 s of every 0.67 s.",
         "",
-        "| planned states per plan | lean (N) | variant | SuR | SuR (b) | AHF | MHF |",
+        "| planned states per plan | lean (N) | variant | SuR | SuR (a) | AHF | MHF |",
         "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lean = "calm" if r.get("lean_n") is None else f"{r['lean_n']:g}"
-        sur_b = f"{r['SuR_b']:.0f}" if "SuR_b" in r else "-"
+        sur_a = f"{r['SuR_a']:.0f}" if "SuR_a" in r else "-"
         lines.append(
             f"| {r['execute']} | {lean} | {r['variant']} | {r['SuR']:.0f} [{r['SuR_ci'][0]:.0f}, {r['SuR_ci'][1]:.0f}] "
-            f"| {sur_b} | {r['AHF']:.2f} [{r['AHF_ci'][0]:.2f}, {r['AHF_ci'][1]:.2f}] | {r['MHF']:.1f} |"
+            f"| {sur_a} | {r['AHF']:.2f} [{r['AHF_ci'][0]:.2f}, {r['AHF_ci'][1]:.2f}] | {r['MHF']:.1f} |"
         )
     write_text_atomic(out.with_suffix(".md"), "\n".join(lines) + "\n")
     print(out.with_suffix(".md").read_text())

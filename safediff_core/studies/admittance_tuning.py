@@ -6,7 +6,7 @@ lean the relief it accumulates is what answers the push, and what outlives it wh
 its gain (how much of the measured harmful displacement one call relieves) and leak (how fast an old
 relief decays) are the two knobs. :func:`gain_grid` scores every pair of a grid on ``val`` scenarios,
 each row saved as it finishes (resumable); :func:`best_gains` picks the pair with the highest success
-under reading (b), then the lowest AHF. Test scenarios are only for the pair chosen.
+(reading (b)), then the lowest AHF. Test scenarios are only for the pair chosen.
 """
 
 from __future__ import annotations
@@ -21,30 +21,11 @@ from tqdm.auto import tqdm
 from safediff_core.policies import AdmittanceConfig, AdmittancePlanner, run_episode
 from safediff_core.sim.disturbance import disturbance_of_kind
 from safediff_core.sim.env import DoorOpeningEnv
-from safediff_core.studies.table1 import bootstrap_intervals
-from safediff_core.task.metrics import MetricsConfig
+from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.scenarios import scenario_set
 from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit
-
-
-def _scores(traces: pd.DataFrame) -> dict:
-    out = {}
-    for key, exempt in (("SuR_a", False), ("SuR_b", True)):
-        table = bootstrap_intervals(traces, config=MetricsConfig(impulse_exempt=exempt)).set_index("metric")
-        out[key], out[f"{key}_ci"] = (
-            float(table.loc["SuR", "value"]),
-            [
-                float(table.loc["SuR", "low"]),
-                float(table.loc["SuR", "high"]),
-            ],
-        )
-        if exempt:
-            for metric in ("AHF", "MHF"):
-                out[metric] = float(table.loc[metric, "value"])
-                out[f"{metric}_ci"] = [float(table.loc[metric, "low"]), float(table.loc[metric, "high"])]
-    return out
 
 
 def score_gains(
@@ -62,7 +43,7 @@ def score_gains(
         ]
     finally:
         env.close()
-    return _scores(pd.concat(traces, ignore_index=True))
+    return interval_scores(pd.concat(traces, ignore_index=True), ("SuR", "AHF", "MHF"), strict_success=True)
 
 
 def gain_grid(
@@ -94,7 +75,7 @@ def gain_grid(
 def best_gains(rows: list[dict], split: str = "val") -> tuple[float, float]:
     """The (gain, leak) with the highest SuR under reading (b) on ``split``, then the lowest AHF."""
     candidates = [r for r in rows if r["split"] == split]
-    best = max(candidates, key=lambda r: (r["SuR_b"], -r["AHF"]))
+    best = max(candidates, key=lambda r: (r["SuR"], -r["AHF"]))
     return best["gain"], best["leak"]
 
 
@@ -111,7 +92,7 @@ def gains_markdown(rows: list[dict]) -> str:
     ]
     for r in rows:
         lines.append(
-            f"| {r['split']} | {r['gain']:g} | {r['leak']:g} | {cell(r, 'SuR_a', 0)} | {cell(r, 'SuR_b', 0)} "
+            f"| {r['split']} | {r['gain']:g} | {r['leak']:g} | {cell(r, 'SuR_a', 0)} | {cell(r, 'SuR', 0)} "
             f"| {cell(r, 'AHF', 2)} | {cell(r, 'MHF', 1)} | `{r['commit'][:8]}` |"
         )
     return "\n".join(lines) + "\n"

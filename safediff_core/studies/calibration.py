@@ -20,8 +20,9 @@ force of the next tick show where it is pressing.
 
 Rows accumulate in one JSON (an interrupted run resumes, an evaluation is never redone); each row is
 one (axis, value, variant, training seed) with SuR, AHF and MHF and their 95 % scenario-bootstrap
-intervals; under a disturbance also ``SuR_b``, the success rate with each push's first tick exempt
-from the peak test (the paper's reading, ``MetricsConfig.impulse_exempt``).
+intervals. SuR is the paper's reading of the success rule (under a disturbance each push's first tick is
+exempt from the peak test, ``MetricsConfig.impulse_exempt``); under a disturbance ``SuR_a`` also counts
+every state.
 """
 
 from __future__ import annotations
@@ -36,9 +37,8 @@ from tqdm.auto import tqdm
 
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
-from safediff_core.studies.table1 import bootstrap_intervals, interval_scores
+from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.methods import get_method
-from safediff_core.task.metrics import MetricsConfig
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
@@ -182,12 +182,7 @@ def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, w
 
 
 def _scores(traces: pd.DataFrame, disturbed: bool) -> dict:
-    scores = interval_scores(traces, REPORTED)
-    if disturbed:
-        exempt = bootstrap_intervals(traces, config=MetricsConfig(impulse_exempt=True)).set_index("metric")
-        scores["SuR_b"] = float(exempt.loc["SuR", "value"])
-        scores["SuR_b_ci"] = [float(exempt.loc["SuR", "low"]), float(exempt.loc["SuR", "high"])]
-    return scores
+    return interval_scores(traces, REPORTED, strict_success=disturbed)
 
 
 def _key(row: dict) -> tuple:
@@ -254,8 +249,8 @@ def run_sensitivity(
 
 def _cell(row: pd.Series) -> str:
     sur = f"{row['SuR']:.0f} [{row['SuR_ci'][0]:.0f}, {row['SuR_ci'][1]:.0f}]"
-    if isinstance(row.get("SuR_b_ci"), list):
-        sur += f" (b: {row['SuR_b']:.0f})"
+    if isinstance(row.get("SuR_a_ci"), list):
+        sur += f" (a: {row['SuR_a']:.0f})"
     return sur + f" / {row['AHF']:.2f} [{row['AHF_ci'][0]:.2f}, {row['AHF_ci'][1]:.2f}]"
 
 
@@ -268,8 +263,8 @@ def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitiv
         "",
         f"`test_unseen` scenarios (base seed 0, the same for every variant), 95 % scenario-bootstrap intervals; "
         f"machine: {machine_description()['processor']}" + (f", {wall_s / 60:.1f} min." if wall_s else "."),
-        "Each cell: SuR % [CI] / AHF N [CI]; under a disturbance SuR counts every state (reading a) and (b: )",
-        "exempts each push's first tick. Force ablations replace V+T's measured force history by the",
+        "Each cell: SuR % [CI] / AHF N [CI]; under a disturbance SuR exempts each push's first tick from the",
+        "peak (reading b) and (a: ) counts every state. Force ablations replace V+T's measured force history by the",
         "training set's mean one (`mean`) or another training episode's at the same tick (`other`).",
     ]
     for (axis, regime), group in table.groupby(["axis", "regime"], sort=False):
@@ -348,7 +343,8 @@ def reference_parts(
 ) -> list[dict]:
     """Each of :data:`REFERENCE_PARTS` on the study's ``test_unseen`` scenarios at each number of
     planned states executed per plan, calm or under the lean on the tool at ``lean_n`` N; one row
-    each, with 95 % scenario-bootstrap intervals (and ``SuR_b``, each push's first tick exempt)."""
+    each, with 95 % scenario-bootstrap intervals (``SuR``: under the lean each push's first tick exempt;
+    ``SuR_a``: every state counted)."""
     import dataclasses
 
     from safediff_core.policies import AdmittanceConfig, AdmittancePlanner, run_episode

@@ -13,32 +13,16 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pandas as pd
-
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
-from safediff_core.studies.table1 import bootstrap_intervals
+from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.methods import get_method, method_label
-from safediff_core.task.metrics import MetricsConfig
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
 KINDS = ("calm", "target", "door_push", "tool_bump", "tool_lean")
 """``calm`` is no disturbance; the others are ``sim.disturbance.DISTURBANCE_KINDS`` at their calibrated sizes."""
 REPORTED = ("SuR", "AHF", "MHF")
-
-
-def _scores(traces: pd.DataFrame) -> dict:
-    out = {}
-    for reading, exempt in (("a", False), ("b", True)):
-        table = bootstrap_intervals(traces, config=MetricsConfig(impulse_exempt=exempt)).set_index("metric")
-        for metric in REPORTED:
-            if metric != "SuR" and reading == "b":
-                continue  # forces count every state in both readings
-            key = f"SuR_{reading}" if metric == "SuR" else metric
-            out[key] = float(table.loc[metric, "value"])
-            out[f"{key}_ci"] = [float(table.loc[metric, "low"]), float(table.loc[metric, "high"])]
-    return out
 
 
 def run_kinds(
@@ -70,7 +54,13 @@ def run_kinds(
             )
             _, traces = evaluate_once(config, Path(eval_root) / f"kinds-{method}-{kind}", progress=False)
             rows.append(
-                {"method": method, "kind": kind, "episodes": episodes, **_scores(traces), "commit": git_commit()}
+                {
+                    "method": method,
+                    "kind": kind,
+                    "episodes": episodes,
+                    **interval_scores(traces, REPORTED, strict_success=True),
+                    "commit": git_commit(),
+                }
             )
             write_json_atomic(results, rows)
     return rows
@@ -95,7 +85,7 @@ def kinds_markdown(rows: list[dict], wall_s: float | None = None) -> str:
     ]
     for row in rows:
         lines.append(
-            f"| {method_label(row['method'])} | {row['kind']} | {_cell(row, 'SuR_a', 0)} | {_cell(row, 'SuR_b', 0)} "
+            f"| {method_label(row['method'])} | {row['kind']} | {_cell(row, 'SuR_a', 0)} | {_cell(row, 'SuR', 0)} "
             f"| {_cell(row, 'AHF', 2)} | {_cell(row, 'MHF', 1)} | `{row['commit'][:8]}` |"
         )
     return "\n".join(lines) + "\n"

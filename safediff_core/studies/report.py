@@ -65,12 +65,16 @@ CATALOGUE: dict[str, FigureEntry] = {
     "04_claims.csv": FigureEntry("which Table 1 claims hold, and clearly", "Table 1"),
     "04_training.csv": FigureEntry("training time and best epoch per method", "-"),
     "04_force_traces.png": FigureEntry("one unseen scenario for every method", "Table 1"),
-    "05_disturbance.md": FigureEntry("every method on unseen doors, calm and disturbed, with intervals", "Q2"),
+    "05_push_profile.png": FigureEntry("the default push (the lean on the arm) over one episode", "Q2"),
+    "05_disturbance.md": FigureEntry("every method on unseen doors, calm and leaned on, both SuR readings", "Q2"),
+    "05_disturbance_bars.png": FigureEntry("SuR and AHF calm and leaned on, with intervals", "Q2"),
     "05_disturbance_long.csv": FigureEntry("the same in long form", "Q2"),
-    "05_disturbance_traces.png": FigureEntry("harmful force through the impulses, one scenario", "App. figure"),
-    "05_success_rule.csv": FigureEntry("SuR with and without the impulse exemption; peaks in and out of pushes", "Q2"),
-    "05_recovery.csv": FigureEntry("recovery time after each impulse", "Q2"),
+    "05_disturbance_traces.png": FigureEntry("harmful force through the pushes, one scenario", "App. figure"),
+    "05_success_rule.csv": FigureEntry("SuR under both readings; peaks in and out of the exempt states", "Q2"),
+    "05_recovery.csv": FigureEntry("recovery time after each push's end", "Q2"),
     "05_recovery.png": FigureEntry("recovery times per method", "Q2"),
+    "05_seed_table_lean.png": FigureEntry("the lean over three training seeds, V+T with its force ablated", "Q2"),
+    "05_push_strength.png": FigureEntry("every method against the lean's strength", "Q2"),
     "06_domain_shift.csv": FigureEntry("every parameter of the real-proxy domain next to the main simulator's", "-"),
     "06_cameras.png": FigureEntry("camera view of main-simulator and real-proxy doors", "Sec. 5 (real world)"),
     "06_force_sensor.png": FigureEntry("true vs measured force in the real-proxy domain", "Sec. 5 (real world)"),
@@ -227,7 +231,7 @@ def claims_summary(figures_dir: Path) -> pd.DataFrame:
 
 
 def disturbance_summary(figures_dir: Path) -> pd.DataFrame | None:
-    """SuR / AHF / MHF per method under the impulses (05), with intervals."""
+    """SuR under both readings, AHF and MHF per method under the default push (05), with intervals."""
     long = _read(figures_dir, "05_disturbance_long.csv")
     if long is None:
         return None
@@ -238,7 +242,8 @@ def disturbance_summary(figures_dir: Path) -> pd.DataFrame | None:
         rows.append(
             {
                 "method": METHOD_LABELS.get(method, method),
-                "SuR": _ci(metric.loc["SuR"], 0),
+                "SuR (b)": _ci(metric.loc["SuR"], 0),
+                **({"SuR (a)": _ci(metric.loc["SuR (a)"], 0)} if "SuR (a)" in metric.index else {}),
                 "AHF": _ci(metric.loc["AHF"], 2),
                 "MHF": _ci(metric.loc["MHF"], 1),
             }
@@ -286,7 +291,8 @@ def results_markdown(figures_dir: Path) -> str:
     disturbance = disturbance_summary(figures_dir)
     if disturbance is not None:
         out += [
-            "### Disturbance (Q2, unseen doors, 1.5 Hz / 3 cm impulses): ours only (the paper gives a figure)",
+            "### Disturbance (Q2, unseen doors, a 25 N lean on the arm at 1.5 Hz): ours only (the paper gives a "
+            "figure); SuR (b): each push's first policy tick exempt from the peak, (a): every state counts",
             "",
             disturbance.to_markdown(index=False),
             "",

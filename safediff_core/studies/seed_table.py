@@ -30,9 +30,8 @@ from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.paths import ProjectPaths, eval_dir
 from safediff_core.studies.paper_tables import paper_table1
-from safediff_core.studies.table1 import bootstrap_intervals, interval_scores
+from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS, REFERENCE_METHODS
-from safediff_core.task.metrics import MetricsConfig
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.splits import TEST_SPLITS, get_split
 from safediff_core.training.runs import read_train_log, run_dir_for, run_is_complete, train_for_profile
@@ -175,8 +174,7 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
                 "episodes": config.scenarios,
                 "scenario_seed": config.scenario_seed,
                 "failed_episodes": len(metrics.get("errors", {})),
-                **interval_scores(traces, REPORTED),
-                **(_strict_success(traces) if config.disturbance_kind else {}),
+                **interval_scores(traces, REPORTED, strict_success=config.disturbance_kind is not None),
                 "eval_seconds": round(time.perf_counter() - eval_start, 1),
                 "commit": commit,
                 "machine": machine_description(),
@@ -197,12 +195,6 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
             done.add(key)
             write_json_atomic(results, rows)
     return rows
-
-
-def _strict_success(traces: pd.DataFrame) -> dict:
-    """SuR under reading (a) of the success rule (every state counts toward the peak), with its interval."""
-    row = bootstrap_intervals(traces, config=MetricsConfig(impulse_exempt=False)).set_index("metric").loc["SuR"]
-    return {"SuR_a": float(row["value"]), "SuR_a_ci": [float(row["low"]), float(row["high"])]}
 
 
 def _reported(rows: list[dict]) -> list[str]:

@@ -40,14 +40,20 @@ def bootstrap_intervals(
     return pd.DataFrame(rows)
 
 
-def interval_scores(traces: pd.DataFrame, metrics: tuple[str, ...]) -> dict:
+def interval_scores(traces: pd.DataFrame, metrics: tuple[str, ...], strict_success: bool = False) -> dict:
     """``metrics`` of ``traces`` with their 95% scenario-bootstrap intervals, as a flat record:
-    ``<metric>`` (the value on all episodes) and ``<metric>_ci`` ([low, high])."""
+    ``<metric>`` (the value on all episodes) and ``<metric>_ci`` ([low, high]). ``SuR`` is the paper's
+    reading of the success rule (under a disturbance, reading (b): each push's first tick exempt from the
+    peak); ``strict_success`` adds ``SuR_a``, reading (a), where every state counts."""
     intervals = bootstrap_intervals(traces).set_index("metric")
     out = {}
     for key in metrics:
         out[key] = float(intervals.loc[key, "value"])
         out[f"{key}_ci"] = [float(intervals.loc[key, "low"]), float(intervals.loc[key, "high"])]
+    if strict_success:
+        strict = bootstrap_intervals(traces, config=MetricsConfig(impulse_exempt=False)).set_index("metric")
+        out["SuR_a"] = float(strict.loc["SuR", "value"])
+        out["SuR_a_ci"] = [float(strict.loc["SuR", "low"]), float(strict.loc["SuR", "high"])]
     return out
 
 

@@ -3,7 +3,8 @@
 The paper (Sec. 5, real world) trains See-Hear-Feel and SafeDiff V+T on 110 real demonstrations,
 and SafeDiff V+T pre-trained on simulation and fine-tuned on 20% of the real ones; it tests each on
 the seen door, on two unseen doors and on the seen door under the impulsive disturbance, 10 trials
-per cell. We run the same rows on the real-proxy domain (``safediff_core.sim.domains.REAL_PROXY``) and
+per cell. We run the same rows on the real-proxy domain (``safediff_core.sim.domains.REAL_PROXY``), the
+disturbance being the default push (notebook 05's lean on the arm, ``sim.disturbance.DEFAULT_KIND``), and
 add rows the paper does not have: simulation models with **no** real-proxy data (V+T, and
 Haptic-ACT, our strongest learned model in simulation), which measure how large the shift is (the
 zero-shot drop against the same model on the main simulator's ``test_seen``) and how much of it

@@ -276,8 +276,7 @@ def plot_calibration_axis(rows: list[dict], axis: str = "execute", regime: str =
         common = sorted(set(vt.index) & set(v.index))
         if common:
             ahf_gap = v.loc[common, "AHF"] - vt.loc[common, "AHF"]
-            sur = "SuR_b" if "SuR_b" in vt.columns and vt["SuR_b"].notna().all() else "SuR"
-            sur_gap = vt.loc[common, sur] - v.loc[common, sur]
+            sur_gap = vt.loc[common, "SuR"] - v.loc[common, "SuR"]
             axes[2].plot(common, sur_gap, "o-", label=f"SuR gap, seed {int(seed)}")
             axes[2].plot(common, ahf_gap, "s--", label=f"AHF gap (N), seed {int(seed)}")
     axes[2].axhline(0.0, color="grey", lw=0.8)

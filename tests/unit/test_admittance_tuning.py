@@ -15,8 +15,8 @@ def _row(gain: float, leak: float, split: str, sur_b: float, ahf: float) -> dict
         "split": split,
         "SuR_a": 10.0,
         "SuR_a_ci": [0.0, 20.0],
-        "SuR_b": sur_b,
-        "SuR_b_ci": [sur_b - 5, sur_b + 5],
+        "SuR": sur_b,
+        "SuR_ci": [sur_b - 5, sur_b + 5],
         "AHF": ahf,
         "AHF_ci": [ahf - 1, ahf + 1],
         "MHF": 20.0,
@@ -38,8 +38,8 @@ def test_the_choice_is_the_best_success_on_val_then_the_lowest_force_and_never_a
 
 def test_a_scored_pair_reports_both_readings_with_intervals():
     row = score_gains(0.5, 0.02, "val", episodes=1)
-    assert set(row) == {f"{k}{s}" for k in ("SuR_a", "SuR_b", "AHF", "MHF") for s in ("", "_ci")}
-    assert row["SuR_b"] >= row["SuR_a"], "exempting states can only help success"
+    assert set(row) == {f"{k}{s}" for k in ("SuR_a", "SuR", "AHF", "MHF") for s in ("", "_ci")}
+    assert row["SuR"] >= row["SuR_a"], "exempting states can only help success"
     assert row["AHF_ci"][0] <= row["AHF"] <= row["AHF_ci"][1]
     with pytest.raises(ConfigError, match="gain"):
         score_gains(1.5, 0.02, "val", episodes=1)
