@@ -12,7 +12,10 @@ executing as many planned states per plan, relabelled by the oracle; ``studies.d
 executed in the same chunks, relabelled by the oracle (force that shows a persistent error of the arc,
 labels on the true arc); ``push``: V and V+T trained on demonstrations under the calibrated lean on the
 tool whose labels compensate each lean once it has begun (for the ``lean_n`` axis); ``push4``: the same
-trained 4 epochs, each checkpoint selected on validation rollouts under the lean.
+trained 4 epochs, each checkpoint selected on validation rollouts under the lean; ``push4_dagger``: the
+``push4`` models after one DAgger round under the lean (their own loops, where the force shows the
+pushes they did not answer, relabelled by the oracle compensating each push once begun), selected under
+the lean.
 Writes ``benchmarks/results/calibration_study.json`` (resumable, one row per evaluation) and ``.md``
 (``safediff_core.studies.calibration``), the figure of the axis and regime run
 (``calibration_study_<axis>_<regime>.png``), and the force sensitivity of each V+T model in its regime to
@@ -32,6 +35,7 @@ from safediff_core.studies.calibration import (
     calibration_markdown,
     dagger_runs,
     learned_variants,
+    push_dataset,
     push_trained_runs,
     reference_variants,
     rule_relabelled_runs,
@@ -47,7 +51,7 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--axis", default="execute", choices=AXES)
     parser.add_argument("--values", nargs="+", type=int, default=[1, 2, 4, 8], help="axis points (lean_n: N)")
-    regimes = ("shipped", "selected", "dagger", "rule", "push", "push4")
+    regimes = ("shipped", "selected", "dagger", "rule", "push", "push4", "push4_dagger")
     parser.add_argument("--regime", default="shipped", choices=regimes)
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds (regime selected)")
     parser.add_argument("--episodes", type=int, default=40)
@@ -65,12 +69,15 @@ if __name__ == "__main__":
                 runs = {m: shipped_run("quick", m) for m in ("safediff_v", "safediff")}
             elif args.regime == "push":
                 runs = push_trained_runs(paths.artifacts, "quick", seed)
-            elif args.regime == "push4":
+            elif args.regime.startswith("push4"):
                 runs = push_trained_runs(paths.artifacts, "quick", seed, epochs=4, select_under_push=True)
             else:
                 runs = selected_runs(paths.artifacts, "quick", execute, seed)
             if args.regime == "dagger":
                 runs = dagger_runs(paths.artifacts, "quick", runs, execute, seed)
+            if args.regime == "push4_dagger":  # their own loops under the lean, relabelled compensating it
+                lean = push_dataset(paths.artifacts, "quick")
+                runs = dagger_runs(paths.artifacts, "quick", runs, execute, seed, lean, "tool_lean")
             if args.regime == "rule":
                 runs = rule_relabelled_runs(paths.artifacts, "quick", runs, execute, seed)
             variants += learned_variants(runs, seed)

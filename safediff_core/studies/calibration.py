@@ -90,16 +90,35 @@ def selected_runs(
 
 
 def dagger_runs(
-    artifacts_dir: Path, profile: str, start_runs: Mapping[str, Path], execute: int, seed: int
+    artifacts_dir: Path,
+    profile: str,
+    start_runs: Mapping[str, Path],
+    execute: int,
+    seed: int,
+    dataset_dir: Path | None = None,
+    disturbance_kind: str | None = None,
 ) -> dict[str, Path]:
     """Each of ``start_runs`` (method -> run) after one DAgger round in the regime of ``execute``
-    planned states per plan (``studies.dagger``)."""
+    planned states per plan (``studies.dagger``), on ``dataset_dir``'s demonstrations (default: the
+    profile's calm ones); ``disturbance_kind``: the round's closed loop runs under that push, relabelled
+    by the oracle compensating it once begun. The learner's own episodes then show what its
+    demonstrations cannot: the force of a push it did not answer, with the label that answers it."""
     from safediff_core.data.generate import ensure_dataset
     from safediff_core.studies.dagger import dagger
 
-    data = ensure_dataset(artifacts_dir, profile)
+    data = dataset_dir or ensure_dataset(artifacts_dir, profile)
     return {
-        m: dagger(data, artifacts_dir, profile, m, run, rounds=1, seed=seed, execute=execute)[-1]["run"]
+        m: dagger(
+            data,
+            artifacts_dir,
+            profile,
+            m,
+            run,
+            rounds=1,
+            seed=seed,
+            execute=execute,
+            disturbance_kind=disturbance_kind,
+        )[-1]["run"]
         for m, run in start_runs.items()
     }
 
@@ -133,6 +152,18 @@ def rule_relabelled_runs(
     return runs
 
 
+def push_dataset(artifacts_dir: Path, profile: str, kind: str = "tool_lean", size: float | None = None) -> Path:
+    """The demonstrations under the periodic push ``kind`` (at ``size``, default its calibrated one)
+    whose labels compensate each push once it has begun (``data.demonstrator.push_compensated``): the
+    same scenarios as the calm training set, in a dataset folder of its own, generated if missing."""
+    from safediff_core.data.generate import fingerprinted_config, generate
+
+    fields = {"split": "train", "disturbance_kind": kind, "disturbance_size": size}
+    config = fingerprinted_config(artifacts_dir, profile, f"dataset-{kind}", **fields)
+    generate(config, progress=False)
+    return config.out
+
+
 def push_trained_runs(
     artifacts_dir: Path,
     profile: str,
@@ -143,22 +174,13 @@ def push_trained_runs(
     epochs: int | None = None,
     select_under_push: bool = False,
 ) -> dict[str, Path]:
-    """V and V+T trained with ``profile``'s recipe on demonstrations under the periodic push ``kind``
-    (at ``size``, default its calibrated one) whose labels compensate each push once it has begun
-    (``data.demonstrator.push_compensated``): the same scenarios as the calm training set, in a
-    dataset folder of its own. ``epochs``: train longer than the recipe; ``select_under_push``: pick
-    the checkpoint on validation rollouts under the same push."""
-    from safediff_core.data.generate import fingerprinted_config, generate
+    """V and V+T trained with ``profile``'s recipe on :func:`push_dataset`. ``epochs``: train longer
+    than the recipe; ``select_under_push``: pick the checkpoint on validation rollouts under the push."""
     from safediff_core.training.runs import train_for_profile
 
-    fields = {"split": "train", "disturbance_kind": kind, "disturbance_size": size}
-    config = fingerprinted_config(artifacts_dir, profile, f"dataset-{kind}", **fields)
-    generate(config, progress=False)
+    data = push_dataset(artifacts_dir, profile, kind, size)
     recipe = {"epochs": epochs, "rollout_disturbance": kind if select_under_push else None}
-    return {
-        m: train_for_profile(config.out, artifacts_dir, profile, m, seed=seed, progress=False, **recipe)
-        for m in methods
-    }
+    return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
 
 
 def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int) -> EvalConfig:

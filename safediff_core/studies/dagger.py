@@ -38,12 +38,22 @@ each round meets new scenarios."""
 
 
 def onpolicy_config(
-    artifacts_dir: Path, profile: str, executor_run: Path, seed: int = 0, round_index: int = 0, execute: int = 1
+    artifacts_dir: Path,
+    profile: str,
+    executor_run: Path,
+    seed: int = 0,
+    round_index: int = 0,
+    execute: int = 1,
+    disturbance_kind: str | None = None,
 ) -> GenerateConfig:
     """The generation of one round's on-policy episodes, in a folder named by its fingerprint (which
     covers the executing model's weights: another model's episodes are another dataset). ``execute``:
-    the planned states the model runs per plan, the closed-loop regime it is relabelled in."""
+    the planned states the model runs per plan, the closed-loop regime it is relabelled in;
+    ``disturbance_kind``: the episodes run under that periodic push, and the oracle's labels
+    compensate it once begun (``data.demonstrator.push_compensated``)."""
     fields = {"split": "onpolicy", "seed": seed + round_index * ROUND_SEED_STRIDE, "executor": Path(executor_run)}
+    if disturbance_kind is not None:
+        fields["disturbance_kind"] = disturbance_kind
     return fingerprinted_config(artifacts_dir, profile, "dataset-onpolicy", **fields, execute=execute)
 
 
@@ -57,20 +67,30 @@ def dagger(
     seed: int = 0,
     progress: bool = True,
     execute: int = 1,
+    disturbance_kind: str | None = None,
 ) -> list[dict]:
     """``rounds`` DAgger rounds from ``start_run`` (a behaviour-cloned run of ``method`` on
     ``dataset_dir``'s ``train`` split). Returns one record per round: the executing run, the
     on-policy split folder it produced, and the run trained on the aggregate. Every step is reused
     when its folder is complete, so a notebook re-run costs nothing. ``execute``: the regime of the
-    closed loop, planned states per plan, for the relabelled episodes and the checkpoint selection."""
+    closed loop, planned states per plan, for the relabelled episodes and the checkpoint selection;
+    ``disturbance_kind``: that loop runs under the periodic push, its labels compensate it and the
+    checkpoints are selected under it."""
     records, added, executor = [], (), Path(start_run)
     for r in range(rounds):
-        config = onpolicy_config(artifacts_dir, profile, executor, seed, r, execute)
+        config = onpolicy_config(artifacts_dir, profile, executor, seed, r, execute, disturbance_kind)
         generate(config, progress=progress)
         added = (*added, config.split_dir)
         data = TrainingData(Path(dataset_dir), init_from=executor, add=added)
         run = train_for_profile(
-            data, artifacts_dir, profile, method, seed=seed, progress=progress, rollout_execute=execute
+            data,
+            artifacts_dir,
+            profile,
+            method,
+            seed=seed,
+            progress=progress,
+            rollout_execute=execute,
+            rollout_disturbance=disturbance_kind,
         )
         records.append({"round": r + 1, "executor": executor, "onpolicy": config.split_dir, "run": run})
         executor = run

@@ -15,7 +15,8 @@ Definitions, with our reading of the vague parts (``docs/design.md``, "Reading t
   column ``peak_exempt`` are left out of the peak-force part. For the setpoint jump those are the
   states sampled while the target is displaced (its ~90 N is set by the jump and the controller's
   stiffness before any planner could react); for a push in the physics, the state at the end of the
-  policy tick in which the push began, before a 10 Hz planner could answer it. Every other metric
+  policy tick in which the push began to act (an onset on a tick's end belongs to the next tick), before
+  a 10 Hz planner could answer it. Every other metric
   counts those states. Traces written before ``peak_exempt`` existed use ``disturbed``.
 * **SuR**: successful episodes / all episodes, in %.
 * **AHF** / **MHF**: mean over episodes of each episode's mean / maximum harmful force, in N, over

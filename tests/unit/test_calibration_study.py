@@ -35,3 +35,16 @@ def test_the_study_figure_draws_every_variant(tmp_path):
     rows = run_axis("execute", (1, 2), variants, tmp_path / "s.json", tmp_path / "eval", episodes=1, workers=1)
     fig = plot_calibration_axis(rows, "execute", "shipped")
     assert [line.get_label() for line in fig.axes[0].lines] == ["oracle"]
+
+
+def test_a_dagger_round_under_a_push_is_a_dataset_of_its_own_run_under_that_push(tmp_path):
+    from safediff_core.shipping import shipped_run
+    from safediff_core.sim.disturbance import disturbance_of_kind
+    from safediff_core.studies.dagger import onpolicy_config
+
+    run = shipped_run("quick", "safediff")
+    calm = onpolicy_config(tmp_path, "smoke", run)
+    lean = onpolicy_config(tmp_path, "smoke", run, disturbance_kind="tool_lean")
+    assert calm.out != lean.out, "the pushed episodes never reuse the calm round's folder"
+    assert calm.env_config().disturbance is None
+    assert lean.env_config().disturbance == disturbance_of_kind("tool_lean")
