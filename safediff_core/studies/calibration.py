@@ -327,6 +327,47 @@ def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitiv
     return "\n".join(lines) + "\n"
 
 
+ANSWER_SUR_POINTS, ANSWER_AHF_N = 20.0, 3.0
+"""V+T answers a question about force when it leads V by this many SuR points or this much AHF (the bar
+of both of the paper's questions: ``studies.disturbance`` reads the second one with it)."""
+
+
+def learner_gaps(rows: list[dict], axis: str, value: int) -> pd.DataFrame:
+    """At one point of ``axis``, one row per (regime, training seed) that has V and V+T: their SuR and
+    AHF, V+T's lead over V, V+T's AHF with each force ablation, and two verdicts: ``leads`` (V+T ahead
+    of V by :data:`ANSWER_SUR_POINTS` or :data:`ANSWER_AHF_N`) and ``by force`` (V+T's ablated twins
+    give back at least half of its AHF lead: the lead is its force's, not its network's)."""
+    flat = pd.DataFrame(rows)
+    flat = flat[(flat["axis"] == axis) & (flat["value"] == value) & (flat["regime"] != "")]
+    out = []
+    for (regime, seed), group in flat.groupby(["regime", "train_seed"], sort=False):
+        by = group.set_index("variant")
+        if not {"safediff", "safediff_v"} <= set(by.index):
+            continue
+        vt, v = by.loc["safediff"], by.loc["safediff_v"]
+        row = {
+            "regime": regime,
+            "seed": int(seed),
+            "V SuR": v["SuR"],
+            "V+T SuR": vt["SuR"],
+            "V AHF": v["AHF"],
+            "V+T AHF": vt["AHF"],
+            "SuR lead": vt["SuR"] - v["SuR"],
+            "AHF lead (N)": v["AHF"] - vt["AHF"],
+        }
+        ablated = {
+            a: by.loc[f"safediff (force: {a})", "AHF"]
+            for a in ("mean", "other")
+            if f"safediff (force: {a})" in by.index
+        }
+        row.update({f"V+T AHF, force {a}": ahf for a, ahf in ablated.items()})
+        row["leads"] = row["SuR lead"] >= ANSWER_SUR_POINTS or row["AHF lead (N)"] >= ANSWER_AHF_N
+        given_back = min((ahf - vt["AHF"] for ahf in ablated.values()), default=float("nan"))
+        row["by force"] = bool(row["AHF lead (N)"] > 0 and given_back >= 0.5 * row["AHF lead (N)"])
+        out.append(row)
+    return pd.DataFrame(out)
+
+
 REFERENCE_PARTS = {
     "admittance (arc fit + force)": {},
     "arc fit only (gain 0)": {"gain": 0.0},

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from safediff_core.sim.disturbance import DisturbanceConfig
+from safediff_core.studies.calibration import ANSWER_AHF_N, ANSWER_SUR_POINTS
 from safediff_core.studies.table1 import benchmark_table
 from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS
 from safediff_core.task.metrics import MetricsConfig, summarize_episodes
@@ -29,8 +30,6 @@ calm force within an episode; a force *below* the pre-push level counts as recov
 POSED_SUR_POINTS, POSED_AHF_N = 15.0, 3.0
 """The push poses the question when the force-aware reference (admittance) beats the force-blind oracle
 by this many SuR points (reading b) or this much AHF."""
-ANSWER_SUR_POINTS, ANSWER_AHF_N = 20.0, 3.0
-"""V+T answers it when it leads V by this many SuR points (reading b) or this much AHF."""
 
 _EDGE_S = 1e-6
 """A sample this close to a push's edge counts as after it (the trace's clock accumulates 500 Hz steps)."""

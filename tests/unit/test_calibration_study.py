@@ -48,3 +48,29 @@ def test_a_dagger_round_under_a_push_is_a_dataset_of_its_own_run_under_that_push
     assert calm.out != lean.out, "the pushed episodes never reuse the calm round's folder"
     assert calm.env_config().disturbance is None
     assert lean.env_config().disturbance == disturbance_of_kind("tool_lean")
+
+
+def test_the_learner_gaps_say_whether_v_t_leads_and_whether_by_its_force():
+    from safediff_core.studies.calibration import learner_gaps
+
+    def row(variant: str, regime: str, seed: int, sur: float, ahf: float) -> dict:
+        where = {"axis": "lean_n", "value": 25, "variant": variant, "regime": regime, "train_seed": seed}
+        return where | {"SuR": sur, "AHF": ahf}
+
+    rows = [
+        row("oracle", "", None, 25.0, 6.0),
+        row("safediff_v", "push4", 0, 10.0, 9.0),
+        row("safediff", "push4", 0, 15.0, 5.5),  # 3.5 N ahead ...
+        row("safediff (force: mean)", "push4", 0, 12.0, 8.0),  # ... and its twins give back 2.5 and 3 N
+        row("safediff (force: other)", "push4", 0, 12.0, 8.5),
+        row("safediff_v", "push4", 1, 10.0, 9.0),
+        row("safediff", "push4", 1, 12.0, 5.0),  # 4 N ahead, but a twin keeps it: the network's
+        row("safediff (force: mean)", "push4", 1, 12.0, 5.5),
+        row("safediff (force: other)", "push4", 1, 12.0, 8.0),
+        row("safediff", "shipped", 0, 12.0, 5.0),  # no V: no pair
+    ]
+    gaps = learner_gaps(rows, "lean_n", 25).set_index("seed")
+    assert list(gaps.index) == [0, 1] and (gaps["regime"] == "push4").all()
+    assert gaps.loc[0, "AHF lead (N)"] == 3.5 and gaps.loc[0, "leads"] and gaps.loc[0, "by force"]
+    assert gaps.loc[1, "leads"] and not gaps.loc[1, "by force"]
+    assert learner_gaps(rows, "lean_n", 10).empty
