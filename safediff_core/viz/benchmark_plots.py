@@ -205,7 +205,7 @@ def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF"))
     methods = list(dict.fromkeys(flat["method"]))
     colours = method_colours(methods)
     calm = "disturbance_kind" not in flat or flat["disturbance_kind"].isna().all()
-    paper = paper_table1().set_index(["method", "split"]) if calm else pd.DataFrame(index=pd.MultiIndex.from_tuples([]))
+    paper = paper_table1().set_index(["method", "split"]) if calm else None
     fig, axes = plt.subplots(len(splits), len(metrics), figsize=(4.2 * len(metrics), 3.2 * len(splits)), squeeze=False)
     for r, split in enumerate(splits):
         for c, metric in enumerate(metrics):
@@ -227,7 +227,7 @@ def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF"))
                         capsize=1.5,
                         lw=0.8,
                     )
-                if (method, split) in paper.index:
+                if paper is not None and (method, split) in paper.index:
                     ax.scatter(i, paper.loc[(method, split), metric], marker="_", s=220, color="black", zorder=3)
             labels = [" ".join([SHORT_LABELS.get(m.split("+")[0], m), *m.split("+")[1:]]) for m in methods]
             ax.set_xticks(range(len(methods)), labels, rotation=60, ha="right")
@@ -240,9 +240,10 @@ def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF"))
     handles = [
         plt.Line2D([], [], marker="o", ls="", color="grey", label="one training seed, 95% scenario interval"),
         plt.Rectangle((0, 0), 1, 1, color="grey", alpha=0.35, label="mean across seeds"),
-        plt.Line2D([], [], marker="_", ms=12, ls="", color="black", label="the paper's value (Table 1)"),
     ]
-    fig.legend(handles=handles, fontsize=8, loc="upper center", ncol=3, frameon=False)
+    if paper is not None:
+        handles.append(plt.Line2D([], [], marker="_", ms=12, ls="", color="black", label="the paper's value (Table 1)"))
+    fig.legend(handles=handles, fontsize=8, loc="upper center", ncol=len(handles), frameon=False)
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     return fig
 

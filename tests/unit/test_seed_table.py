@@ -140,3 +140,23 @@ def test_a_disturbed_table_shows_both_readings_the_ablated_rows_and_no_paper_col
     assert "`tool_lean` disturbance" in text and "SuR (a)" in text and "SafeDiff (V+T) (force: mean)" in text
     assert "paper" not in text, "the paper's Table 1 is calm: none of its numbers beside disturbed rows"
     assert "| 1 | 80.0 | 85.0 | -5.0 |" in text, "the V+T - V gaps pair the measured-force rows only"
+
+
+def test_the_disturbed_plot_draws_v_t_ablated_as_bars_of_their_own_without_the_papers_ticks():
+    from safediff_core.viz.benchmark_plots import plot_seed_table
+
+    lean = [r | {"disturbance_kind": "tool_lean"} for r in ROWS]
+    ablated = [
+        _row("safediff", s, "test_unseen", 60.0, 5.0)
+        | {"key": row_key("safediff", s, "test_unseen", "other"), "force_ablation": "other"}
+        | {"disturbance_kind": "tool_lean"}
+        for s in range(3)
+    ]
+    fig = plot_seed_table(lean + ablated)
+    sur = fig.axes[0]
+    assert len(sur.patches) == 4, "oracle, V+T, V and V+T with another episode's force"
+    assert "force other" in " ".join(t.get_text() for t in sur.get_xticklabels())
+    from matplotlib.collections import PathCollection
+
+    assert not [c for c in sur.collections if isinstance(c, PathCollection)], "no paper ticks"
+    assert "paper" not in " ".join(t.get_text() for t in fig.legends[0].get_texts())
