@@ -21,7 +21,7 @@ from tqdm.auto import tqdm
 from safediff_core.policies import AdmittanceConfig, AdmittancePlanner, run_episode
 from safediff_core.sim.disturbance import disturbance_of_kind
 from safediff_core.sim.env import DoorOpeningEnv
-from safediff_core.studies.table1 import interval_scores
+from safediff_core.studies.table1 import interval_scores, readings_cells
 from safediff_core.task.scenarios import scenario_set
 from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import write_json_atomic
@@ -82,17 +82,10 @@ def best_gains(rows: list[dict], split: str = "val") -> tuple[float, float]:
 def gains_markdown(rows: list[dict]) -> str:
     """Every row: split, gain, leak, SuR (a) and (b), AHF, MHF with intervals."""
 
-    def cell(row: dict, key: str, digits: int) -> str:
-        low, high = row[f"{key}_ci"]
-        return f"{row[key]:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
-
     lines = [
         "| split | gain | leak | SuR (a) % | SuR (b) % | AHF (N) | MHF (N) | commit |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(
-            f"| {r['split']} | {r['gain']:g} | {r['leak']:g} | {cell(r, 'SuR_a', 0)} | {cell(r, 'SuR', 0)} "
-            f"| {cell(r, 'AHF', 2)} | {cell(r, 'MHF', 1)} | `{r['commit'][:8]}` |"
-        )
+        lines.append(f"| {r['split']} | {r['gain']:g} | {r['leak']:g} | {readings_cells(r)} | `{r['commit'][:8]}` |")
     return "\n".join(lines) + "\n"

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
-from safediff_core.studies.table1 import interval_scores
+from safediff_core.studies.table1 import interval_scores, readings_cells
 from safediff_core.task.methods import get_method, method_label
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
@@ -66,11 +66,6 @@ def run_kinds(
     return rows
 
 
-def _cell(row: dict, key: str, digits: int) -> str:
-    low, high = row[f"{key}_ci"]
-    return f"{row[key]:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
-
-
 def kinds_markdown(rows: list[dict], wall_s: float | None = None) -> str:
     """One table: a row per (method, kind), SuR under both readings, AHF and MHF, with intervals."""
     lines = [
@@ -85,7 +80,6 @@ def kinds_markdown(rows: list[dict], wall_s: float | None = None) -> str:
     ]
     for row in rows:
         lines.append(
-            f"| {method_label(row['method'])} | {row['kind']} | {_cell(row, 'SuR_a', 0)} | {_cell(row, 'SuR', 0)} "
-            f"| {_cell(row, 'AHF', 2)} | {_cell(row, 'MHF', 1)} | `{row['commit'][:8]}` |"
+            f"| {method_label(row['method'])} | {row['kind']} | {readings_cells(row)} | `{row['commit'][:8]}` |"
         )
     return "\n".join(lines) + "\n"

@@ -57,6 +57,17 @@ def interval_scores(traces: pd.DataFrame, metrics: tuple[str, ...], strict_succe
     return out
 
 
+def interval_cell(row: dict, key: str, digits: int) -> str:
+    """``value [low, high]`` of a flat record's ``key`` (as :func:`interval_scores` writes it)."""
+    low, high = row[f"{key}_ci"]
+    return f"{row[key]:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def readings_cells(row: dict) -> str:
+    """The markdown cells ``SuR (a) | SuR (b) | AHF | MHF`` of a record with ``strict_success`` scores."""
+    return " | ".join(interval_cell(row, k, d) for k, d in (("SuR_a", 0), ("SuR", 0), ("AHF", 2), ("MHF", 1)))
+
+
 def benchmark_table(
     traces: dict[tuple[str, str], pd.DataFrame],
     resamples: int = 1000,
