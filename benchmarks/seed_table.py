@@ -53,5 +53,5 @@ if __name__ == "__main__":
     start = time.perf_counter()
     rows = run_seed_table(config, args.artifacts, results)
     write_text_atomic(results.with_suffix(".md"), seed_table_markdown(rows, wall_s=time.perf_counter() - start))
-    plot_seed_table(rows).savefig(results.with_suffix(".png"), dpi=110)
+    plot_seed_table(rows).savefig(results.with_suffix(".png"), dpi=110, bbox_inches="tight")
     print(f"{len(rows)} rows in {results} ({(time.perf_counter() - start) / 60:.1f} min)")

@@ -29,7 +29,7 @@ from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.shipping import pick_shipped
 from safediff_core.sim.domains import SHIFT_GROUPS
 from safediff_core.studies.table1 import benchmark_table
-from safediff_core.task.methods import LEARNED_METHODS
+from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS, SHORT_LABELS
 from safediff_core.task.profiles import Profile
 from safediff_core.training import TrainingData, run_dir_for, train_for_profile
 
@@ -189,12 +189,22 @@ REFERENCES = ("oracle", "admittance")
 """Non-learned planners run on the same cells as references (no camera, no training)."""
 
 
-def model_label(key: str) -> str:
-    """Readable name of a recipe key or a reference method."""
+def model_label(key: str, short: bool = False) -> str:
+    """Readable name of a recipe key or a reference method; ``short``: for a plot's ticks
+    ("SafeDiff V+T · sim + real 20%")."""
     recipes = {r.key: r for r in RECIPES}
-    if key in recipes:
-        return f"{recipes[key].method} · {recipes[key].training}"
-    return f"{key} (reference)"
+    if key not in recipes:
+        return SHORT_LABELS.get(key, key) if short else f"reference: {METHOD_LABELS.get(key, key)}"
+    recipe = recipes[key]
+    if not short:
+        return f"{METHOD_LABELS[recipe.method]} · {recipe.training}"
+    if recipe.fraction == 0.0:
+        training = "sim only"
+    elif recipe.pretrained:
+        training = f"sim + real {recipe.fraction:.0%}"
+    else:
+        training = f"real {recipe.fraction:.0%}"
+    return f"{SHORT_LABELS[recipe.method]} · {training}"
 
 
 def as_benchmark_long(long: pd.DataFrame) -> pd.DataFrame:

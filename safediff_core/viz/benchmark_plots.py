@@ -2,25 +2,45 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from matplotlib.lines import Line2D
 
 from safediff_core.studies.paper_tables import paper_table1
 from safediff_core.task.methods import SHORT_LABELS
 from safediff_core.task.splits import TEST_SPLITS
 from safediff_core.viz.style import method_colours
 
+OUTLIER_RATIO = 3.0
+"""A force panel whose tallest bar (with its interval) is this many times the next one's is cut at
+1.6 times the next one: the tall bar keeps its value as a label, the others stay readable."""
+
+
+def _force_panel_top(tops: np.ndarray) -> tuple[float | None, int | None]:
+    """The y limit of a force panel and the index of the bar it cuts (``None``, ``None``: no cut)."""
+    finite = np.sort(tops[np.isfinite(tops)])
+    if len(finite) < 2 or finite[-2] <= 0 or finite[-1] < OUTLIER_RATIO * finite[-2]:
+        return None, None
+    return 1.6 * finite[-2], int(np.nanargmax(tops))
+
 
 def plot_benchmark_bars(
     long: pd.DataFrame,
     metrics: tuple[str, ...] = ("SuR", "AHF", "MHF", "SaR95@10", "SaR80@10"),
     paper: pd.DataFrame | None = None,
+    labels: Mapping[str, str] | None = None,
 ) -> plt.Figure:
     """``long`` from :func:`safediff_core.studies.table1.benchmark_table`; ``paper`` (optional) adds the
-    paper's value of each (method, split) as a black tick, labelled as the paper's."""
+    paper's value of each (method, split) as a white diamond, labelled as the paper's (a mark that
+    cannot be read as an interval's cap). ``labels``: tick labels of keys that are not methods (a
+    Table 2 recipe); methods get their short names. Every bar carries its value; a force panel with
+    one bar :data:`OUTLIER_RATIO` times the rest is cut above the others, the cut bar's value printed."""
     splits = sorted(long["split"].unique())
     methods = list(dict.fromkeys(long["method"]))
+    names = [(labels or {}).get(m, SHORT_LABELS.get(m, m)) for m in methods]
     fig, axes = plt.subplots(len(splits), len(metrics), figsize=(3.1 * len(metrics), 2.9 * len(splits)), squeeze=False)
     colours = list(method_colours(methods).values())
     for r, split in enumerate(splits):
@@ -34,28 +54,43 @@ def plot_benchmark_bars(
             err = np.nan_to_num(np.vstack([value - low, high - value]))
             bars = ax.bar(x, np.nan_to_num(value), color=colours, yerr=err, capsize=2)
             percent = metric.startswith(("SuR", "SaR"))
-            # The value on every bar, so a panel where every method scores 0 still reads as a result
-            # ("n/a": the metric is undefined for that method, e.g. a SaR with no successful episode).
-            texts = ["n/a" if np.isnan(v) else f"{v:.0f}" if percent else f"{v:.1f}" for v in value]
-            ax.bar_label(bars, labels=texts, fontsize=6, padding=1)
-            if percent:
-                ax.set_ylim(0, 112)
+            marks = np.full(len(methods), np.nan)
             if paper is not None:
                 ref = paper[paper["split"] == split].set_index("method")
                 if metric in ref.columns:
-                    marks = [ref[metric].get(m, np.nan) for m in methods]
-                    ax.scatter(x, marks, marker="_", s=200, color="black", zorder=3, label="paper")
-            ax.set_xticks(x, [SHORT_LABELS.get(m, m) for m in methods], rotation=60, ha="right", fontsize=7)
+                    marks = np.array([ref[metric].get(m, np.nan) for m in methods], dtype=float)
+                    ax.scatter(x, marks, marker="D", s=22, facecolor="white", edgecolor="black", lw=1.0, zorder=3)
+            # The value on every bar, so a panel where every method scores 0 still reads as a result
+            # ("n/a": the metric is undefined for that method, e.g. a SaR with no successful episode).
+            texts = ["n/a" if np.isnan(v) else f"{v:.0f}" if percent else f"{v:.1f}" for v in value]
+            if percent:
+                ax.bar_label(bars, labels=texts, fontsize=6, padding=1)
+                ax.set_ylim(0, 115)
+            else:
+                top, cut = _force_panel_top(np.fmax(high, value))
+                if cut is None:  # room above the tallest bar, interval or paper mark for its label
+                    ax.bar_label(bars, labels=texts, fontsize=6, padding=1)
+                    ax.set_ylim(0, 1.18 * np.nanmax(np.concatenate([high, value, marks, [1.0]])))
+                else:
+                    ax.bar_label(
+                        bars, labels=[t if i != cut else "" for i, t in enumerate(texts)], fontsize=6, padding=1
+                    )
+                    ax.set_ylim(0, top)
+                    ax.text(
+                        x[cut],
+                        0.97 * top,
+                        f"{texts[cut]} ↑",
+                        ha="center",
+                        va="top",
+                        fontsize=6,
+                        bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.5},
+                    )
+            ax.set_xticks(x, names, rotation=60, ha="right", fontsize=7)
             ax.set_title(f"{metric} · {split}", fontsize=9)
             ax.set_ylabel("%" if percent else "N", fontsize=8)
     if paper is not None:  # above the panels, where it covers no bar or label
-        fig.legend(
-            handles=axes[0, 0].collections[:1],
-            labels=["paper's value (Table 1)"],
-            fontsize=8,
-            loc="upper center",
-            frameon=False,
-        )
+        handle = Line2D([], [], marker="D", ls="", markerfacecolor="white", markeredgecolor="black")
+        fig.legend(handles=[handle], labels=["paper's value (Table 1)"], fontsize=8, loc="upper center", frameon=False)
     fig.tight_layout(rect=(0, 0, 1, 0.95) if paper is not None else (0, 0, 1, 1))
     return fig
 
@@ -83,7 +118,9 @@ def plot_disturbance_traces(
         angle = ax.twinx()
         angle.plot(trace["t"], trace["door_angle_deg"], color="tab:blue", ls=":", lw=1.0)
         angle.set_ylim(0, 45)
+        angle.set_ylabel("door (deg)", fontsize=7, color="tab:blue")
         angle.tick_params(labelsize=7)
+    axes[0, 0].set_xlim(0, max(float(trace["t"].max()) for trace in traces.values()))  # not the pushes' horizon
     axes[-1, 0].set_xlabel(
         "time (s); shaded: pushes (darker: first policy tick), black dashed: 20 N, blue: door angle (deg)"
     )

@@ -7,9 +7,14 @@ import numpy as np
 import pandas as pd
 
 
-def plot_target_deviations(deviations: dict[str, np.ndarray], limit_mm: float = 60.0) -> plt.Figure:
+def plot_target_deviations(deviations: dict[str, np.ndarray], limit_mm: float | None = None) -> plt.Figure:
     """Histograms (share of ticks, log scale) of the executed target's distance from the oracle's safe
-    target, in mm, with the impedance controller's force at that distance on a second axis."""
+    target, in mm, with the impedance controller's force at that distance on a second axis.
+    ``limit_mm`` (default: the 99.5th percentile of all sets, up to the next 5 mm) ends the x axis;
+    farther ticks fall in the last bin."""
+    if limit_mm is None:
+        every = 1e3 * np.concatenate([np.asarray(v, dtype=float) for v in deviations.values()])
+        limit_mm = max(5.0, 5.0 * np.ceil(np.percentile(every, 99.5) / 5.0)) if len(every) else 60.0
     fig, ax = plt.subplots(figsize=(7.5, 3.4))
     bins = np.linspace(0.0, limit_mm, 61)
     for label, values in deviations.items():

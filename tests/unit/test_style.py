@@ -9,9 +9,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+import pytest
 from matplotlib.colors import rgb_to_hsv, to_rgb
 
-from safediff_core.task.methods import METHODS, base_method
+from safediff_core.task.methods import METHOD_LABELS, METHODS, SHORT_LABELS, base_method
 from safediff_core.viz.benchmark_plots import plot_recovery
 from safediff_core.viz.figures import plot_force_traces
 from safediff_core.viz.style import FALLBACK_COLOUR, method_colours
@@ -71,5 +72,37 @@ def test_every_bar_carries_its_value_and_an_undefined_one_says_so():
     )
     fig = plot_benchmark_bars(long, metrics=("SaR95@10",))
     assert [t.get_text() for t in fig.axes[0].texts] == ["0", "n/a"]
-    assert fig.axes[0].get_ylim() == (0.0, 112.0)
+    assert fig.axes[0].get_ylim() == (0.0, 115.0)
+    plt.close(fig)
+
+
+def test_a_force_panel_is_cut_above_an_outlier_and_the_paper_mark_is_not_a_cap():
+    from safediff_core.studies.paper_tables import paper_table1
+    from safediff_core.viz.benchmark_plots import plot_benchmark_bars
+
+    values = {"oracle": 1.0, "admittance": 2.0, "safediff": 90.0}
+    long = pd.DataFrame(
+        [
+            {"method": m, "split": "test_unseen", "metric": "AHF", "value": v, "low": v - 0.5, "high": v + 0.5}
+            for m, v in values.items()
+        ]
+    )
+    fig = plot_benchmark_bars(long, metrics=("AHF",), paper=paper_table1())
+    ax = fig.axes[0]
+    assert ax.get_ylim()[1] == pytest.approx(1.6 * 2.5)  # the next tallest bar's top, not the outlier's
+    assert "90.0 ↑" in [t.get_text() for t in ax.texts]  # the cut bar keeps its value
+    marks = ax.collections[-1]
+    assert marks.get_paths()[0].vertices.shape[0] > 2  # a diamond, not the one-segment "_" of a cap
+    assert [t.get_text() for t in ax.get_xticklabels()] == [SHORT_LABELS[m] for m in values]
+    plt.close(fig)
+
+
+def test_force_traces_are_titled_by_method_name_and_the_door_angle_is_in_the_legend():
+    t = np.arange(0.1, 1.0, 0.1)
+    trace = pd.DataFrame({"t": t, "harmful_force": t, "effective_force": t, "door_angle_deg": 10 * t})
+    fig = plot_force_traces({"safediff_v": trace, "a run of my own": trace})
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert titles == [METHOD_LABELS["safediff_v"], "a run of my own"]
+    legend = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    assert "door angle (right axis)" in legend
     plt.close(fig)
