@@ -7,7 +7,8 @@ of four handle types. What matters for the research question is kept:
 * The **handle radius** (hinge axis to grasp point) is ``width * scale - handle_inset``. Width and
   inset vary independently, and ``scale`` is drawn per episode, so the radius cannot be read off a
   door's colour: a planner has to see (or feel) the geometry.
-* **Unseen doors differ in appearance and size.** They use their own colour family, and 8 of the 12
+* **Unseen doors differ in appearance and size.** They use their own colour family (saturated
+  colours; the orange, where it is drawn with a wood grain, comes close to the seen woods), and 8 of the 12
   lie at or past the edges of the seen width range (4 narrower, 4 wider), so vision alone has to
   extrapolate, which is exactly where the paper's vision-only ablation collapses (SuR 78.9 -> 51.5).
 
