@@ -110,6 +110,19 @@ def _build_parser() -> argparse.ArgumentParser:
         default=[],
         help="a split folder (e.g. DATASET/onpolicy) whose episodes join the training windows; repeatable",
     )
+    tr.add_argument(
+        "--teacher",
+        type=Path,
+        default=None,
+        help="distil: a trained DDIM run of --method whose plans a one-pass student learns (see --student-dims)",
+    )
+    tr.add_argument(
+        "--student-dims",
+        type=int,
+        nargs="+",
+        default=None,
+        help="with --teacher: the student's U-Net channels (default: the profile's student network)",
+    )
     tr.add_argument("--out", required=True, type=Path, help="run directory for checkpoints and the log")
     tr.add_argument("--epochs", type=int, default=None)
     tr.add_argument("--batch-size", type=int, default=None, help="default: the profile's recipe")
@@ -206,6 +219,7 @@ def _train(args: argparse.Namespace) -> int:
         TrainingData,
         diffusion_config_for_profile,
         model_config_for_profile,
+        student_configs,
         train_config_for_profile,
         train_planner,
     )
@@ -215,7 +229,9 @@ def _train(args: argparse.Namespace) -> int:
             raise ConfigError(
                 f"--add {folder}: expected a generated split folder named one of {', '.join(splits_with_role('extra'))}"
             )
-    data = TrainingData(args.data, args.split, args.fraction, args.init_from, tuple(args.add))
+    if args.student_dims is not None and args.teacher is None:
+        raise ConfigError("--student-dims sets a distilled student's network: give its --teacher")
+    data = TrainingData(args.data, args.split, args.fraction, args.init_from, tuple(args.add), args.teacher)
     config = train_config_for_profile(
         args.profile,
         proxy=data.proxy,
@@ -226,8 +242,11 @@ def _train(args: argparse.Namespace) -> int:
         rollout_episodes=args.rollouts,
     )
     ensure_output_folder(args.out)
-    model_config = model_config_for_profile(args.profile, args.method)
-    diffusion = diffusion_config_for_profile(args.profile, args.method)
+    if args.teacher is not None:
+        model_config, diffusion = student_configs(args.profile, args.method, args.student_dims)
+    else:
+        model_config = model_config_for_profile(args.profile, args.method)
+        diffusion = diffusion_config_for_profile(args.profile, args.method)
     report = train_planner(data, args.out, args.method, model_config, config, diffusion)
     best = report["best"] or {}
     chosen = ", ".join(f"{k} {best[k]:.4g}" for k in ("val_loss", "rollout_SuR", "rollout_AHF") if k in best)

@@ -28,10 +28,11 @@ def plan_latency_ms(checkpoint: Path, steps: int, plans: int = 30, threads: int 
     """Median time of one plan at batch 1 (``steps`` DDIM steps, ``threads`` torch threads), ms; with
     ``traced``, through the frozen TorchScript denoiser (:mod:`safediff_core.models.traced`)."""
     model, _, _ = load_checkpoint(Path(checkpoint))
-    return _model_latency_ms(model, steps, plans, threads, traced)
+    return model_latency_ms(model, steps, plans, threads, traced)
 
 
-def _model_latency_ms(model, steps: int, plans: int = 30, threads: int = 2, traced: bool = False) -> float:
+def model_latency_ms(model, steps: int, plans: int = 30, threads: int = 2, traced: bool = False) -> float:
+    """:func:`plan_latency_ms` of a loaded model."""
     config = model.model_config
     generator = torch.Generator().manual_seed(0)
     image = torch.rand(1, 3, config.image_size, config.image_size, generator=generator)
@@ -61,8 +62,8 @@ def ddim_step_table(
     for k in steps:
         scores = score_checkpoint(Path(checkpoint), method, split, episodes, seed, workers, sample_steps=k)
         latency = {
-            "plan_ms_p50": _model_latency_ms(model, k, threads=threads),
-            "plan_ms_p50_traced": _model_latency_ms(model, k, threads=threads, traced=True),
+            "plan_ms_p50": model_latency_ms(model, k, threads=threads),
+            "plan_ms_p50_traced": model_latency_ms(model, k, threads=threads, traced=True),
         }
         rows.append({"ddim_steps": k, **latency, **scores})
     return pd.DataFrame(rows)

@@ -43,6 +43,9 @@ class LearnedPlanner:
         sample_steps: int | None = None,
         ensemble_decay: float | None = None,
     ) -> None:
+        diffusion = getattr(model, "diffusion_config", None)
+        if diffusion is not None and diffusion.sampler == "distilled" and sample_steps not in (None, 1):
+            raise ConfigError(f"a distilled model plans in one pass: sample_steps {sample_steps} is not for it")
         self.model = model.eval()
         self.normalizer = normalizer
         self.horizon = model.model_config.horizon

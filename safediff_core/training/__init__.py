@@ -6,6 +6,7 @@ from safediff_core.training.recipes import (
     TrainConfig,
     diffusion_config_for_profile,
     model_config_for_profile,
+    student_configs,
     train_config_for_profile,
 )
 from safediff_core.training.runs import read_train_log, run_dir_for, train_for_profile
@@ -19,6 +20,7 @@ __all__ = [
     "model_config_for_profile",
     "read_train_log",
     "run_dir_for",
+    "student_configs",
     "train_config_for_profile",
     "train_for_profile",
     "train_planner",

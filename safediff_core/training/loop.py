@@ -2,7 +2,8 @@
 
 All methods share this loop, the recipe of their profile, the EMA, the rollout-based checkpoint
 selection and the resumable state; only ``model.compute_loss`` differs (denoising MSE for the
-diffusion methods, MSE for See-Hear-Feel, L1 + KL for Haptic-ACT).
+diffusion methods, MSE for See-Hear-Feel, L1 + KL for Haptic-ACT). A distillation
+(``TrainingData.teacher``) adds its teacher's plans to the windows once, before the first epoch.
 
 The optimisation recipes are :mod:`safediff_core.training.recipes`'s; run folders and the
 profile-level entry point :mod:`safediff_core.training.runs`'s.
@@ -71,12 +72,33 @@ def assemble_batch(
 ) -> dict[str, torch.Tensor]:
     """Rows ``index`` of the in-memory split, images as float (B, 3, H, W) in [0, 1] (also what
     :mod:`safediff_core.perf.train_profile` times)."""
-    return {
-        "image": tensors["image"][index].to(device).permute(0, 3, 1, 2).float().div_(255.0),
-        "state": tensors["state"][index].to(device),
-        "force_history": tensors["force_history"][index].to(device),
-        "label": tensors["label"][index].to(device),
-    }
+    batch = {"image": tensors["image"][index].to(device).permute(0, 3, 1, 2).float().div_(255.0)}
+    for key in ("state", "force_history", "label", *DISTILLATION_KEYS):
+        if key in tensors:
+            batch[key] = tensors[key][index].to(device)
+    return batch
+
+
+DISTILLATION_KEYS = ("noise", "teacher_plan")
+"""The per-window tensors a distillation adds to its windows (:func:`add_teacher_plans`)."""
+
+
+def add_teacher_plans(model, tensors: dict, seed: int, device: torch.device, batch_size: int = 256) -> None:
+    """Draw one starting noise per window and store the teacher's plan from it beside the window.
+
+    The teacher is frozen, so its plans are computed once, not at every epoch: the distillation then
+    costs one teacher pass over the data plus the student's own epochs (with a fresh teacher pass per
+    batch, three epochs of a 1.2 M-parameter student took 805 s on 2 cores, most of it the teacher).
+    The noise comes from its own generator, so a resumed run recomputes the same targets."""
+    n = len(tensors["state"])
+    label = tensors["label"]
+    noise = torch.randn(label.shape, generator=torch.Generator().manual_seed(seed), dtype=label.dtype)
+    plans = []
+    for start in tqdm(range(0, n, batch_size), desc="teacher plans", leave=False):
+        index = torch.arange(start, min(start + batch_size, n))
+        batch = assemble_batch(tensors, index, device)
+        plans.append(model.teacher_plans(batch, noise[index].to(device)).cpu())
+    tensors["noise"], tensors["teacher_plan"] = noise, torch.cat(plans)
 
 
 @torch.no_grad()
@@ -153,6 +175,16 @@ def _load_init(init_from: Path, method: str, model_config: PlanIOConfig):
     return model, normalizer
 
 
+def _load_teacher(teacher: Path, method: str, diffusion_config: DiffusionConfig | None):
+    """The DDIM model and normaliser a distilled student learns from; only a ``"distilled"`` run takes one."""
+    from safediff_core.models.checkpoint import load_checkpoint
+
+    if diffusion_config is None or diffusion_config.sampler != "distilled":
+        raise ConfigError("a teacher is for distillation: train with DiffusionConfig(sampler='distilled')")
+    model, normalizer, _ = load_checkpoint(teacher, method)
+    return model, normalizer
+
+
 def _is_better(row: dict, best: dict | None, by_rollout: bool) -> bool:
     if best is None:
         return True
@@ -185,6 +217,10 @@ class TrainingData:
     add: tuple[Path, ...] = ()
     """Split folders (e.g. ``DATASET/onpolicy``) whose every episode joins the training windows (never
     the validation episodes), in the main split's normalised units: DAgger's aggregated data."""
+    teacher: Path | None = None
+    """**Distillation**: a trained DDIM checkpoint of the same method whose plans a ``"distilled"``
+    student learns (``DiffusionConfig.sampler``); its normaliser is kept, since its plans are in its
+    units. The student's architecture may differ from the teacher's."""
 
     @property
     def proxy(self) -> bool:
@@ -199,11 +235,13 @@ class TrainingData:
     def record(self) -> dict:
         """What the run's settings and checkpoints say about the data (besides the dataset folder)."""
         init = str(resolve_checkpoint_dir(Path(self.init_from)).resolve()) if self.init_from is not None else None
+        teacher = {"teacher": str(resolve_checkpoint_dir(Path(self.teacher)).resolve())} if self.teacher else {}
         return {
             "split": self.split,
             "fraction": self.fraction,
             "init_from": init,
             **({"add": [str(Path(f).resolve()) for f in self.add]} if self.add else {}),
+            **teacher,
         }
 
 
@@ -215,6 +253,8 @@ def _relative_sources(record: dict) -> dict:
         out["init_from"] = relative_to_root(record["init_from"])
     if "add" in record:
         out["add"] = [relative_to_root(f) for f in record["add"]]
+    if "teacher" in record:
+        out["teacher"] = relative_to_root(record["teacher"])
     return out
 
 
@@ -344,7 +384,8 @@ def _set_up(
     torch.manual_seed(train_config.seed)
     device = _device()
     init = _load_init(data.init_from, method, model_config) if data.init_from is not None else None
-    windows = _load_windows(data, train_config, init)
+    teacher = _load_teacher(data.teacher, method, diffusion_config) if data.teacher is not None else None
+    windows = _load_windows(data, train_config, init or teacher)
     label_horizon = windows.train["label"].shape[1]
     if label_horizon != model_config.horizon:
         raise DatasetError(
@@ -355,6 +396,12 @@ def _set_up(
     if init is not None:
         model.load_state_dict(init[0].state_dict())
     ema_model = build_model(method, model_config, diffusion_config).to(device)
+    if teacher is not None:
+        for student in (model, ema_model):
+            student.attach_teacher(teacher[0].to(device))
+        for offset, split in enumerate((windows.train, windows.val)):
+            if split is not None:
+                add_teacher_plans(model, split, train_config.seed + offset, device)
     ema = EMAModel(model.parameters(), decay=train_config.ema_decay, foreach=True)
     optimizer = torch.optim.AdamW(
         model.parameters(), lr=train_config.lr, weight_decay=train_config.weight_decay, fused=True
@@ -397,6 +444,7 @@ def _train(
     progress: bool,
 ) -> dict:
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
+    set_up_start = time.perf_counter()  # a distillation's teacher plans are part of its time
     run = _set_up(data, out_dir, method, model_config, train_config, diffusion_config)
     state_path = out_dir / TRAIN_STATE_FILE
     log_rows, best = _resume(
@@ -412,7 +460,7 @@ def _train(
             train_config.rollout_disturbance,
         )
     first_epoch = len(log_rows)
-    start = time.perf_counter() - (log_rows[-1]["seconds"] if log_rows else 0.0)
+    start = set_up_start - (log_rows[-1]["seconds"] if log_rows else 0.0)
     epochs = tqdm(
         range(first_epoch, train_config.epochs),
         desc=f"train {method}",

@@ -139,3 +139,26 @@ def diffusion_config_for_profile(profile_name: str, method: str) -> DiffusionCon
     if profile.name not in PROFILE_SAMPLE_STEPS or not method_spec(method).diffusion:
         return None
     return DiffusionConfig(sample_steps=PROFILE_SAMPLE_STEPS[profile.name])
+
+
+STUDENT_DIMS = (24, 48, 96)
+"""U-Net channels of a distilled SafeDiff student at every profile but ``smoke`` (which keeps its own
+small network): three levels instead of the teacher's four, 1.2 M parameters against 6.7 M. One pass
+of it, traced, fits the 5 ms a plan may take on one CPU thread; the teacher's network needs 7 ms for
+one pass alone (``benchmarks/results/samplers.md``)."""
+
+
+def student_configs(
+    profile_name: str, method: str, dims: tuple[int, ...] | None = None
+) -> tuple[PlanIOConfig, DiffusionConfig]:
+    """The network and sampler of a one-pass student distilled from ``method``'s network at a profile
+    (``DiffusionConfig.sampler = "distilled"``, the teacher planning with the profile's DDIM steps):
+    the teacher's architecture with ``dims`` (default :data:`STUDENT_DIMS`, or the smoke network's own)."""
+    if not method_spec(method).diffusion:
+        raise ConfigError(f"{method!r} is a regressor: only a diffusion method has plans to distil")
+    teacher = model_config_for_profile(profile_name, method)
+    if dims is None and profile_name == "smoke":
+        dims = teacher.dims
+    network = default_config(method, dataclasses.replace(teacher, dims=tuple(dims or STUDENT_DIMS)))
+    teacher_diffusion = diffusion_config_for_profile(profile_name, method) or DiffusionConfig()
+    return network, DiffusionConfig(sampler="distilled", sample_steps=1, teacher_steps=teacher_diffusion.sample_steps)

@@ -131,6 +131,34 @@ def test_fine_tuning_starts_from_the_checkpoint_and_keeps_its_normaliser(dataset
         train_planner(wrong, tmp_path / "wrong", method="shf", train_config=frozen, progress=False)
 
 
+def test_a_distilled_student_trains_against_its_teacher_in_the_teachers_units(dataset, tmp_path):
+    """Distillation through the shared loop: the student keeps the teacher's normaliser, its
+    checkpoint names the teacher and plans on its own; a teacher without a distilled sampler is refused."""
+    import dataclasses
+
+    from safediff_core.errors import ConfigError
+    from safediff_core.models.checkpoint import load_checkpoint
+    from safediff_core.models.diffusion import DiffusionConfig
+    from safediff_core.models.normalizer import Normalizer
+
+    config = TrainConfig(epochs=1, batch_size=32, lr=1e-3, rollout_episodes=0)
+    train_planner(dataset, tmp_path / "teacher", model_config=TINY, train_config=config, progress=False)
+    student_net = dataclasses.replace(TINY, dims=(8, 16))
+    one_pass = DiffusionConfig(sampler="distilled", sample_steps=1)
+    data = TrainingData(dataset, teacher=tmp_path / "teacher")
+    rolled = dataclasses.replace(config, rollout_episodes=1)
+    report = train_planner(data, tmp_path / "student", "safediff", student_net, rolled, one_pass, progress=False)
+    assert report["log"][0]["rollout_AHF"] > 0  # its rollouts plan in one pass, without the teacher
+    meta = json.loads((tmp_path / "student" / "best" / "config.json").read_text())
+    assert meta["teacher"].endswith("teacher/best") and meta["diffusion_config"]["sampler"] == "distilled"
+    assert Normalizer.load(tmp_path / "student" / "best" / "normalizer.json") == Normalizer.load(
+        tmp_path / "teacher" / "best" / "normalizer.json"
+    )
+    assert load_checkpoint(tmp_path / "student")[0].model_config.dims == (8, 16)
+    with pytest.raises(ConfigError, match="a teacher is for distillation"):
+        train_planner(data, tmp_path / "wrong", "safediff", student_net, config, progress=False)
+
+
 def test_rollouts_every_k_epochs_select_among_rolled_out_epochs(dataset, tmp_path):
     config = TrainConfig(epochs=3, batch_size=32, lr=1e-3, rollout_episodes=1, rollout_every=2, val_fraction=0.25)
     report = train_planner(dataset, tmp_path / "run", model_config=TINY, train_config=config, progress=False)

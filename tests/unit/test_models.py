@@ -136,12 +136,14 @@ def test_a_fixed_starting_noise_makes_sampling_a_function_of_the_observation():
         model.sample(data["image"], data["state"], data["force_history"], initial_noise=noise[:, :8])
 
 
-@pytest.mark.parametrize("prediction", ["epsilon", "sample"])
-def test_tiny_model_overfits_a_tiny_batch(prediction):
+@pytest.mark.parametrize(
+    "diffusion",
+    [DiffusionConfig(prediction_type="epsilon"), DiffusionConfig(), DiffusionConfig(sampler="flow", sample_steps=2)],
+    ids=["ddim-epsilon", "ddim-sample", "flow"],
+)
+def test_tiny_model_overfits_a_tiny_batch(diffusion):
     torch.manual_seed(0)
-    model = ConditionalDiffusion(
-        SafeDiffConfig(**{**TINY, "dims": (16, 32)}), DiffusionConfig(prediction_type=prediction)
-    )
+    model = ConditionalDiffusion(SafeDiffConfig(**{**TINY, "dims": (16, 32)}), diffusion)
     data = batch(2)
 
     def sample_error() -> float:
@@ -156,6 +158,60 @@ def test_tiny_model_overfits_a_tiny_batch(prediction):
     losses = fit(model, data, steps=300, lr=1e-2)
     assert sum(losses[-30:]) / 30 < 0.5 * sum(losses[:30]) / 30
     assert sample_error() < 0.5 * before
+
+
+def plans_from(model, data: dict, noise: torch.Tensor, **kwargs) -> torch.Tensor:
+    return model.sample(data["image"], data["state"], data["force_history"], initial_noise=noise, **kwargs)
+
+
+def test_a_distilled_student_learns_its_teachers_plans_in_one_pass(tmp_path):
+    """Distillation: after training, the student's one pass from a noise lands near the teacher's
+    two DDIM steps from the same noise, on the observations it trained on; its checkpoint plans the
+    same without the teacher; it refuses more passes."""
+    torch.manual_seed(0)
+    teacher = ConditionalDiffusion(SafeDiffConfig(**TINY), DiffusionConfig(sample_steps=2))
+    fit(teacher, batch(2), steps=100, lr=1e-2)
+    student = ConditionalDiffusion(
+        SafeDiffConfig(**{**TINY, "dims": (8, 8)}), DiffusionConfig(sampler="distilled", sample_steps=1)
+    )
+    with pytest.raises(ValueError, match="attach_teacher"):
+        student.compute_loss(batch(2))
+    student.attach_teacher(teacher)
+    data, noise = batch(2), torch.randn(2, 16, 7, generator=torch.Generator().manual_seed(5))
+    target = plans_from(teacher.eval(), data, noise)
+
+    def gap() -> float:
+        return float(((plans_from(student.eval(), data, noise) - target) ** 2).mean())
+
+    before = gap()
+    fit(student.train(), data, steps=300, lr=1e-2)
+    assert gap() < 0.2 * before
+    assert "_teacher" not in dict(student.named_modules()) and not any("teacher" in k for k in student.state_dict())
+    save_checkpoint(tmp_path / "student", student, "safediff", normalizer())
+    loaded = load_checkpoint(tmp_path / "student")[0]
+    assert loaded.diffusion_config.sampler == "distilled" and not loaded._teacher
+    assert torch.equal(plans_from(loaded, data, noise), plans_from(student, data, noise))
+    with pytest.raises(ValueError, match="one pass, not 2"):
+        plans_from(student, data, noise, steps=2)
+    with pytest.raises(ValueError, match="learns from no teacher"):
+        teacher.attach_teacher(teacher)
+
+
+def test_sampler_settings_are_checked():
+    with pytest.raises(ValueError, match="sampler must be one of"):
+        DiffusionConfig(sampler="euler")
+    with pytest.raises(ValueError, match="sample_steps must be 1"):
+        DiffusionConfig(sampler="distilled", sample_steps=2)
+
+
+def test_flow_sampling_is_a_function_of_the_starting_noise():
+    """Euler integration adds no noise after its start, so a fixed start fixes the plan; more steps
+    give another plan, each inside the normalised range."""
+    model = ConditionalDiffusion(SafeDiffConfig(**TINY), DiffusionConfig(sampler="flow", sample_steps=2)).eval()
+    data, noise = batch(1), torch.randn(1, 16, 7, generator=torch.Generator().manual_seed(3))
+    one, two = plans_from(model, data, noise, steps=1), plans_from(model, data, noise)
+    assert torch.equal(two, plans_from(model, data, noise, generator=torch.Generator().manual_seed(9)))
+    assert not torch.equal(one, two) and float(two.abs().max()) <= 1.0
 
 
 def test_checkpoint_round_trip_and_refusals(tmp_path):

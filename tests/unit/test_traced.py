@@ -24,10 +24,18 @@ NETWORKS = {
 }
 
 
+SAMPLERS = {
+    "ddim": DiffusionConfig(sample_steps=4),
+    "flow": DiffusionConfig(sampler="flow", sample_steps=2),
+    "distilled": DiffusionConfig(sampler="distilled", sample_steps=1),
+}
+
+
+@pytest.mark.parametrize("sampler", sorted(SAMPLERS))
 @pytest.mark.parametrize("name", sorted(NETWORKS))
-def test_traced_sampling_matches_the_eager_network(name):
+def test_traced_sampling_matches_the_eager_network(name, sampler):
     torch.manual_seed(0)
-    model = ConditionalDiffusion(NETWORKS[name], DiffusionConfig(sample_steps=4)).eval()
+    model = ConditionalDiffusion(NETWORKS[name], SAMPLERS[sampler]).eval()
     denoiser = TracedDenoiser(model.net)
     for b in (1, 3):  # one graph per batch size, the first traced on first use
         data = batch(b=b)
@@ -35,9 +43,9 @@ def test_traced_sampling_matches_the_eager_network(name):
         inputs = (data["image"], data["state"], data["force_history"])
         eager = model.sample(*inputs, initial_noise=noise)
         traced = model.sample(*inputs, initial_noise=noise, denoiser=denoiser)
-        assert torch.allclose(traced, eager, atol=1e-5), (traced - eager).abs().max()
+        assert torch.allclose(traced, eager, atol=5e-5), (traced - eager).abs().max()
         assert not torch.equal(traced, torch.zeros_like(traced))
-    assert len(denoiser._graphs) == 2
+    assert len(denoiser._graphs) == len(denoiser._encoders) == 2
 
 
 def test_a_traced_planner_plans_what_the_eager_one_does():

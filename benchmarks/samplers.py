@@ -1,0 +1,43 @@
+"""Samplers against the closed loop: DDIM at 1, 2 and 10 steps of the shipped model, and the one- or
+two-pass candidates trained here on a student-size network (DDIM and flow matching from scratch, a
+student distilled from the shipped model), on the same unseen scenarios, with traced plan latency
+and differences paired by scenario against DDIM-2.
+
+    python benchmarks/samplers.py --method safediff --episodes 150
+
+Trains what is missing into ``artifacts/quick/sampler_study/<method>-<variant>`` (resumable; the
+``quick`` dataset must exist: ``make data`` or any notebook makes it), then writes
+``benchmarks/results/samplers_<method>.json`` and ``.md`` (``safediff_core.perf.samplers``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from safediff_core.data.generate import ensure_dataset
+from safediff_core.paths import ProjectPaths
+from safediff_core.perf.measurement import write_measurement
+from safediff_core.perf.samplers import SamplerEntry, sampler_markdown, sampler_record, train_variants
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--method", default="safediff", help="safediff or safediff_v")
+    parser.add_argument("--teacher", type=Path, default=None, help="default: the shipped quick model of --method")
+    parser.add_argument("--episodes", type=int, default=150)
+    parser.add_argument("--seed", type=int, default=0, help="training seed of the candidates")
+    args = parser.parse_args()
+    paths = ProjectPaths.find()
+    teacher = args.teacher or paths.root / "pretrained" / "quick" / args.method
+    dataset = ensure_dataset(paths.artifacts, "quick", seed=0)
+    runs = train_variants(args.method, dataset, teacher, paths.artifacts / "quick" / "sampler_study", seed=args.seed)
+    entries = [SamplerEntry(f"ddim-{k}", teacher, k) for k in (1, 2, 10)]
+    entries += [SamplerEntry(f"{name}-{k}", runs[name], k) for name in ("ddim-small", "flow-small") for k in (1, 2)]
+    entries.append(SamplerEntry("distilled", runs["distilled"]))
+    out = paths.benchmark_results / f"samplers_{args.method}.json"
+
+    def measure() -> dict:
+        return sampler_record(entries, args.method, "ddim-2", args.episodes)
+
+    write_measurement(out, measure, sampler_markdown)
+    print(out.with_suffix(".md").read_text())

@@ -1,0 +1,215 @@
+"""Samplers against the closed loop: DDIM at several step counts, flow matching and a distilled
+one-pass student, on the same scenarios, with their plan latency and a paired non-inferiority test.
+
+A sampler is worth its latency only if the closed loop does not pay for it. Every entry of a table is
+one checkpoint planned with one number of network passes; all entries run on the same test scenarios,
+so each can be compared with a reference entry (DDIM with two steps, the default) **paired by
+scenario**: every bootstrap resample draws the same scenarios for both, and the differences
+``SuR(entry) - SuR(reference)`` and ``AHF(entry) - AHF(reference)`` get their own 95 % intervals.
+Non-inferiority is a margin on those differences (:data:`NON_INFERIORITY`): the entry may lose at
+most 3 success points and add at most 0.3 N of mean harmful force, judged on the point estimates
+with the intervals reported beside them.
+
+Latency is the deployment path's: one plan at batch 1 on one thread through the traced network
+(:mod:`safediff_core.models.traced`), the figure a 10 Hz controller waits for.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+
+from safediff_core.data.windows import WindowDataset
+from safediff_core.errors import ConfigError
+from safediff_core.evaluation.config import EvalConfig
+from safediff_core.evaluation.evaluate import evaluate
+from safediff_core.models.checkpoint import load_checkpoint
+from safediff_core.models.diffusion import DiffusionConfig
+from safediff_core.paths import relative_to_root
+from safediff_core.perf.ddim_steps import model_latency_ms
+from safediff_core.studies.table1 import interval_cell, interval_scores
+from safediff_core.task.metrics import metrics_over_draws, summarize_episodes
+
+NON_INFERIORITY = {"SuR": -3.0, "AHF": 0.3}
+"""The largest loss an entry may show against the reference: SuR points lower, AHF newtons higher."""
+
+
+SAMPLER_VARIANTS = ("ddim-small", "flow-small", "distilled")
+"""The one- or two-pass candidates :func:`train_variants` trains, each on the student's network
+(``training.recipes.STUDENT_DIMS``) with the profile's recipe: DDIM trained from scratch, flow matching
+trained from scratch (velocity regression, Euler steps), and a student distilled from the teacher."""
+
+
+def train_variants(
+    method: str,
+    dataset_dir: Path,
+    teacher: Path,
+    out_root: Path,
+    variants: tuple[str, ...] = SAMPLER_VARIANTS,
+    profile: str = "quick",
+    seed: int = 0,
+) -> dict[str, Path]:
+    """Train each of ``variants`` of ``method`` into ``out_root/<method>-<variant>`` (resumed, or reused
+    when complete); returns the run folders. The student's network and the profile's recipe for all,
+    so that the sampler is the only difference between them."""
+    from safediff_core.training import TrainingData, student_configs, train_config_for_profile, train_planner
+
+    network, distilled = student_configs(profile, method)
+    samplers = {
+        "ddim-small": DiffusionConfig(sample_steps=2),
+        "flow-small": DiffusionConfig(sampler="flow", sample_steps=2),
+        "distilled": distilled,
+    }
+    unknown = sorted(set(variants) - set(samplers))
+    if unknown:
+        raise ConfigError(f"unknown sampler variants {unknown}: choose from {list(samplers)}")
+    runs = {}
+    for variant in variants:
+        data = TrainingData(Path(dataset_dir), teacher=Path(teacher) if variant == "distilled" else None)
+        runs[variant] = Path(out_root) / f"{method}-{variant}"
+        config = train_config_for_profile(profile, seed=seed)
+        train_planner(data, runs[variant], method, network, config, samplers[variant], progress=True)
+    return runs
+
+
+@dataclass(frozen=True)
+class SamplerEntry:
+    """One row: a checkpoint planned with ``steps`` network passes (``None``: its own setting)."""
+
+    label: str
+    checkpoint: Path
+    steps: int | None = None
+
+
+def paired_differences(
+    traces: pd.DataFrame, reference: pd.DataFrame, resamples: int = 1000, seed: int = 0
+) -> dict[str, float | list[float]]:
+    """SuR and AHF of ``traces`` minus ``reference``'s (the same scenarios, by episode index) with 95 %
+    intervals from one set of scenario resamples shared by both."""
+    mine, theirs = summarize_episodes(traces), summarize_episodes(reference)
+    if mine["episode"].tolist() != theirs["episode"].tolist():
+        raise ValueError("a paired comparison needs the same scenarios on both sides")
+    n = len(mine)
+    draws = np.vstack([np.arange(n)[None, :], np.random.default_rng(seed).integers(0, n, (resamples, n))])
+    a, b = metrics_over_draws(mine, draws), metrics_over_draws(theirs, draws)
+    out: dict[str, float | list[float]] = {}
+    for key in NON_INFERIORITY:
+        delta = a[key] - b[key]
+        out[f"d{key}"] = float(delta[0])
+        out[f"d{key}_ci"] = [float(v) for v in np.percentile(delta[1:], [2.5, 97.5])]
+    return out
+
+
+def non_inferior(row: dict) -> bool:
+    """Within :data:`NON_INFERIORITY` of the reference on both differences' point estimates."""
+    return row["dSuR"] >= NON_INFERIORITY["SuR"] and row["dAHF"] <= NON_INFERIORITY["AHF"]
+
+
+def sampler_table(
+    entries: list[SamplerEntry],
+    method: str,
+    reference: str,
+    split: str = "test_unseen",
+    episodes: int = 40,
+    seed: int = 0,
+    workers: int = 2,
+) -> pd.DataFrame:
+    """One row per entry: its closed loop on ``episodes`` scenarios of ``split`` (the eager network),
+    the traced plan latency at batch 1 on one thread, and its paired differences from the entry
+    labelled ``reference``."""
+    traces, rows = {}, []
+    for entry in entries:
+        config = EvalConfig(
+            method, split, episodes, seed=seed, workers=workers, checkpoint=str(entry.checkpoint), batch=20,
+            sample_steps=entry.steps,
+        )  # fmt: skip
+        metrics, traces[entry.label] = evaluate(config, progress=False)
+        model, _, _ = load_checkpoint(Path(entry.checkpoint))
+        steps = entry.steps or model.diffusion_config.sample_steps
+        rows.append(
+            {
+                "label": entry.label,
+                "checkpoint": relative_to_root(entry.checkpoint),
+                "sampler": model.diffusion_config.sampler,
+                "passes": steps,
+                "parameters_M": sum(p.numel() for p in model.parameters()) / 1e6,
+                "plan_ms_p50_traced": model_latency_ms(model, steps, threads=1, traced=True),
+                "failed_episodes": len(metrics.get("errors", {})),
+                **interval_scores(traces[entry.label], ("SuR", "AHF", "MHF")),
+            }
+        )
+    if reference not in traces:
+        raise ValueError(f"reference {reference!r} is not one of the entries' labels {list(traces)}")
+    for row in rows:
+        row.update(paired_differences(traces[row["label"]], traces[reference]))
+        row["non_inferior"] = non_inferior(row)
+    return pd.DataFrame(rows)
+
+
+def sampler_record(entries: list[SamplerEntry], method: str, reference: str, episodes: int, seed: int = 0) -> dict:
+    """:func:`sampler_table` as the record ``benchmarks/samplers.py`` writes."""
+    table = sampler_table(entries, method, reference, episodes=episodes, seed=seed)
+    where = {"split": "test_unseen", "episodes": episodes, "seed": seed, "method": method, "reference": reference}
+    return {**where, "rows": json.loads(table.to_json(orient="records"))}
+
+
+def sampler_markdown(record: dict) -> str:
+    """The markdown of a record written by ``benchmarks/samplers.py`` (figures, commit, machine)."""
+    figures, machine = record["figures"], record["machine"]
+    lines = [
+        f"Samplers against the closed loop, {figures['method']}: {figures['episodes']} {figures['split']} scenarios "
+        f"(base seed {figures['seed']}), 95 % scenario-bootstrap intervals; differences paired by scenario "
+        f"against `{figures['reference']}` (non-inferior: SuR at most {-NON_INFERIORITY['SuR']:g} points lower "
+        f"and AHF at most {NON_INFERIORITY['AHF']:g} N higher); plan latency at batch 1, one thread, traced. "
+        f"Commit `{record['git_commit'][:12]}`, {machine['cpu_count']} cores ({machine['processor']}), "
+        f"{record['wall_time_s']:.0f} s.",
+        "",
+        "| entry | sampler | passes | params (M) | plan ms | SuR (%) | AHF (N) | MHF (N) | dSuR | dAHF (N) "
+        "| non-inferior | checkpoint |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in figures["rows"]:
+        lines.append(
+            f"| {row['label']} | {row['sampler']} | {row['passes']} | {row['parameters_M']:.2f} | "
+            f"{row['plan_ms_p50_traced']:.1f} | {interval_cell(row, 'SuR', 0)} | {interval_cell(row, 'AHF', 2)} | "
+            f"{interval_cell(row, 'MHF', 1)} | {interval_cell(row, 'dSuR', 1)} | {interval_cell(row, 'dAHF', 2)} | "
+            f"{'yes' if row['non_inferior'] else 'no'} | `{row['checkpoint']}` |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plan_spread(
+    checkpoint: Path, dataset_dir: Path, steps: int | None = None, episodes: int = 8, draws: int = 16, seed: int = 0
+) -> dict[str, float]:
+    """What the starting noise does to a sampler's plans, in millimetres, over every window of the first
+    ``episodes`` demonstrations of ``dataset_dir``'s ``train`` split, ``draws`` noises each:
+
+    * ``spread_mm``: the planned positions' standard deviation across the noises (mean over windows and
+      planned states): how much of the noise leaks into the plan;
+    * ``error_mm``: the planned positions' distance from the demonstration's label (mean over windows,
+      states and noises).
+
+    A sampler that denoises fully maps every noise to one plan (spread near zero); one pass of a
+    network trained on every noise level must guess the plan from pure noise in one regression, and
+    whatever of the noise it has not learnt to ignore moves the plan."""
+    model, normalizer, _ = load_checkpoint(Path(checkpoint))
+    windows = WindowDataset(Path(dataset_dir), "train", list(range(episodes)), normalizer=normalizer)
+    tensors = windows.tensors()
+    n = len(windows)
+    image = tensors["image"].permute(0, 3, 1, 2).float().div(255.0).repeat_interleave(draws, 0)
+    state = tensors["state"].repeat_interleave(draws, 0)
+    force = tensors["force_history"].repeat_interleave(draws, 0)
+    shape = (n * draws, model.model_config.horizon, model.model_config.state_dim)
+    noise = torch.randn(shape, generator=torch.Generator().manual_seed(seed))
+    plans = model.sample(image, state, force, steps=steps, initial_noise=noise).numpy()
+    states = np.repeat(windows.states, draws, axis=0)
+    positions = normalizer.unnormalize_label(plans, states)[..., :3].reshape(n, draws, -1, 3)
+    labels = windows.labels[:, None, :, :3]
+    spread = np.linalg.norm(positions.std(axis=1), axis=-1).mean()
+    error = np.linalg.norm(positions - labels, axis=-1).mean()
+    return {"spread_mm": 1e3 * float(spread), "error_mm": 1e3 * float(error), "windows": n, "draws": draws}
