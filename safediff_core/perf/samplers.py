@@ -17,6 +17,7 @@ Latency is the deployment path's: one plan at batch 1 on one thread through the 
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -120,15 +121,18 @@ def sampler_table(
     workers: int = 2,
 ) -> pd.DataFrame:
     """One row per entry: its closed loop on ``episodes`` scenarios of ``split`` (the eager network),
-    the traced plan latency at batch 1 on one thread, and its paired differences from the entry
-    labelled ``reference``."""
+    the traced plan latency at batch 1 on one thread, the evaluation's throughput (``workers``
+    processes, 20 environments in lockstep each, worker start-up included) and its paired
+    differences from the entry labelled ``reference``."""
     traces, rows = {}, []
     for entry in entries:
         config = EvalConfig(
             method, split, episodes, seed=seed, workers=workers, checkpoint=str(entry.checkpoint), batch=20,
             sample_steps=entry.steps,
         )  # fmt: skip
+        start = time.perf_counter()
         metrics, traces[entry.label] = evaluate(config, progress=False)
+        seconds = time.perf_counter() - start
         model, _, _ = load_checkpoint(Path(entry.checkpoint))
         steps = entry.steps or model.diffusion_config.sample_steps
         rows.append(
@@ -139,6 +143,7 @@ def sampler_table(
                 "passes": steps,
                 "parameters_M": sum(p.numel() for p in model.parameters()) / 1e6,
                 "plan_ms_p50_traced": model_latency_ms(model, steps, threads=1, traced=True),
+                "eval_scenarios_per_s": episodes / seconds,
                 "failed_episodes": len(metrics.get("errors", {})),
                 **interval_scores(traces[entry.label], ("SuR", "AHF", "MHF")),
             }
@@ -169,14 +174,14 @@ def sampler_markdown(record: dict) -> str:
         f"Commit `{record['git_commit'][:12]}`, {machine['cpu_count']} cores ({machine['processor']}), "
         f"{record['wall_time_s']:.0f} s.",
         "",
-        "| entry | sampler | passes | params (M) | plan ms | SuR (%) | AHF (N) | MHF (N) | dSuR | dAHF (N) "
-        "| non-inferior | checkpoint |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| entry | sampler | passes | params (M) | plan ms | eval scenarios/s | SuR (%) | AHF (N) | MHF (N) | dSuR "
+        "| dAHF (N) | non-inferior | checkpoint |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in figures["rows"]:
         lines.append(
             f"| {row['label']} | {row['sampler']} | {row['passes']} | {row['parameters_M']:.2f} | "
-            f"{row['plan_ms_p50_traced']:.1f} | {interval_cell(row, 'SuR', 0)} | {interval_cell(row, 'AHF', 2)} | "
+            f"{row['plan_ms_p50_traced']:.1f} | {row['eval_scenarios_per_s']:.2f} | {interval_cell(row, 'SuR', 0)} | {interval_cell(row, 'AHF', 2)} | "
             f"{interval_cell(row, 'MHF', 1)} | {interval_cell(row, 'dSuR', 1)} | {interval_cell(row, 'dAHF', 2)} | "
             f"{'yes' if row['non_inferior'] else 'no'} | `{row['checkpoint']}` |"
         )
