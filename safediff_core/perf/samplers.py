@@ -181,7 +181,8 @@ def sampler_markdown(record: dict) -> str:
     for row in figures["rows"]:
         lines.append(
             f"| {row['label']} | {row['sampler']} | {row['passes']} | {row['parameters_M']:.2f} | "
-            f"{row['plan_ms_p50_traced']:.1f} | {row['eval_scenarios_per_s']:.2f} | {interval_cell(row, 'SuR', 0)} | {interval_cell(row, 'AHF', 2)} | "
+            f"{row['plan_ms_p50_traced']:.1f} | {row['eval_scenarios_per_s']:.2f} | "
+            f"{interval_cell(row, 'SuR', 0)} | {interval_cell(row, 'AHF', 2)} | "
             f"{interval_cell(row, 'MHF', 1)} | {interval_cell(row, 'dSuR', 1)} | {interval_cell(row, 'dAHF', 2)} | "
             f"{'yes' if row['non_inferior'] else 'no'} | `{row['checkpoint']}` |"
         )
