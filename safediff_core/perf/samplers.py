@@ -59,6 +59,7 @@ def train_variants(
     when complete); returns the run folders. The student's network and the profile's recipe for all,
     so that the sampler is the only difference between them."""
     from safediff_core.training import TrainingData, student_configs, train_config_for_profile, train_planner
+    from safediff_core.training.runs import run_is_complete
 
     network, distilled = student_configs(profile, method)
     samplers = {
@@ -73,8 +74,9 @@ def train_variants(
     for variant in variants:
         data = TrainingData(Path(dataset_dir), teacher=Path(teacher) if variant == "distilled" else None)
         runs[variant] = Path(out_root) / f"{method}-{variant}"
-        config = train_config_for_profile(profile, seed=seed)
-        train_planner(data, runs[variant], method, network, config, samplers[variant], progress=True)
+        if not run_is_complete(runs[variant], profile, seed=seed):  # (a distillation's set-up alone takes a minute)
+            config = train_config_for_profile(profile, seed=seed)
+            train_planner(data, runs[variant], method, network, config, samplers[variant], progress=True)
     return runs
 
 
