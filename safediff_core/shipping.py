@@ -12,6 +12,9 @@ run reads a shipped model too. ``name`` is the method for the main-simulator pla
   scale per row (``models.weight_encoding``);
 * ``train_log.csv``: the run's training curves (the notebooks plot them);
 * ``provenance.json``: commit, profile, seed, machine and the run folder it was exported from;
+* ``teacher/``: for a distilled student (SafeDiff's planners, ``training.recipes.distils``), the DDIM
+  model it learned from, as ``best/`` and ``train_log.csv``: fine-tuning a student (a DAgger round)
+  fine-tunes its teacher and distils again, so the fast path needs it;
 * ``check.json``: what the shipped weights do on a few ``test_unseen`` scenarios, measured at export
   (:func:`export_pretrained`) and re-measured by :func:`check_pretrained` (the tests do so for every
   shipped model).
@@ -34,8 +37,8 @@ from safediff_core.errors import SafeDiffError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate
 from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
-from safediff_core.paths import ProjectPaths
-from safediff_core.training.runs import run_is_complete, train_for_profile
+from safediff_core.paths import ProjectPaths, relative_to_root
+from safediff_core.training.runs import run_is_complete, teacher_checkpoint, train_for_profile
 from safediff_core.utils.atomic import temporary_name, write_json_atomic
 from safediff_core.utils.provenance import Stopwatch, write_provenance
 
@@ -214,8 +217,11 @@ def export_pretrained(run_dir: Path, name: str, profile: str, seed: int, root: P
     staging = temporary_name(target)
     shutil.rmtree(staging, ignore_errors=True)
     try:
-        written = ("format", "method", "weights_sha256", "weight_encoding", "model_config", "diffusion_config")
-        kept = {k: v for k, v in meta.items() if k not in written}  # save_checkpoint writes those
+        kept = {k: v for k, v in meta.items() if k not in WRITTEN_FIELDS}  # save_checkpoint writes those
+        teacher = teacher_checkpoint(run_dir / "best")
+        if teacher is not None:  # fine-tuning a student (DAgger, sim to real) fine-tunes its teacher too
+            _ship_checkpoint(teacher, staging / "teacher")
+            kept["teacher"] = relative_to_root(target / "teacher" / "best")
         save_checkpoint(staging / "best", model, method, normalizer, extra=kept, encoding=SHIPPED_ENCODING)
         shutil.copyfile(run_dir / "train_log.csv", staging / "train_log.csv")
         write_json_atomic(staging / "check.json", measure_check(method, staging / "best"))
@@ -234,6 +240,18 @@ def export_pretrained(run_dir: Path, name: str, profile: str, seed: int, root: P
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return target
+
+
+WRITTEN_FIELDS = ("format", "method", "weights_sha256", "weight_encoding", "model_config", "diffusion_config")
+"""The fields of a checkpoint's ``config.json`` that ``save_checkpoint`` writes itself."""
+
+
+def _ship_checkpoint(checkpoint: Path, out: Path) -> None:
+    """A distilled student's teacher, shipped beside it as ``teacher/`` (int8 ``best/`` and its log)."""
+    model, normalizer, meta = load_checkpoint(checkpoint)
+    kept = {k: v for k, v in meta.items() if k not in WRITTEN_FIELDS}
+    save_checkpoint(out / "best", model, meta["method"], normalizer, extra=kept, encoding=SHIPPED_ENCODING)
+    shutil.copyfile(Path(checkpoint).parent / "train_log.csv", out / "train_log.csv")
 
 
 def _swap_in(staging: Path, target: Path) -> None:

@@ -2,7 +2,8 @@
 
 Absolute times depend on the machine; the ratios (our environment step against a bare physics
 step of the same scene, generation with 2 workers against 1) are what carries over. Model figures
-time SafeDiff at its default size; the weights are untrained, which does not change the cost.
+time each learned method's planner as the ``quick`` profile trains it (network and sampler,
+``training.recipes.planner_configs``); the weights are untrained, which does not change the cost.
 """
 
 from __future__ import annotations
@@ -28,12 +29,12 @@ from safediff_core.utils.threads import set_process_threads
 BENCH_DOOR = 4
 BENCH_SEED = 11
 PLAN_NOTE = (
-    "plans are timed at the quick profile's DDIM steps; `plan_ms_*` at batch 1 on one thread through the "
-    "deployment path (a diffusion planner's traced denoiser), `eager` the same plan without it, batch 32 "
-    "eager on 2 threads, as evaluations plan"
+    "plans are timed with the quick profile's planners (network and sampler); `plan_ms_*` at batch 1 on one "
+    "thread through the deployment path (a diffusion planner's traced network), `eager` the same plan without "
+    "it, batch 32 eager on 2 threads, as evaluations plan"
 )
 MODEL_NOTE = (
-    "model figures use SafeDiff at its default size with untrained weights: the cost of a plan does not "
+    "model figures use each method's quick planner with untrained weights: the cost of a plan does not "
     "depend on the weights' values"
 )
 
@@ -169,7 +170,8 @@ def measure_generation(workers: tuple[int, ...] = (1, 2), episodes: int = 16) ->
 
 
 def model_inputs(batch: int):
-    """Random SafeDiff-size inputs (image, robot state, force history) of ``batch`` planning calls."""
+    """Random inputs (image, robot state, force history) of ``batch`` planning calls, in the shapes every
+    method reads."""
     import torch
 
     from safediff_core.models.safediff import SafeDiffConfig
@@ -182,14 +184,14 @@ def model_inputs(batch: int):
     )
 
 
-def _plan_latency(model, plans: int, steps: int) -> dict[str, float]:
+def _plan_latency(model, plans: int) -> dict[str, float]:
     """Batch 1 on one thread through the deployment path (a diffusion model's traced denoiser) and
     eager; batch 32 eager on the caller's threads, per environment (how evaluations plan)."""
     from safediff_core.models.traced import TracedDenoiser
     from safediff_core.utils.threads import torch_threads
 
     def plan(inputs, denoiser=None):
-        return model.sample(*inputs, steps=steps, denoiser=denoiser) if model.stochastic else model.sample(*inputs)
+        return model.sample(*inputs, denoiser=denoiser) if model.stochastic else model.sample(*inputs)
 
     traced = TracedDenoiser(model.net) if model.stochastic else None
     single = model_inputs(1)
@@ -207,25 +209,31 @@ def _plan_latency(model, plans: int, steps: int) -> dict[str, float]:
     }
 
 
+def quick_planner(method: str):
+    """``method``'s planner as the ``quick`` profile trains it, untrained."""
+    from safediff_core.models.registry import build_model
+    from safediff_core.training.recipes import planner_configs
+
+    return build_model(method, *planner_configs("quick", method))
+
+
 def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
-    """Plan latency at ``quick``'s DDIM steps (:data:`~safediff_core.training.recipes.PROFILE_SAMPLE_STEPS`)
-    for SafeDiff and, suffixed with the method's name, every baseline (:func:`_plan_latency`; batch 32
-    on ``threads`` threads); SafeDiff's training throughput on ``threads`` threads."""
+    """Plan latency of every learned method's ``quick`` planner (:func:`quick_planner`), SafeDiff's
+    plain and every other method's suffixed with its name (:func:`_plan_latency`; batch 32 on
+    ``threads`` threads); the training throughput of SafeDiff's network on ``threads`` threads."""
     import torch
 
-    from safediff_core.models.registry import build_model
     from safediff_core.task.methods import LEARNED_METHODS
-    from safediff_core.training.recipes import PROFILE_SAMPLE_STEPS
 
     set_process_threads(threads)
     out: dict[str, float] = {}
     for method in LEARNED_METHODS:
         torch.manual_seed(0)
         repeats = plans if method == "safediff" else max(5, plans // 2)
-        figures = _plan_latency(build_model(method).eval(), repeats, PROFILE_SAMPLE_STEPS["quick"])
+        figures = _plan_latency(quick_planner(method).eval(), repeats)
         out.update(figures if method == "safediff" else {f"{k}_{method}": v for k, v in figures.items()})
     torch.manual_seed(0)
-    model = build_model("safediff").train()
+    model = quick_planner("safediff").train()
     optimizer = torch.optim.AdamW(model.parameters(), lr=1e-4)
     image, state, force = model_inputs(64)
     batch = {"image": image, "state": state, "force_history": force, "label": torch.rand(64, 16, 7) * 2 - 1}
@@ -277,9 +285,7 @@ def measure_closed_loop(episodes: int = 2, batch: int = 32) -> dict[str, float]:
     ticks per scenario times the batched plan's cost per environment), ``eval_env_seconds_per_scenario``
     the rest (stepping, rendering, bookkeeping); their sum is what one process spends per scenario."""
     from safediff_core.models.checkpoint import save_checkpoint
-    from safediff_core.models.diffusion import ConditionalDiffusion
     from safediff_core.models.normalizer import Normalizer
-    from safediff_core.models.safediff import SafeDiffConfig
     from safediff_core.policies.learned import LearnedPlanner
     from safediff_core.task.scenarios import scenario_set
 
@@ -288,7 +294,7 @@ def measure_closed_loop(episodes: int = 2, batch: int = 32) -> dict[str, float]:
     envs = [env]
     try:
         normalizer = Normalizer([-1.0] * 27, [1.0] * 27, [-1.0] * 7, [1.0] * 7, [50.0] * 3)
-        save_checkpoint(folder, ConditionalDiffusion(SafeDiffConfig()), "safediff", normalizer)
+        save_checkpoint(folder, quick_planner("safediff"), "safediff", normalizer)
         set_process_threads(2)
         planner = _PlanThenFollowOracle(LearnedPlanner.from_checkpoint(folder))
         ticks = 0
@@ -341,8 +347,8 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
         "targets": {
             "episode_s": "<= 0.2",
             "env_overhead_ratio": "<= 3",
-            "plan_ms_p50": "<= 10",
-            "eval_scenarios_per_s": ">= 4",
+            "plan_ms_p50": "<= 5",
+            "eval_scenarios_per_s_batch": ">= 3",
         },
         "git_commit": git_commit(),
         "machine": machine_description(),
@@ -370,14 +376,14 @@ TABLE_ROWS = (
     ("frame_ms", "ms", None, None, None, ""),
     ("generate_eps_per_s_2w", "episodes/s", "generate_eps_per_s_1w", "1 worker", "generate_speedup_2w", ""),
     ("paper_profile_projected_hours", "h", None, None, None, ""),
-    ("plan_ms_p50", "ms", "plan_ms_p50_eager", "eager (ms)", None, "<= 10 ms"),
+    ("plan_ms_p50", "ms", "plan_ms_p50_eager", "eager (ms)", None, "<= 5 ms"),
     ("plan_ms_p90", "ms", "plan_ms_batch32_per_env", "batch 32, per env (ms)", None, ""),
     *(
         (f"plan_ms_p50_{m}", "ms", f"plan_ms_batch32_per_env_{m}", "batch 32, per env (ms)", None, "")
         for m in ("safediff_v", "unidoormanip", "shf", "haptic_act")
     ),
-    ("eval_scenarios_per_s", "scenarios/s", "eval_ticks_per_s", "control ticks/s", None, ">= 4"),
-    ("eval_scenarios_per_s_batch", "scenarios/s", "eval_scenarios_per_s", "one env at a time", None, ">= 4"),
+    ("eval_scenarios_per_s", "scenarios/s", "eval_ticks_per_s", "control ticks/s", None, ""),
+    ("eval_scenarios_per_s_batch", "scenarios/s", "eval_scenarios_per_s", "one env at a time", None, ">= 3"),
     (
         "eval_plan_seconds_per_scenario",
         "s",

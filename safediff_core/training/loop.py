@@ -385,6 +385,11 @@ def _set_up(
     device = _device()
     init = _load_init(data.init_from, method, model_config) if data.init_from is not None else None
     teacher = _load_teacher(data.teacher, method, diffusion_config) if data.teacher is not None else None
+    if init is not None and teacher is not None and init[1] != teacher[1]:
+        raise ConfigError(
+            f"{data.init_from} and its teacher {data.teacher} normalise differently: a student fine-tuned "
+            "against a teacher must share its units (fine-tune the teacher from the student's own teacher)"
+        )
     windows = _load_windows(data, train_config, init or teacher)
     label_horizon = windows.train["label"].shape[1]
     if label_horizon != model_config.horizon:

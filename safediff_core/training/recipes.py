@@ -162,3 +162,25 @@ def student_configs(
     network = default_config(method, dataclasses.replace(teacher, dims=tuple(dims or STUDENT_DIMS)))
     teacher_diffusion = diffusion_config_for_profile(profile_name, method) or DiffusionConfig()
     return network, DiffusionConfig(sampler="distilled", sample_steps=1, teacher_steps=teacher_diffusion.sample_steps)
+
+
+DISTILLED_METHODS = ("safediff", "safediff_v")
+"""The methods that plan, below ``paper``, with a one-pass student distilled from the network they train
+(SafeDiff V+T and V switch together; the UniDoorManip baseline keeps its authors' DDIM). On 150 unseen
+scenarios paired against the teacher's two DDIM steps, the student loses no more than 3 success
+points and adds no more than 0.3 N of mean harmful force, in 3 ms a plan instead of 8-10
+(``benchmarks/results/samplers_*.md``; ``docs/design.md``, "One-pass planning")."""
+
+
+def distils(profile_name: str, method: str) -> bool:
+    """Whether ``method`` plans at a profile with a distilled student (:data:`DISTILLED_METHODS`, every
+    profile below ``paper``, which keeps the paper's DDIM)."""
+    return method in DISTILLED_METHODS and get_profile(profile_name).name in PROFILE_SAMPLE_STEPS
+
+
+def planner_configs(profile_name: str, method: str) -> tuple[PlanIOConfig, DiffusionConfig | None]:
+    """The network and sampler of the model that plans for ``method`` at a profile: the distilled
+    student's where the profile distils (:func:`distils`), else the trained network's own."""
+    if distils(profile_name, method):
+        return student_configs(profile_name, method)
+    return model_config_for_profile(profile_name, method), diffusion_config_for_profile(profile_name, method)

@@ -10,15 +10,19 @@ import json
 from pathlib import Path
 
 from safediff_core.data.index import read_generation
+from safediff_core.errors import ConfigError
 from safediff_core.models.checkpoint import resolve_checkpoint_dir
-from safediff_core.paths import runs_dir
+from safediff_core.paths import project_root, runs_dir
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.splits import get_split
 from safediff_core.training.loop import TrainingData, train_planner
 from safediff_core.training.recipes import (
     REGIME_FIELDS,
+    TrainConfig,
     diffusion_config_for_profile,
+    distils,
     model_config_for_profile,
+    student_configs,
     train_config_for_profile,
 )
 
@@ -41,7 +45,7 @@ def run_dir_for(
     rollout_execute: int = 1,
     **recipe_overrides,
 ) -> Path:
-    """Where the notebooks keep a profile's run of ``method``: ``artifacts/<profile>/runs/<method>-<fingerprint>``.
+    """Where the notebooks keep the run of ``method``'s planner: ``artifacts/<profile>/runs/<method>-<fingerprint>``.
 
     The fingerprint covers the dataset folder, split, fraction and initial checkpoint, the model and
     the training recipe, so notebooks 02 and 03 (and the benchmark) share one run, and a changed
@@ -49,22 +53,46 @@ def run_dir_for(
     preview a fast-path DAgger round trains on) adds its count, so its run is never taken for one
     trained on the whole split. ``rollout_execute``: the planned states per plan its checkpoint is
     selected in (``TrainConfig.rollout_execute``); ``recipe_overrides``: other fields of the recipe
-    (``epochs``, ``rollout_disturbance``).
+    (``epochs``, ``rollout_disturbance``). Where the profile distils (``recipes.distils``) the planner
+    is the student, whose fingerprint names its teacher's run (:func:`teacher_run_dir_for`).
     """
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
-    config = train_config_for_profile(
-        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute, **recipe_overrides
-    )
+    teacher = teacher_run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute, **recipe_overrides)
+    if not distils(profile, method):
+        return teacher
+    config = _recipe(profile, data, seed, rollout_execute, recipe_overrides)
+    network, sampler = student_configs(profile, method)
+    init = _student_init(data)
+    key = [method, teacher.name, dataclasses.asdict(network), dataclasses.asdict(sampler), _recipe_key(config)]
+    if init is not None:
+        key.append(resolve_checkpoint_dir(init).parent.name)
+    return runs_dir(artifacts_dir, profile) / f"{method}-{_digest(key)}"
+
+
+def teacher_run_dir_for(
+    artifacts_dir: Path,
+    profile: str,
+    method: str,
+    data: TrainingData | Path,
+    seed: int = 0,
+    rollout_execute: int = 1,
+    **recipe_overrides,
+) -> Path:
+    """The run of the network ``method`` trains on ``data`` (the teacher, where the profile distils;
+    the planner itself elsewhere): :func:`run_dir_for`'s fingerprint of the teacher's data, model
+    and recipe."""
+    data = _teacher_data(data if isinstance(data, TrainingData) else TrainingData(Path(data)), profile, method)
+    config = _recipe(profile, data, seed, rollout_execute, recipe_overrides)
     model_config = model_config_for_profile(profile, method)
     init = resolve_checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
-    recipe = dataclasses.asdict(config)
-    for name, default in REGIME_FIELDS.items():  # at their defaults, runs keep their earlier folder names
-        if recipe[name] == default:
-            del recipe[name]
-    key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), recipe]
+    key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), _recipe_key(config)]
     diffusion = diffusion_config_for_profile(profile, method)
     if diffusion is not None:  # only where it is not the default, so the other profiles' folders keep their names
-        key.append(dataclasses.asdict(diffusion))
+        fields = dataclasses.asdict(diffusion)
+        for name, default in SAMPLER_FIELDS.items():  # the DDIM runs keep the names they had before samplers
+            if fields[name] == default:
+                del fields[name]
+        key.append(fields)
     if data != TrainingData(data.dataset_dir):
         key += [data.split, data.fraction, init]
     if data.add:
@@ -72,8 +100,60 @@ def run_dir_for(
     held, split = read_generation(Path(data.dataset_dir) / data.split).get("episodes"), get_split(data.split)
     if held is not None and split.size_field is not None and held < split.size(get_profile(profile)):
         key.append({"episodes": held})
-    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
-    return runs_dir(artifacts_dir, profile) / f"{method}-{digest}"
+    return runs_dir(artifacts_dir, profile) / f"{method}-{_digest(key)}"
+
+
+SAMPLER_FIELDS = {"sampler": "ddim", "teacher_steps": 2}
+"""Fields of ``DiffusionConfig`` a DDIM run's fingerprint leaves out at their defaults."""
+
+
+def _recipe(profile: str, data: TrainingData, seed: int, rollout_execute: int, overrides: dict) -> TrainConfig:
+    return train_config_for_profile(
+        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute, **overrides
+    )
+
+
+def _recipe_key(config: TrainConfig) -> dict:
+    recipe = dataclasses.asdict(config)
+    for name, default in REGIME_FIELDS.items():  # at their defaults, runs keep their earlier folder names
+        if recipe[name] == default:
+            del recipe[name]
+    return recipe
+
+
+def _digest(key: list) -> str:
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
+
+
+def teacher_checkpoint(student: Path) -> Path | None:
+    """The teacher a distilled checkpoint (or run) learned from, as its ``config.json`` names it
+    (relative to the project root); ``None`` for a model that is no student, or a run not trained yet
+    (whose fingerprint a caller may ask for before training it)."""
+    checkpoint = resolve_checkpoint_dir(Path(student))
+    if not (checkpoint / "config.json").exists():
+        return None
+    named = json.loads((checkpoint / "config.json").read_text()).get("teacher")
+    if named is None:
+        return None
+    teacher = Path(named) if Path(named).is_absolute() else project_root() / named
+    if not (teacher / "config.json").exists():
+        raise ConfigError(f"{checkpoint} was distilled from {named}, which is not there: restore it or train anew")
+    return teacher
+
+
+def _teacher_data(data: TrainingData, profile: str, method: str) -> TrainingData:
+    """What the teacher trains on: ``data``, fine-tuned from the teacher of its initial checkpoint where
+    that is a distilled student (a DDIM checkpoint is fine-tuned itself)."""
+    if not distils(profile, method) or data.init_from is None:
+        return data
+    return dataclasses.replace(data, init_from=teacher_checkpoint(data.init_from) or data.init_from)
+
+
+def _student_init(data: TrainingData) -> Path | None:
+    """The student fine-tuning starts from: the initial checkpoint where it is a distilled student."""
+    if data.init_from is None or teacher_checkpoint(data.init_from) is None:
+        return None
+    return data.init_from
 
 
 def train_for_profile(
@@ -86,20 +166,27 @@ def train_for_profile(
     rollout_execute: int = 1,
     **recipe_overrides,
 ) -> Path:
-    """Train ``method`` with the profile's recipe unless its run is complete; returns the run folder.
-    ``rollout_execute``: select its checkpoint on rollouts that execute that many planned states per
-    plan; ``recipe_overrides``: other recipe fields (``epochs``, ``rollout_disturbance``)."""
+    """Train ``method``'s planner with the profile's recipe unless its run is complete; returns the run
+    folder. Where the profile distils, first its teacher (fine-tuned from the initial student's
+    teacher when ``data`` fine-tunes), then the student from it (fine-tuned from the initial student).
+    ``rollout_execute``: select the checkpoints on rollouts that execute that many planned states
+    per plan; ``recipe_overrides``: other recipe fields (``epochs``, ``rollout_disturbance``)."""
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
-    run_dir = run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute, **recipe_overrides)
-    config = train_config_for_profile(
-        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute, **recipe_overrides
-    )
-    if run_is_complete(run_dir, profile, data.proxy, seed, data.dagger, config.epochs):
-        return run_dir
-    model_config = model_config_for_profile(profile, method)
-    diffusion = diffusion_config_for_profile(profile, method)
-    train_planner(data, run_dir, method, model_config, config, diffusion, progress=progress)
-    return run_dir
+    config = _recipe(profile, data, seed, rollout_execute, recipe_overrides)
+    teacher_data = _teacher_data(data, profile, method)
+    teacher = teacher_run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute, **recipe_overrides)
+    if not run_is_complete(teacher, profile, data.proxy, seed, data.dagger, config.epochs):
+        model_config = model_config_for_profile(profile, method)
+        diffusion = diffusion_config_for_profile(profile, method)
+        train_planner(teacher_data, teacher, method, model_config, config, diffusion, progress=progress)
+    if not distils(profile, method):
+        return teacher
+    student = run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute, **recipe_overrides)
+    if not run_is_complete(student, profile, data.proxy, seed, data.dagger, config.epochs):
+        student_data = dataclasses.replace(data, init_from=_student_init(data), teacher=teacher / "best")
+        network, sampler = student_configs(profile, method)
+        train_planner(student_data, student, method, network, config, sampler, progress=progress)
+    return student
 
 
 def read_train_log(run_dir: Path):

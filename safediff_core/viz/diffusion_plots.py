@@ -124,3 +124,20 @@ def plot_cross_attention(weights: list[np.ndarray], labels: list[str]) -> plt.Fi
         fig.colorbar(image, ax=ax, fraction=0.046)
     fig.tight_layout()
     return fig
+
+
+def plot_sampler_spread(table: pd.DataFrame) -> plt.Figure:
+    """Per sampler (``table``'s ``sampler`` column): how far its plans move across starting noises
+    (``spread_mm``) and how far they sit from the demonstrations (``error_mm``), side by side."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
+    colours = ["#9ecae1" if "DDIM" in name else "#1f77b4" for name in table["sampler"]]
+    spread = f"spread across {int(table['draws'].iloc[0])} starting noises (mm)"
+    panels = (("spread_mm", spread), ("error_mm", "distance from the label (mm)"))
+    for ax, (key, title) in zip(axes, panels, strict=True):
+        bars = ax.bar(table["sampler"], table[key], color=colours)
+        ax.bar_label(bars, fmt="%.1f", fontsize=8)
+        ax.set_title(title, fontsize=10)
+        ax.set_ylim(0, 1.2 * float(table[key].max()))
+        ax.tick_params(axis="x", labelsize=8, rotation=15)
+    fig.tight_layout()
+    return fig

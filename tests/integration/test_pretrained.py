@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 import torch
@@ -60,6 +61,25 @@ def test_an_exported_model_is_stored_as_int8_and_loads_as_float32(run, shipped):
     assert shipped_run("quick", "safediff", 1, root=root) is None  # another training seed
     assert shipped_run("quick", "safediff_v", 0, root=root) is None
     assert check_pretrained("quick", "safediff", root=root) == []
+
+
+def test_a_shipped_student_carries_its_teacher(run, tmp_path):
+    """A distilled student ships with its DDIM teacher beside it, and names that copy: fine-tuning
+    the shipped student (a fast-path DAgger round) fine-tunes the shipped teacher."""
+    from safediff_core.models.diffusion import DiffusionConfig
+    from safediff_core.training import TrainingData
+    from safediff_core.training.runs import teacher_checkpoint
+
+    data = Path(json.loads((run / "best" / "config.json").read_text())["dataset"])  # outside the root: whole
+    student = tmp_path / "safediff-student"
+    config = TrainConfig(epochs=1, batch_size=32, lr=1e-3, rollout_episodes=0, val_fraction=0.25)
+    distilled = DiffusionConfig(sampler="distilled", sample_steps=1)
+    train_planner(TrainingData(data, teacher=run), student, "safediff", TINY, config, distilled, progress=False)
+    shipped_student = export_pretrained(student, "safediff", "quick", seed=0, root=tmp_path / "pretrained")
+    assert teacher_checkpoint(shipped_student) == shipped_student / "teacher" / "best"
+    teacher, _, meta = load_checkpoint(shipped_student / "teacher" / "best")
+    assert meta["weight_encoding"] == "int8" and teacher.diffusion_config.sampler == "ddim"
+    assert (shipped_student / "teacher" / "train_log.csv").read_text() == (run / "train_log.csv").read_text()
 
 
 def test_a_refresh_skips_a_model_already_shipped_from_the_same_weights(run, shipped, tmp_path):

@@ -248,3 +248,21 @@ def test_the_training_budget_costs_every_part_of_an_epoch(dataset):
     markdown = budget_markdown({"figures": figures, "git_commit": "0" * 12, "machine": "test"})
     expected_min = (figures["epochs"] * row["epoch_s"] + figures["load_windows_s"]) / 60
     assert f"| shf | {row['step_ms']:.0f} |" in markdown and f"| {expected_min:.1f} |" in markdown
+
+
+def test_a_profile_that_distils_trains_the_teacher_then_the_student_and_fine_tunes_both(dataset, tmp_path):
+    """``train_for_profile`` at a distilling profile: the DDIM teacher, then the student from it; a
+    fine-tune of the student fine-tunes its teacher and continues the student against the new one."""
+    from safediff_core.training.runs import teacher_checkpoint, teacher_run_dir_for, train_for_profile
+
+    student = train_for_profile(dataset, tmp_path, "smoke", "safediff", progress=False)
+    teacher = teacher_checkpoint(student)
+    assert teacher == teacher_run_dir_for(tmp_path, "smoke", "safediff", dataset) / "best"
+    assert json.loads((student / "best" / "config.json").read_text())["diffusion_config"]["sampler"] == "distilled"
+    assert json.loads((teacher / "config.json").read_text())["diffusion_config"]["sampler"] == "ddim"
+    tuned = train_for_profile(TrainingData(dataset, init_from=student), tmp_path, "smoke", "safediff", progress=False)
+    tuned_meta = json.loads((tuned / "best" / "config.json").read_text())
+    assert tuned_meta["init_from"].endswith(f"{student.name}/best")
+    tuned_teacher = json.loads((teacher_checkpoint(tuned) / "config.json").read_text())
+    assert tuned_teacher["init_from"].endswith(f"{teacher.parent.name}/best")
+    assert train_for_profile(dataset, tmp_path, "smoke", "safediff", progress=False) == student, "reused"

@@ -1,6 +1,6 @@
 """The network each profile trains: the paper-size one everywhere but ``smoke``, whose small copy of
-every architecture still computes a loss and plans; below ``paper`` the diffusion planners plan with
-2 DDIM steps."""
+every architecture still computes a loss and plans; below ``paper`` the diffusion networks sample
+with 2 DDIM steps, and SafeDiff plans with a one-pass student distilled from them."""
 
 from __future__ import annotations
 
@@ -146,3 +146,39 @@ def test_the_rollout_regime_names_its_own_run_folders_and_the_default_keeps_the_
         TrainConfig(rollout_disturbance="gust")
     with pytest.raises(ConfigError, match="rollout_execute"):
         TrainConfig(rollout_execute=0)
+
+
+def test_safediff_plans_with_a_student_distilled_from_the_network_it_trains():
+    from safediff_core.training.recipes import STUDENT_DIMS, distils, planner_configs, student_configs
+
+    for method in ("safediff", "safediff_v"):
+        assert distils("quick", method) and distils("smoke", method) and not distils("paper", method)
+        network, sampler = planner_configs("quick", method)
+        teacher = model_config_for_profile("quick", method)
+        assert network.dims == STUDENT_DIMS and teacher.dims == default_config(method).dims
+        assert network.tactile == teacher.tactile, "V+T's student reads force, V's does not"
+        assert sampler == DiffusionConfig(sampler="distilled", sample_steps=1, teacher_steps=2)
+        assert parameter_count(build_model(method, network, sampler)) * 4 < parameter_count(build_model(method))
+    assert not distils("quick", "unidoormanip"), "the UniDoorManip baseline keeps its authors' DDIM"
+    assert planner_configs("quick", "unidoormanip") == (
+        model_config_for_profile("quick", "unidoormanip"),
+        diffusion_config_for_profile("quick", "unidoormanip"),
+    )
+    assert planner_configs("quick", "shf")[1] is None
+    with pytest.raises(ConfigError, match="regressor"):
+        student_configs("quick", "shf")
+
+
+def test_a_teachers_run_keeps_the_folder_its_ddim_run_had_and_the_student_names_it(tmp_path):
+    """The sampler fields stay out of a DDIM run's fingerprint at their defaults, so the runs (and the
+    shipped models' source runs) of before the samplers are found again as teachers."""
+    from safediff_core.training.runs import run_dir_for, teacher_run_dir_for
+
+    data = tmp_path / "dataset-e78b1a11"
+    assert teacher_run_dir_for(tmp_path, "quick", "safediff", data).name == "safediff-dfc9cf0b"
+    assert teacher_run_dir_for(tmp_path, "quick", "safediff_v", data).name == "safediff_v-c3bc8ab1"
+    student = run_dir_for(tmp_path, "quick", "safediff", data)
+    assert student != teacher_run_dir_for(tmp_path, "quick", "safediff", data)
+    assert run_dir_for(tmp_path, "quick", "unidoormanip", data) == teacher_run_dir_for(
+        tmp_path, "quick", "unidoormanip", data
+    )
