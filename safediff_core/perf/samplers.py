@@ -123,10 +123,10 @@ def sampler_table(
     workers: int = 2,
 ) -> pd.DataFrame:
     """One row per entry: its closed loop on ``episodes`` scenarios of ``split`` (the eager network),
-    the traced plan latency at batch 1 on one thread, the evaluation's throughput (``workers``
-    processes, 20 environments in lockstep each, worker start-up included) and its paired
-    differences from the entry labelled ``reference``."""
-    traces, rows = {}, []
+    the traced plan latency at batch 1 on one thread (:func:`interleaved_latency_ms`), the
+    evaluation's throughput (``workers`` processes, 20 environments in lockstep each, worker start-up
+    included) and its paired differences from the entry labelled ``reference``."""
+    traces, rows, models = {}, [], []
     for entry in entries:
         config = EvalConfig(
             method, split, episodes, seed=seed, workers=workers, checkpoint=str(entry.checkpoint), batch=20,
@@ -137,6 +137,7 @@ def sampler_table(
         seconds = time.perf_counter() - start
         model, _, _ = load_checkpoint(Path(entry.checkpoint))
         steps = entry.steps or model.diffusion_config.sample_steps
+        models.append((model, steps))
         rows.append(
             {
                 "label": entry.label,
@@ -144,7 +145,6 @@ def sampler_table(
                 "sampler": model.diffusion_config.sampler,
                 "passes": steps,
                 "parameters_M": sum(p.numel() for p in model.parameters()) / 1e6,
-                "plan_ms_p50_traced": model_latency_ms(model, steps, threads=1, traced=True),
                 "eval_scenarios_per_s": episodes / seconds,
                 "failed_episodes": len(metrics.get("errors", {})),
                 **interval_scores(traces[entry.label], ("SuR", "AHF", "MHF")),
@@ -152,10 +152,25 @@ def sampler_table(
         )
     if reference not in traces:
         raise ValueError(f"reference {reference!r} is not one of the entries' labels {list(traces)}")
+    for row, latency in zip(rows, interleaved_latency_ms(models), strict=True):
+        row["plan_ms_p50_traced"] = latency
     for row in rows:
         row.update(paired_differences(traces[row["label"]], traces[reference]))
         row["non_inferior"] = non_inferior(row)
     return pd.DataFrame(rows)
+
+
+def interleaved_latency_ms(models: list[tuple[torch.nn.Module, int]], rounds: int = 5, plans: int = 30) -> list[float]:
+    """Traced plan latency at batch 1 on one thread of each (model, passes), in ``rounds`` rounds that
+    time every model in turn; per model the median over rounds of each round's median. On a shared
+    machine the speed drifts by tens of per cent over minutes; interleaving gives each model the same
+    drift, so their ratios hold even where the absolute times move."""
+
+    def one_round() -> list[float]:
+        return [model_latency_ms(model, passes, plans=plans, threads=1, traced=True) for model, passes in models]
+
+    per_round = [one_round() for _ in range(rounds)]
+    return [float(np.median(column)) for column in zip(*per_round, strict=True)]
 
 
 def sampler_record(entries: list[SamplerEntry], method: str, reference: str, episodes: int, seed: int = 0) -> dict:
