@@ -37,7 +37,7 @@ if __name__ == "__main__":
     out = paths.benchmark_results / f"samplers_{args.method}.json"
 
     def measure() -> dict:
-        return sampler_record(entries, args.method, "ddim-2", args.episodes)
+        return sampler_record(entries, args.method, "ddim-2", args.episodes, dataset)
 
     write_measurement(out, measure, sampler_markdown)
     print(out.with_suffix(".md").read_text())

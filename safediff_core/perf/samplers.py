@@ -37,6 +37,8 @@ from safediff_core.studies.table1 import interval_cell, interval_scores
 from safediff_core.task.metrics import metrics_over_draws, summarize_episodes
 
 NON_INFERIORITY = {"SuR": -3.0, "AHF": 0.3}
+SPREAD = {"episodes": 4, "draws": 8}
+"""The demonstrations and starting noises :func:`sampler_table` measures each entry's plan spread on."""
 """The largest loss an entry may show against the reference: SuR points lower, AHF newtons higher."""
 
 
@@ -121,11 +123,13 @@ def sampler_table(
     episodes: int = 40,
     seed: int = 0,
     workers: int = 2,
+    dataset_dir: Path | None = None,
 ) -> pd.DataFrame:
     """One row per entry: its closed loop on ``episodes`` scenarios of ``split`` (the eager network),
     the traced plan latency at batch 1 on one thread (:func:`interleaved_latency_ms`), the
     evaluation's throughput (``workers`` processes, 20 environments in lockstep each, worker start-up
-    included) and its paired differences from the entry labelled ``reference``."""
+    included), its paired differences from the entry labelled ``reference`` and, given the training
+    ``dataset_dir``, how the starting noise moves its plans (:func:`plan_spread`)."""
     traces, rows, models = {}, [], []
     for entry in entries:
         config = EvalConfig(
@@ -148,6 +152,7 @@ def sampler_table(
                 "eval_scenarios_per_s": episodes / seconds,
                 "failed_episodes": len(metrics.get("errors", {})),
                 **interval_scores(traces[entry.label], ("SuR", "AHF", "MHF")),
+                **(plan_spread(entry.checkpoint, dataset_dir, entry.steps, **SPREAD) if dataset_dir else {}),
             }
         )
     if reference not in traces:
@@ -173,9 +178,11 @@ def interleaved_latency_ms(models: list[tuple[torch.nn.Module, int]], rounds: in
     return [float(np.median(column)) for column in zip(*per_round, strict=True)]
 
 
-def sampler_record(entries: list[SamplerEntry], method: str, reference: str, episodes: int, seed: int = 0) -> dict:
+def sampler_record(
+    entries: list[SamplerEntry], method: str, reference: str, episodes: int, dataset_dir: Path, seed: int = 0
+) -> dict:
     """:func:`sampler_table` as the record ``benchmarks/samplers.py`` writes."""
-    table = sampler_table(entries, method, reference, episodes=episodes, seed=seed)
+    table = sampler_table(entries, method, reference, episodes=episodes, seed=seed, dataset_dir=dataset_dir)
     where = {"split": "test_unseen", "episodes": episodes, "seed": seed, "method": method, "reference": reference}
     return {**where, "rows": json.loads(table.to_json(orient="records"))}
 
@@ -189,11 +196,12 @@ def sampler_markdown(record: dict) -> str:
         f"against `{figures['reference']}` (non-inferior: SuR at most {-NON_INFERIORITY['SuR']:g} points lower "
         f"and AHF at most {NON_INFERIORITY['AHF']:g} N higher); plan latency at batch 1, one thread, traced. "
         f"Commit `{record['git_commit'][:12]}`, {machine['cpu_count']} cores ({machine['processor']}), "
-        f"{record['wall_time_s']:.0f} s.",
+        f"{record['wall_time_s']:.0f} s. Noise spread and label error (:func:`plan_spread`): the first "
+        f"{SPREAD['episodes']} training demonstrations, {SPREAD['draws']} starting noises per window.",
         "",
         "| entry | sampler | passes | params (M) | plan ms | eval scenarios/s | SuR (%) | AHF (N) | MHF (N) | dSuR "
-        "| dAHF (N) | non-inferior | checkpoint |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| dAHF (N) | non-inferior | noise spread (mm) | label error (mm) | checkpoint |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in figures["rows"]:
         lines.append(
@@ -201,7 +209,8 @@ def sampler_markdown(record: dict) -> str:
             f"{row['plan_ms_p50_traced']:.1f} | {row['eval_scenarios_per_s']:.2f} | "
             f"{interval_cell(row, 'SuR', 0)} | {interval_cell(row, 'AHF', 2)} | "
             f"{interval_cell(row, 'MHF', 1)} | {interval_cell(row, 'dSuR', 1)} | {interval_cell(row, 'dAHF', 2)} | "
-            f"{'yes' if row['non_inferior'] else 'no'} | `{row['checkpoint']}` |"
+            f"{'yes' if row['non_inferior'] else 'no'} | {row['spread_mm']:.2f} | {row['error_mm']:.1f} | "
+            f"`{row['checkpoint']}` |"
         )
     return "\n".join(lines) + "\n"
 
