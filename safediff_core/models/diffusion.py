@@ -70,8 +70,6 @@ class DiffusionConfig:
             raise ConfigError(f"teacher_steps must lie in 1..{self.train_steps}, got {self.teacher_steps}")
 
 
-CONDITION_ENCODERS = ("image_encoder", "force_tokenizer")
-"""The networks' modules that encode the conditions, which a distilled student shares with its teacher."""
 SAMPLERS = ("ddim", "flow", "distilled")
 """The samplers of :class:`DiffusionConfig` (the module docstring says what each is)."""
 
@@ -107,26 +105,14 @@ class ConditionalDiffusion(nn.Module):
 
     def attach_teacher(self, teacher: ConditionalDiffusion) -> None:
         """The DDIM model whose plans a ``"distilled"`` student learns (training only: it is neither a
-        submodule nor saved, and a student plans without it).
-
-        The student also takes over the teacher's condition encoders (:data:`CONDITION_ENCODERS`: the
-        image CNN and the force tokenizer), frozen: the teacher's features already carry what its
-        plans depend on, the student's training is then its small denoising network alone, and the
-        encoders' backward pass, most of a training step's cost, is never run."""
+        submodule nor saved, and a student plans without it). The student trains its own encoders:
+        taking over the teacher's, frozen, halved its training time but put V just outside the
+        non-inferiority margin against DDIM-2 (``benchmarks/results/samplers_*_frozen_encoders.md``)."""
         if self.diffusion_config.sampler != "distilled":
             raise ConfigError(f"a {self.diffusion_config.sampler!r} sampler learns from no teacher")
         if teacher.diffusion_config.sampler != "ddim" or teacher.model_config.horizon != self.model_config.horizon:
             raise ConfigError("a teacher must be a DDIM model planning the student's horizon")
         self._teacher = (teacher.eval().requires_grad_(False),)
-        for name in CONDITION_ENCODERS:
-            mine, theirs = getattr(self.net, name, None), getattr(teacher.net, name, None)
-            if mine is None or theirs is None:
-                continue
-            try:
-                mine.load_state_dict(theirs.state_dict())
-            except RuntimeError as err:
-                raise ConfigError(f"the student's {name} is not its teacher's shape: {err}") from err
-            mine.requires_grad_(False)
 
     @property
     def _one_step_timestep(self) -> int:

@@ -232,8 +232,12 @@ def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
         repeats = plans if method == "safediff" else max(5, plans // 2)
         figures = _plan_latency(quick_planner(method).eval(), repeats)
         out.update(figures if method == "safediff" else {f"{k}_{method}": v for k, v in figures.items()})
-    torch.manual_seed(0)
-    model = quick_planner("safediff").train()
+    from safediff_core.models.registry import build_model
+    from safediff_core.training.recipes import diffusion_config_for_profile, model_config_for_profile
+
+    torch.manual_seed(0)  # the network SafeDiff trains from the data (a distilled student learns from it)
+    network = model_config_for_profile("quick", "safediff"), diffusion_config_for_profile("quick", "safediff")
+    model = build_model("safediff", *network).train()
     optimizer = torch.optim.AdamW(model.parameters(), lr=1e-4)
     image, state, force = model_inputs(64)
     batch = {"image": image, "state": state, "force_history": force, "label": torch.rand(64, 16, 7) * 2 - 1}

@@ -401,7 +401,7 @@ def _set_up(
     if init is not None:
         model.load_state_dict(init[0].state_dict())
     ema_model = build_model(method, model_config, diffusion_config).to(device)
-    if teacher is not None:  # before the EMA and optimiser see the weights: the student takes the teacher's encoders
+    if teacher is not None:
         for student in (model, ema_model):
             student.attach_teacher(teacher[0].to(device))
         for offset, split in enumerate((windows.train, windows.val)):

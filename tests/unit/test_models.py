@@ -177,9 +177,6 @@ def test_a_distilled_student_learns_its_teachers_plans_in_one_pass(tmp_path):
     with pytest.raises(ValueError, match="attach_teacher"):
         student.compute_loss(batch(2))
     student.attach_teacher(teacher)
-    shared = {k: v.clone() for k, v in student.net.image_encoder.state_dict().items()}
-    assert all(torch.equal(v, teacher.net.image_encoder.state_dict()[k]) for k, v in shared.items())
-    assert not any(p.requires_grad for p in student.net.force_tokenizer.parameters()), "encoders frozen"
     data, noise = batch(2), torch.randn(2, 16, 7, generator=torch.Generator().manual_seed(5))
     target = plans_from(teacher.eval(), data, noise)
 
@@ -189,7 +186,6 @@ def test_a_distilled_student_learns_its_teachers_plans_in_one_pass(tmp_path):
     before = gap()
     fit(student.train(), data, steps=300, lr=1e-2)
     assert gap() < 0.2 * before
-    assert all(torch.equal(v, student.net.image_encoder.state_dict()[k]) for k, v in shared.items())
     assert "_teacher" not in dict(student.named_modules()) and not any("teacher" in k for k in student.state_dict())
     save_checkpoint(tmp_path / "student", student, "safediff", normalizer())
     loaded = load_checkpoint(tmp_path / "student")[0]
