@@ -149,6 +149,7 @@ def sampler_table(
                 "sampler": model.diffusion_config.sampler,
                 "passes": steps,
                 "parameters_M": sum(p.numel() for p in model.parameters()) / 1e6,
+                "train_s": _training_seconds(Path(entry.checkpoint)),
                 "eval_scenarios_per_s": episodes / seconds,
                 "failed_episodes": len(metrics.get("errors", {})),
                 **interval_scores(traces[entry.label], ("SuR", "AHF", "MHF")),
@@ -163,6 +164,15 @@ def sampler_table(
         row.update(paired_differences(traces[row["label"]], traces[reference]))
         row["non_inferior"] = non_inferior(row)
     return pd.DataFrame(rows)
+
+
+def _training_seconds(run: Path) -> float:
+    """The wall time of the run that trained a checkpoint folder's model, from its log (set-up, such as a
+    distillation's teacher plans, included); NaN without a log."""
+    from safediff_core.training.runs import read_train_log
+
+    log = read_train_log(run)
+    return float(log["seconds"].iloc[-1]) if len(log) else float("nan")
 
 
 def interleaved_latency_ms(models: list[tuple[torch.nn.Module, int]], rounds: int = 5, plans: int = 30) -> list[float]:
@@ -194,18 +204,20 @@ def sampler_markdown(record: dict) -> str:
         f"Samplers against the closed loop, {figures['method']}: {figures['episodes']} {figures['split']} scenarios "
         f"(base seed {figures['seed']}), 95 % scenario-bootstrap intervals; differences paired by scenario "
         f"against `{figures['reference']}` (non-inferior: SuR at most {-NON_INFERIORITY['SuR']:g} points lower "
-        f"and AHF at most {NON_INFERIORITY['AHF']:g} N higher); plan latency at batch 1, one thread, traced. "
+        f"and AHF at most {NON_INFERIORITY['AHF']:g} N higher); plan latency at batch 1, one thread, traced; "
+        f"training time from each run's log. "
         f"Commit `{record['git_commit'][:12]}`, {machine['cpu_count']} cores ({machine['processor']}), "
         f"{record['wall_time_s']:.0f} s. Noise spread and label error (:func:`plan_spread`): the first "
         f"{SPREAD['episodes']} training demonstrations, {SPREAD['draws']} starting noises per window.",
         "",
-        "| entry | sampler | passes | params (M) | plan ms | eval scenarios/s | SuR (%) | AHF (N) | MHF (N) | dSuR "
-        "| dAHF (N) | non-inferior | noise spread (mm) | label error (mm) | checkpoint |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| entry | sampler | passes | params (M) | train s | plan ms | eval scenarios/s | SuR (%) | AHF (N) | MHF (N) "
+        "| dSuR | dAHF (N) | non-inferior | noise spread (mm) | label error (mm) | checkpoint |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in figures["rows"]:
         lines.append(
             f"| {row['label']} | {row['sampler']} | {row['passes']} | {row['parameters_M']:.2f} | "
+            f"{row.get('train_s', float('nan')):.0f} | "
             f"{row['plan_ms_p50_traced']:.1f} | {row['eval_scenarios_per_s']:.2f} | "
             f"{interval_cell(row, 'SuR', 0)} | {interval_cell(row, 'AHF', 2)} | "
             f"{interval_cell(row, 'MHF', 1)} | {interval_cell(row, 'dSuR', 1)} | {interval_cell(row, 'dAHF', 2)} | "
