@@ -57,6 +57,7 @@ if __name__ == "__main__":
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--references", nargs="*", default=["oracle", "admittance", "proprio", "geometric"])
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "calibration_study.json")
+    parser.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask scheduler: the evaluations run there")
     args = parser.parse_args()
 
     sensitivity = args.results.with_name(args.results.stem + "_sensitivity.json")
@@ -87,7 +88,7 @@ if __name__ == "__main__":
 
     rows = run_axis(
         args.axis, tuple(args.values), variants_at, args.results, eval_dir(paths.artifacts, "quick"),
-        episodes=args.episodes, regime=args.regime,
+        episodes=args.episodes, regime=args.regime, scheduler=args.scheduler,
     )  # fmt: skip
     measured = json.loads(sensitivity.read_text()) if sensitivity.exists() else []
     markdown = calibration_markdown(rows, sensitivity=measured)  # rows of many calls: no one wall time

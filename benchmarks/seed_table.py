@@ -11,7 +11,9 @@ test splits (``full``: 150 each, base seed 0), and writes ``benchmarks/results/s
 after every evaluation (an interrupted run resumes), and ``.md`` and ``.png`` (every seed's SuR and
 AHF with its interval, the paper's beside them) at the end (see ``safediff_core.studies.seed_table``).
 The second command is notebook 05's table: the same runs under the periodic lean on the arm, V+T also
-with its force ablated, into ``seed_table_full_tool_lean.*``.
+with its force ablated, into ``seed_table_full_tool_lean.*``. With ``--scheduler tcp://HOST:PORT`` the
+trainings and evaluations run on that Dask cluster's workers (``--artifacts`` on a filesystem they
+share; the README's "On a cluster").
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from pathlib import Path
 from safediff_core.errors import ConfigError
 from safediff_core.studies.seed_table import SeedTableConfig, run_seed_table, seed_table_markdown, seed_table_path
 from safediff_core.utils.atomic import write_text_atomic
+from safediff_core.utils.inputs import reach_scheduler
 from safediff_core.viz.benchmark_plots import plot_seed_table
 
 if __name__ == "__main__":
@@ -36,6 +39,9 @@ if __name__ == "__main__":
     parser.add_argument("--splits", nargs="+", help="default: both test splits")
     parser.add_argument("--disturbance-kind", help="every evaluation under this periodic disturbance")
     parser.add_argument("--force-ablations", nargs="*", default=[], help="V+T also with its force replaced so")
+    parser.add_argument(
+        "--scheduler", help="tcp://HOST:PORT of a Dask scheduler: train and evaluate there (shared --artifacts)"
+    )
     args = parser.parse_args()
     given = {"methods": args.methods, "splits": args.splits}
     try:
@@ -47,11 +53,13 @@ if __name__ == "__main__":
             force_ablations=tuple(args.force_ablations),
             **{k: tuple(v) for k, v in given.items() if v},
         )
+        if args.scheduler is not None:
+            reach_scheduler(args.scheduler)
     except ConfigError as error:
         parser.error(str(error))
     results = args.results or seed_table_path(args.profile, disturbance_kind=args.disturbance_kind)
     start = time.perf_counter()
-    rows = run_seed_table(config, args.artifacts, results)
+    rows = run_seed_table(config, args.artifacts, results, scheduler=args.scheduler)
     write_text_atomic(results.with_suffix(".md"), seed_table_markdown(rows, wall_s=time.perf_counter() - start))
     plot_seed_table(rows).savefig(results.with_suffix(".png"), dpi=110, bbox_inches="tight")
     print(f"{len(rows)} rows in {results} ({(time.perf_counter() - start) / 60:.1f} min)")

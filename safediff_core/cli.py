@@ -76,6 +76,7 @@ def _build_parser() -> argparse.ArgumentParser:
         help="plan with the shipped model of --method at --profile (pretrained/ under --root)",
     )
     ev.add_argument("--workers", type=int, default=None, help="worker processes (default: the profile's)")
+    ev.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (the cluster extra)")
     ev.add_argument("--batch", type=int, default=1, help="environments per worker planned in one batch (learned)")
     ev.add_argument("--out", required=True, type=Path, help="output directory")
     gen = sub.add_parser("generate", help="generate a scenario set of demonstrations (resumable)")
@@ -179,6 +180,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         hinge_noise_m=args.hinge_noise,
         lateral_offset_m=args.lateral_offset,
         workers=args.workers if args.workers is not None else profile.workers,
+        scheduler=args.scheduler,
         checkpoint=args.checkpoint,
         batch=args.batch,
         execute=args.execute,

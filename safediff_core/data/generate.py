@@ -14,11 +14,9 @@ import contextlib
 import dataclasses
 import hashlib
 import json
-import multiprocessing as mp
 import os
 import shutil
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -44,6 +42,7 @@ from safediff_core.task.profiles import get_profile
 from safediff_core.task.scenarios import Scenario, scenario_set
 from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.executor import executor_for
 from safediff_core.utils.inputs import check_count, check_seed, parse_scheduler, reach_scheduler
 from safediff_core.utils.locks import folder_lock
 from safediff_core.utils.threads import torch_threads
@@ -306,30 +305,25 @@ def _pending(config: GenerateConfig, tasks: list[ShardTask]) -> list[ShardTask]:
     return pending
 
 
-def _run_local(tasks: list[ShardTask], workers: int) -> Iterator[tuple[int, int]]:
-    if workers == 1:
+def _shard_task(_state: None, task: ShardTask) -> tuple[int, int]:
+    return run_shard(task)
+
+
+def _run_shards(tasks: list[ShardTask], config: GenerateConfig, bar: tqdm) -> None:
+    """Every pending shard, in this process (one worker), local worker processes or on the cluster;
+    a shard whose worker died is named once the others are written (the next run generates it)."""
+    if config.scheduler is None and config.workers == 1:
         for task in tasks:
-            yield run_shard(task)
+            bar.update(run_shard(task)[1])
         return
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    pool = mp.get_context("spawn").Pool(workers, maxtasksperchild=8)
-    try:
-        yield from pool.imap_unordered(run_shard, tasks)
-        pool.close()
-    finally:
-        pool.terminate()
-        pool.join()
-
-
-def _run_dask(tasks: list[ShardTask], scheduler: str) -> Iterator[tuple[int, int]]:
-    try:
-        from distributed import Client, as_completed
-    except ImportError as err:
-        raise RuntimeError("--scheduler needs Dask: pip install 'safediff[cluster]'") from err
-    with Client(parse_scheduler(scheduler).url, timeout="10s") as client:
-        futures = client.map(run_shard, tasks, pure=False)
-        for future in as_completed(futures):
-            yield future.result()
+    with contextlib.closing(executor_for(config.workers, config.scheduler)) as executor:
+        outcomes = executor.map(
+            _shard_task, tasks, on_done=lambda o: bar.update(o.result[1] if o.crashed is None else 0)
+        )
+    lost = [tasks[o.index].path for o in outcomes if o.crashed is not None]
+    if lost:
+        raise DatasetError(f"the workers generating {', '.join(map(str, lost))} died; run the command again to finish")
 
 
 def generate(config: GenerateConfig, progress: bool = True) -> GenerateReport:
@@ -374,9 +368,7 @@ def _generate_locked(config: GenerateConfig, progress: bool) -> tuple[list[Shard
             unit="ep",
             disable=not progress,
         )
-        runner = _run_dask(pending, config.scheduler) if config.scheduler else _run_local(pending, config.workers)
-        for _, n in runner:
-            bar.update(n)
+        _run_shards(pending, config, bar)
         bar.close()
         index = build_index(config.split_dir, config.fingerprint())
         if len(index) != config.n_episodes:

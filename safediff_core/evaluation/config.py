@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass
 from safediff_core.errors import ConfigError
 from safediff_core.task.methods import get_method
 from safediff_core.task.splits import get_split
-from safediff_core.utils.inputs import check_count, check_finite, check_seed
+from safediff_core.utils.inputs import check_count, check_finite, check_seed, parse_scheduler
 
 MAX_PLANNER_ERROR_M = 0.2
 """The largest hinge error or lateral offset a reference planner takes (m): beyond it the believed arc
@@ -43,6 +43,11 @@ class EvalConfig:
     lateral_offset_m: float = 0.0
     """Constant lateral target offset of the ``geometric`` and ``admittance`` planners."""
     workers: int = 1
+    """Local worker processes (ignored when ``scheduler`` is set)."""
+    scheduler: str | None = None
+    """``tcp://HOST:PORT`` of a Dask scheduler whose workers run the scenarios instead of local
+    processes. Not part of :meth:`record`: the results are the same wherever they ran, so a set begun
+    on a cluster is found again by a local run and the other way round."""
     checkpoint: str | None = None
     batch: int = 1
     """Environments each worker runs in lockstep, planned in one model batch (learned methods only;
@@ -71,6 +76,7 @@ class EvalConfig:
         their configuration; a disturbed run names the kind that ran."""
         record = asdict(self)
         record["batch"] = self.lockstep  # what ran, so every caller's results match
+        del record["scheduler"]
         optional = (
             ("sample_steps", None),
             ("execute", 1),
@@ -112,6 +118,8 @@ class EvalConfig:
         split = get_split(self.split)
         check_count(self.episodes, "--episodes")
         check_count(self.workers, "--workers", maximum=1024)
+        if self.scheduler is not None:
+            parse_scheduler(self.scheduler)
         check_count(self.batch, "--batch", maximum=4096)
         check_seed(self.seed)
         if self.disturbance_kind is not None or self.disturbance_size is not None:

@@ -1,11 +1,14 @@
 """Run a method on a scenario set and write ``metrics.json`` + ``traces.parquet`` (the README's "Command line").
 
 Episodes run in worker processes (``spawn`` start method, one BLAS/OpenMP thread each) when
-``workers > 1``. With ``batch > 1`` a learned method's worker runs up to that many environments in
-lockstep and plans them in one model batch (``policies.rollout.run_episodes_lockstep``). An episode
-that raises, or whose worker process dies, is reported in ``metrics.json`` under ``errors`` and the
-rest of the set still finishes; the metrics are then computed over the episodes that ran, and the
-count says so.
+``workers > 1``, or on the workers of a Dask cluster when ``scheduler`` names one
+(:mod:`safediff_core.utils.executor`): the same chunks of scenarios either way, so the same metrics
+and traces, and ``metrics.json`` says under ``ran_on`` which machines ran them. With ``batch > 1`` a
+learned method's worker runs up to that many environments in lockstep and plans them in one model
+batch (``policies.rollout.run_episodes_lockstep``). An episode that raises, or whose worker process
+dies (on a cluster: every worker Dask retried it on), is reported in ``metrics.json`` under
+``errors`` and the rest of the set still finishes; the metrics are then computed over the episodes
+that ran, and the count says so.
 """
 
 from __future__ import annotations
@@ -14,7 +17,8 @@ import json
 import math
 import os
 import traceback
-from contextlib import nullcontext
+from contextlib import closing, nullcontext
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -32,7 +36,7 @@ from safediff_core.task.metrics import compute_metrics
 from safediff_core.task.scenarios import Scenario, scenario_set
 from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import atomic_path, write_json_atomic
-from safediff_core.utils.parallel import map_resilient
+from safediff_core.utils.executor import LocalExecutor, WorkerSetup, executor_for
 from safediff_core.utils.threads import set_process_threads, torch_threads
 
 
@@ -49,60 +53,67 @@ def make_env_config(config: EvalConfig) -> EnvConfig:
     return get_split(config.split).env_config(render=render, disturbance=disturbance)
 
 
-_worker_envs: list[DoorOpeningEnv] = []
-_worker_planners: list[Planner] = []
-_worker_execute = 1
+@dataclass
+class EvalWorker:
+    """What one worker process evaluates with: ``config.lockstep`` environments and a planner for each
+    (replicas of one model), built once and reused for every chunk of scenarios it runs."""
+
+    envs: list[DoorOpeningEnv]
+    planners: list[Planner]
+    execute: int
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
 
 
-def _init_worker(config: EvalConfig) -> None:
-    global _worker_envs, _worker_planners, _worker_execute
-    _worker_execute = config.execute
+def _build_worker(config: EvalConfig) -> EvalWorker:
     planner = make_planner(config)
     size = config.lockstep
-    _worker_envs = [DoorOpeningEnv(make_env_config(config)) for _ in range(size)]
-    _worker_planners = [planner] + [planner.replica() for _ in range(size - 1)]
+    envs = [DoorOpeningEnv(make_env_config(config)) for _ in range(size)]
+    return EvalWorker(envs, [planner] + [planner.replica() for _ in range(size - 1)], config.execute)
 
 
-def _init_pool_worker(config: EvalConfig) -> None:
-    if get_method(config.method).learned:  # a reference planner never loads torch
+def _build_pool_worker(config: EvalConfig) -> EvalWorker:
+    """A worker process's :class:`EvalWorker`, its torch threads set first (a reference planner never
+    loads torch)."""
+    if get_method(config.method).learned:
         set_process_threads(evaluation_threads(config))
-    _init_worker(config)
+    return _build_worker(config)
 
 
-def _close_worker() -> None:
-    for env in _worker_envs:
-        env.close()
+Outcome = tuple[int, pd.DataFrame | None, str | None]
 
 
-def _run_scenario(scenario: Scenario) -> tuple[int, pd.DataFrame | None, str | None]:
+def _run_scenario(worker: EvalWorker, scenario: Scenario) -> Outcome:
     try:
         result = run_episode(
-            _worker_envs[0],
-            _worker_planners[0],
+            worker.envs[0],
+            worker.planners[0],
             seed=scenario.seed,
             door_id=scenario.door_id,
             episode=scenario.index,
-            execute=_worker_execute,
+            execute=worker.execute,
         )
         return scenario.index, result.trace, None
     except Exception:  # noqa: BLE001 - one broken episode must not lose the set; it is reported
         return scenario.index, None, traceback.format_exc(limit=3)
 
 
-def _run_chunk(chunk: tuple[Scenario, ...]) -> list[tuple[int, pd.DataFrame | None, str | None]]:
+def _run_chunk(worker: EvalWorker, chunk: tuple[Scenario, ...]) -> list[Outcome]:
     """A chunk of scenarios in lockstep; if anything in it raises, each is rerun alone to name the culprit."""
     if len(chunk) == 1:
-        return [_run_scenario(chunk[0])]
+        return [_run_scenario(worker, chunk[0])]
     from safediff_core.policies.learned import plan_batch
 
-    size = min(len(chunk), len(_worker_envs))
+    size = min(len(chunk), len(worker.envs))
     try:
         results = run_episodes_lockstep(
-            _worker_envs[:size], _worker_planners[:size], chunk, plan_many=plan_batch, execute=_worker_execute
+            worker.envs[:size], worker.planners[:size], chunk, plan_many=plan_batch, execute=worker.execute
         )
         return [(s.index, r.trace, None) for s, r in zip(chunk, results, strict=True)]
     except Exception:  # noqa: BLE001 - isolate the broken episode, keep the others
-        return [_run_scenario(scenario) for scenario in chunk]
+        return [_run_scenario(worker, scenario) for scenario in chunk]
 
 
 def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFrame]:
@@ -111,28 +122,29 @@ def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFr
     scenarios = scenario_set(config.split, config.episodes, config.seed)
     size = config.lockstep
     chunks = [tuple(scenarios[i : i + size]) for i in range(0, len(scenarios), size)]
-    results: list[tuple[int, pd.DataFrame | None, str | None]] = []
+    results: list[Outcome] = []
     bar = tqdm(total=len(scenarios), desc=f"{config.method}/{config.split}", disable=not progress)
-    if config.workers == 1:
+    if config.workers == 1 and config.scheduler is None:
         threads = torch_threads(evaluation_threads(config)) if get_method(config.method).learned else nullcontext()
         with threads:
-            _init_worker(config)
+            worker = _build_worker(config)
             try:
                 for chunk in chunks:
-                    results.extend(_run_chunk(chunk))
+                    results.extend(_run_chunk(worker, chunk))
                     bar.update(len(chunk))
             finally:
-                _close_worker()
+                worker.close()
+        where = LocalExecutor(1).describe()
     else:
         os.environ.setdefault("OMP_NUM_THREADS", "1")
-        outcomes = map_resilient(
-            _run_chunk,
-            chunks,
-            config.workers,
-            _init_pool_worker,
-            (config,),
-            on_done=lambda outcome: bar.update(len(chunks[outcome.index])),
-        )
+        with closing(executor_for(config.workers, config.scheduler)) as executor:
+            outcomes = executor.map(
+                _run_chunk,
+                chunks,
+                WorkerSetup(_build_pool_worker, (config,), EvalWorker.close),
+                on_done=lambda outcome: bar.update(len(chunks[outcome.index])),
+            )
+            where = executor.describe()
         for chunk, outcome in zip(chunks, outcomes, strict=True):
             if outcome.crashed is None:
                 results.extend(outcome.result)
@@ -148,6 +160,7 @@ def evaluate(config: EvalConfig, progress: bool = True) -> tuple[dict, pd.DataFr
     trace_df.insert(0, "seed", trace_df["episode"].map({s.index: s.seed for s in scenarios}))
     metrics = {"method": config.method, "split": config.split, **compute_metrics(trace_df)}
     metrics["config"] = config.record()
+    metrics["ran_on"] = where
     if errors:
         metrics["errors"] = {str(k): v for k, v in errors.items()}
     return metrics, trace_df

@@ -183,7 +183,9 @@ def push_trained_runs(
     return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
 
 
-def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int) -> EvalConfig:
+def _config(
+    axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int, scheduler: str | None = None
+) -> EvalConfig:
     if axis not in AXES:
         raise ValueError(f"unknown axis {axis!r}: choose one of {', '.join(AXES)}")
     learned = get_method(variant.method).learned
@@ -197,6 +199,7 @@ def _config(axis: str, value: int, variant: Variant, episodes: int, seed: int, w
         seed=seed,
         checkpoint=str(variant.checkpoint) if variant.checkpoint is not None else None,
         workers=workers,
+        scheduler=scheduler,
         batch=20 if learned else 1,
         force_ablation=variant.force_ablation,
         **setting,
@@ -221,10 +224,13 @@ def run_axis(
     seed: int = 0,
     workers: int = 2,
     regime: str = "",
+    scheduler: str | None = None,
 ) -> list[dict]:
     """Evaluate ``variants_at(value)`` at every value of ``axis`` on ``episodes`` ``test_unseen``
     scenarios (base ``seed``); rows go to ``results`` after each evaluation. ``regime`` names how the
-    learned variants' checkpoints were trained (so several regimes share one results file)."""
+    learned variants' checkpoints were trained (so several regimes share one results file).
+    ``scheduler``: each evaluation's scenarios on that Dask cluster's workers (the trainings
+    ``variants_at`` asks for stay on this machine)."""
     results = Path(results)
     rows = json.loads(results.read_text()) if results.exists() else []
     done = {_key(r) for r in rows}
@@ -234,7 +240,7 @@ def run_axis(
             row["regime"] = regime if get_method(variant.method).learned else ""
             if _key(row) in done:
                 continue
-            config = _config(axis, value, variant, episodes, seed, workers)
+            config = _config(axis, value, variant, episodes, seed, workers, scheduler)
             folder = f"calibration-{axis}{value}-{variant.method}-{variant.force_ablation or 'measured'}"
             if variant.train_seed is not None:
                 folder += f"-{row['regime'] or 'run'}-s{variant.train_seed}"

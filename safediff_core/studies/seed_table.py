@@ -31,11 +31,13 @@ from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.paths import ProjectPaths, eval_dir
 from safediff_core.studies.paper_tables import paper_table1
 from safediff_core.studies.table1 import interval_scores
-from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS, REFERENCE_METHODS
+from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS, REFERENCE_METHODS, get_method
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.splits import TEST_SPLITS, get_split
+from safediff_core.training.recipes import train_config_for_profile
 from safediff_core.training.runs import read_train_log, run_dir_for, run_is_complete, train_for_profile
 from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.executor import DaskExecutor
 from safediff_core.utils.provenance import git_commit, machine_description
 
 
@@ -72,6 +74,8 @@ class SeedTableConfig:
         from safediff_core.policies.force_ablation import FORCE_ABLATIONS
         from safediff_core.sim.disturbance import DISTURBANCE_KINDS
 
+        for method in self.methods:
+            get_method(method)  # an unknown name in one line, before any training
         for split in self.splits:
             get_split(split)
         if self.disturbance_kind is not None and self.disturbance_kind not in DISTURBANCE_KINDS:
@@ -121,17 +125,83 @@ def variant_label(method: str, force_ablation: str | None = None) -> str:
     return METHOD_LABELS[method] + (f" (force: {force_ablation})" if force_ablation else "")
 
 
-def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, progress: bool = True) -> list[dict]:
+@dataclass(frozen=True)
+class TrainingTask:
+    """One training run of the seed table, as a cluster worker runs it (paths on the shared filesystem)."""
+
+    data: Path
+    artifacts_dir: Path
+    profile: str
+    method: str
+    seed: int
+
+
+def _train_on_worker(_state: None, task: TrainingTask) -> str:
+    return str(
+        train_for_profile(task.data, task.artifacts_dir, task.profile, task.method, seed=task.seed, progress=False)
+    )
+
+
+def _train_on_cluster(
+    config: SeedTableConfig, artifacts_dir: Path, done: set[str], scheduler: str, progress: bool
+) -> set[tuple[str, int]]:
+    """Every training the table still lacks, at once on the cluster's workers, each claiming the
+    recipe's thread count (so it gives the weights it gives locally); finished runs are reused.
+    Returns the (method, seed) pairs it trained."""
+    missing = {
+        (method, seed)
+        for method, seed, ablation in config.units()
+        if seed is not None and not all(row_key(method, seed, split, ablation) in done for split in config.splits)
+    }
+    if not missing:
+        return set()
+    data = ensure_dataset(artifacts_dir, config.profile, progress=progress)
+    tasks = [
+        TrainingTask(data, artifacts_dir, config.profile, method, seed)
+        for method, seed in sorted(missing)
+        if not run_is_complete(
+            run_dir_for(artifacts_dir, config.profile, method, data, seed), config.profile, seed=seed
+        )
+    ]
+    bar = tqdm(total=len(tasks), desc="seed table: trainings on the cluster", disable=not progress)
+    with DaskExecutor(scheduler) as executor:
+        outcomes = executor.map(
+            _train_on_worker,
+            tasks,
+            threads=train_config_for_profile(config.profile).threads,
+            on_done=lambda _: bar.update(),
+        )
+    bar.close()
+    lost = [f"{t.method} seed {t.seed}" for t, o in zip(tasks, outcomes, strict=True) if o.crashed is not None]
+    if lost:
+        raise RuntimeError(f"the workers training {', '.join(lost)} died; run the table again to resume")
+    return {(t.method, t.seed) for t in tasks}
+
+
+def run_seed_table(
+    config: SeedTableConfig,
+    artifacts_dir: Path,
+    results: Path,
+    progress: bool = True,
+    scheduler: str | None = None,
+    workers: int | None = None,
+) -> list[dict]:
     """Train, evaluate and record every (method, seed, split) of ``config`` missing from ``results``.
 
     Each row holds the scores with their 95% scenario-bootstrap intervals, the training's own
-    seconds (from its log), the seconds this call spent on it, the commit and the machine.
+    seconds (from its log), the seconds this call spent on it, the commit, the machine and where the
+    evaluation ran. Evaluations use ``workers`` local processes (default: the profile's). With
+    ``scheduler`` (``tcp://HOST:PORT``) the missing trainings run side by side on that Dask cluster's
+    workers, then every evaluation's scenarios; ``artifacts_dir`` must then be a path every worker
+    sees (a shared filesystem). The rows are the same either way, and a table begun on the cluster is
+    finished locally, or the other way round, from what ``results`` and the run folders hold.
     """
     results, artifacts_dir = Path(results), Path(artifacts_dir)
     rows = json.loads(results.read_text()) if results.exists() else []
     results.parent.mkdir(parents=True, exist_ok=True)
     done = {row["key"] for row in rows}
     profile = get_profile(config.profile)
+    trained_here = _train_on_cluster(config, artifacts_dir, done, scheduler, progress) if scheduler else set()
     data = None
     for method, seed, ablation in tqdm(config.units(), desc="seed table", disable=not progress):
         if all(row_key(method, seed, split, ablation) in done for split in config.splits):
@@ -141,9 +211,10 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
         if seed is not None:
             data = data or ensure_dataset(artifacts_dir, config.profile, progress=progress)
             run_dir = run_dir_for(artifacts_dir, config.profile, method, data, seed)
-            trained_before = run_is_complete(run_dir, config.profile, seed=seed)
+            trained_before = run_is_complete(run_dir, config.profile, seed=seed) and (method, seed) not in trained_here
             run = train_for_profile(data, artifacts_dir, config.profile, method, seed=seed, progress=progress)
-        train_s = time.perf_counter() - start
+        # a run trained on the cluster beside the others has no wall time of its own
+        train_s = None if (method, seed) in trained_here else time.perf_counter() - start
         for split in config.splits:
             key = row_key(method, seed, split, ablation)
             if key in done:
@@ -155,7 +226,8 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
                 split,
                 config.scenarios,
                 seed=config.scenario_seed,
-                workers=profile.workers,
+                workers=workers or profile.workers,
+                scheduler=scheduler,
                 batch=profile.eval_batch,
                 checkpoint=str(run / "best") if run is not None else None,
                 disturbance=config.disturbance_kind is not None,
@@ -178,6 +250,7 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
                 "eval_seconds": round(time.perf_counter() - eval_start, 1),
                 "commit": commit,
                 "machine": machine_description(),
+                "ran_on": metrics.get("ran_on"),
             }
             if config.disturbance_kind:
                 row.update(disturbance_kind=config.disturbance_kind)
@@ -189,12 +262,18 @@ def run_seed_table(config: SeedTableConfig, artifacts_dir: Path, results: Path, 
                     run=run.name,
                     train_seconds=round(float(log["seconds"].iloc[-1]), 1),
                     trained_in_this_call=not trained_before,
-                    train_wall_s_this_call=round(train_s, 1) if split == TEST_SPLITS[0] else 0.0,
+                    train_wall_s_this_call=_wall_share(train_s, split == config.splits[0]),
                 )
             rows.append(row)
             done.add(key)
             write_json_atomic(results, rows)
     return rows
+
+
+def _wall_share(train_s: float | None, first_split: bool) -> float | None:
+    """A training's wall time on its first split's row (0 on the others, so the rows sum to the call's
+    time); ``None`` for a run trained on the cluster beside others, whose wall time is not its own."""
+    return None if train_s is None else round(train_s, 1) if first_split else 0.0
 
 
 def _reported(rows: list[dict]) -> list[str]:
