@@ -24,9 +24,17 @@ if __name__ == "__main__":
     parser.add_argument("--kinds", nargs="+", default=list(KINDS))
     parser.add_argument("--methods", nargs="+", default=["oracle", "geometric", "admittance", "safediff", "safediff_v"])
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "disturbance_kinds.json")
+    parser.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask scheduler: the evaluations run there")
     args = parser.parse_args()
     methods = {m: shipped_run("quick", m) if m.startswith("safediff") else None for m in args.methods}
     start = time.perf_counter()
-    rows = run_kinds(methods, args.results, eval_dir(paths.artifacts, "quick"), tuple(args.kinds), args.episodes)
+    rows = run_kinds(
+        methods,
+        args.results,
+        eval_dir(paths.artifacts, "quick"),
+        tuple(args.kinds),
+        args.episodes,
+        scheduler=args.scheduler,
+    )
     write_text_atomic(args.results.with_suffix(".md"), kinds_markdown(rows, time.perf_counter() - start))
     print(args.results.with_suffix(".md").read_text())

@@ -32,9 +32,11 @@ def run_kinds(
     kinds: tuple[str, ...] = KINDS,
     episodes: int = 40,
     workers: int = 2,
+    scheduler: str | None = None,
 ) -> list[dict]:
     """Evaluate every (method, kind) on ``episodes`` ``test_unseen`` scenarios (base seed 0); ``methods``
-    maps a method to its checkpoint (``None`` for a reference). Rows go to ``results`` after each one."""
+    maps a method to its checkpoint (``None`` for a reference). Rows go to ``results`` after each one.
+    ``scheduler``: the scenarios on that Dask cluster's workers instead of ``workers`` local ones."""
     results = Path(results)
     rows = json.loads(results.read_text()) if results.exists() else []
     done = {(r["method"], r["kind"]) for r in rows}
@@ -50,6 +52,7 @@ def run_kinds(
                 disturbance_kind=None if kind == "calm" else kind,
                 checkpoint=str(checkpoint) if checkpoint is not None else None,
                 workers=workers,
+                scheduler=scheduler,
                 batch=20 if get_method(method).learned else 1,
             )
             _, traces = evaluate_once(config, Path(eval_root) / f"kinds-{method}-{kind}", progress=False)
