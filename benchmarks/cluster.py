@@ -1,13 +1,14 @@
 """Evaluation and a reduced seed table through a Dask ``LocalCluster`` against the local pool.
 
-    python benchmarks/cluster.py                       # both parts (~40 min on 2 cores)
+    python benchmarks/cluster.py                       # both parts (~25 min on 2 cores)
     python benchmarks/cluster.py --parts evaluation    # the throughput alone (~5 min)
 
-Writes ``benchmarks/results/cluster.json`` and ``.md`` (``safediff_core.perf.cluster``): the
+Writes ``benchmarks/results/cluster_<part>.json`` and ``.md`` per part (``safediff_core.perf.cluster``): the
 steady-state evaluation rate of the shipped ``quick`` V+T model through two local worker processes
 and through a two-worker ``LocalCluster`` (target: the cluster within 15 %), with the cluster's
-start-up apart, and the wall time of ``shf`` and ``haptic_act`` from two training seeds each, trained
-and evaluated from nothing on 1 and 2 local workers and on the cluster. Needs the cluster extra.
+start-up apart, and the wall time of a reduced seed table (the oracle, and See-Hear-Feel from two
+training seeds), trained and evaluated from nothing on 1 and 2 local workers and on the cluster.
+Needs the cluster extra.
 """
 
 from __future__ import annotations
@@ -24,7 +25,9 @@ PARTS = {"evaluation": evaluation_throughput, "seed_table": seed_table_wall}
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--parts", nargs="+", choices=sorted(PARTS), default=list(PARTS))
-    parser.add_argument("--out", type=Path, default=ProjectPaths.find().benchmark_results / "cluster.json")
+    parser.add_argument("--results", type=Path, default=ProjectPaths.find().benchmark_results)
     args = parser.parse_args()
-    write_measurement(args.out, lambda: {part: PARTS[part]() for part in args.parts}, cluster_markdown)
-    print(Path(args.out).with_suffix(".md").read_text())
+    for part in args.parts:  # one record per part, each with the commit and machine it ran on
+        out = args.results / f"cluster_{part}.json"
+        write_measurement(out, lambda part=part: {part: PARTS[part]()}, cluster_markdown)
+        print(out.with_suffix(".md").read_text())

@@ -8,9 +8,10 @@ Two measurements, each on this machine (``benchmarks/cluster.py``):
   so what every run pays once (spawning workers, loading the model, connecting to the scheduler)
   cancels out; the cluster's own start-up is timed apart. Rounds alternate local and cluster (a
   shared machine's speed drifts over minutes), and the two must give identical traces.
-- **A reduced seed table** (:func:`seed_table_wall`): two learned methods from two training seeds on
-  one split, trained and evaluated from nothing (the dataset shared) with one local worker, two, and
-  a two-worker ``LocalCluster`` whose workers may each run one training of the recipe's threads.
+- **A reduced seed table** (:func:`seed_table_wall`): the oracle and See-Hear-Feel (the learned
+  method that trains fastest) from two training seeds on one split, trained and evaluated from
+  nothing (the dataset shared) with one local worker, two, and a two-worker ``LocalCluster`` whose
+  workers may each run one training of the recipe's threads.
 """
 
 from __future__ import annotations
@@ -111,7 +112,7 @@ def evaluation_throughput(
 
 
 def seed_table_wall(
-    methods: tuple[str, ...] = ("shf", "haptic_act"),
+    methods: tuple[str, ...] = ("oracle", "shf"),
     seeds: tuple[int, ...] = (0, 1),
     profile: str = "quick",
     split: str = "test_unseen",
