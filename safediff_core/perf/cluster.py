@@ -148,7 +148,9 @@ def seed_table_wall(
     measured = {
         where: [{k: r[k] for k in ("key", "SuR", "AHF", "MHF")} for r in rows] for where, rows in tables.items()
     }
-    first = next(iter(measured.values()))
+    # like with like: one local worker plans with two torch threads (``evaluation_threads``), the pool's
+    # and the cluster's workers with one each, so only those two must give the same rows
+    reference = measured["2 local workers"]
     return {
         "methods": list(methods),
         "seeds": list(seeds),
@@ -157,8 +159,8 @@ def seed_table_wall(
         "episodes": config.scenarios,
         "train_threads": threads,
         "wall_s": {k: round(v, 1) for k, v in walls.items()},
-        "rows": first,
-        "rows_agree": all(m == first for m in measured.values()),
+        "rows": reference,
+        "rows_agree": measured["LocalCluster, 2 workers"] == reference,
     }
 
 
@@ -196,8 +198,8 @@ def cluster_markdown(record: dict) -> str:
         lines += [
             f"Reduced seed table: {', '.join(f'`{m}`' for m in s['methods'])} from training seeds "
             f"{', '.join(map(str, s['seeds']))} at `{s['profile']}`, {s['episodes']} scenarios of `{s['split']}`, "
-            f"trained ({s['train_threads']} threads each) and evaluated from nothing; rows agree: "
-            f"{'yes' if s['rows_agree'] else 'NO'}.",
+            f"trained ({s['train_threads']} threads each) and evaluated from nothing; the cluster's rows equal "
+            f"the two local workers': {'yes' if s['rows_agree'] else 'NO'}.",
             "",
             "| where | wall time (min) |",
             "|---|---|",

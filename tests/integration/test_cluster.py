@@ -65,13 +65,18 @@ def _measured(rows: list[dict]) -> str:
     return json.dumps([{k: v for k, v in row.items() if k not in WHERE} for row in rows], sort_keys=True)
 
 
-def test_the_seed_table_on_a_cluster_equals_the_local_one(local_table, cluster, tmp_path):
-    root, local_rows = local_table
+def _fresh_artifacts(root: Path, tmp_path: Path) -> Path:
+    """An empty artifacts folder sharing the local reference's demonstrations (the trainings are new)."""
     artifacts = tmp_path / "artifacts"
-    dataset = default_dataset_dir(root / "artifacts", "smoke")
     shared = default_dataset_dir(artifacts, "smoke")
     shared.parent.mkdir(parents=True)
-    shared.symlink_to(dataset)  # the trainings are new, the demonstrations the same
+    shared.symlink_to(default_dataset_dir(root / "artifacts", "smoke"))
+    return artifacts
+
+
+def test_the_seed_table_on_a_cluster_equals_the_local_one(local_table, cluster, tmp_path):
+    root, local_rows = local_table
+    artifacts = _fresh_artifacts(root, tmp_path)
     rows = run_seed_table(
         TABLE, artifacts, tmp_path / "table.json", progress=False, scheduler=cluster.scheduler_address
     )
@@ -85,6 +90,17 @@ def test_the_seed_table_on_a_cluster_equals_the_local_one(local_table, cluster, 
         )
         for file in local.glob("*.safetensors"):
             assert file.read_bytes() == (artifacts / "smoke" / "runs" / run / "best" / file.name).read_bytes(), run
+
+
+def test_a_table_begun_on_the_cluster_is_finished_locally_from_what_it_wrote(local_table, cluster, tmp_path):
+    root, local_rows = local_table
+    artifacts, results = _fresh_artifacts(root, tmp_path), tmp_path / "table.json"
+    begun = dataclasses.replace(TABLE, seeds=(0,))  # the cluster stops after seed 0
+    run_seed_table(begun, artifacts, results, progress=False, scheduler=cluster.scheduler_address)
+    rows = run_seed_table(TABLE, artifacts, results, progress=False)
+    assert _measured(rows) == _measured(local_rows)
+    kinds = {r["key"]: r["ran_on"]["kind"] for r in rows}
+    assert kinds == {"oracle-test_unseen": "dask", "shf-s0-test_unseen": "dask", "shf-s1-test_unseen": "local"}
 
 
 def test_an_evaluation_on_a_cluster_equals_the_local_one_and_names_its_machines(local_table, cluster, tmp_path):
