@@ -10,13 +10,16 @@ Two measurements, each on this machine (``benchmarks/cluster.py``):
   shared machine's speed drifts over minutes), and the two must give identical traces.
 - **A reduced seed table** (:func:`seed_table_wall`): the oracle and See-Hear-Feel (the learned
   method that trains fastest) from two training seeds on one split, trained and evaluated from
-  nothing (the dataset shared) with one local worker, two, and a two-worker ``LocalCluster`` whose
-  workers may each run one training of the recipe's threads.
+  nothing (the dataset shared) with one local worker, two, and two ``LocalCluster`` layouts
+  (:data:`CLUSTER_LAYOUTS`): one worker process declaring the machine's cores, and two worker
+  processes declaring the recipe's threads each, which oversubscribes a machine of that many cores
+  whenever two trainings run side by side.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 import shutil
 import tempfile
 import time
@@ -33,11 +36,32 @@ from safediff_core.task.profiles import get_profile
 from safediff_core.training.recipes import train_config_for_profile
 
 
-def _local_cluster(workers: int, resources: dict | None = None):
+@dataclasses.dataclass(frozen=True)
+class ClusterLayout:
+    """A ``LocalCluster`` of ``workers`` processes, each with ``slots`` task slots (``--nthreads``) and
+    declaring ``threads`` units of the training resource (``--resources threads=N``)."""
+
+    workers: int
+    slots: int
+    threads: int
+
+    def label(self) -> str:
+        return (
+            f"LocalCluster, {self.workers} worker{'s' if self.workers > 1 else ''} "
+            f"x {self.slots} slot{'s' if self.slots > 1 else ''}, threads={self.threads} each"
+        )
+
+
+CLUSTER_LAYOUTS = (ClusterLayout(workers=1, slots=2, threads=2), ClusterLayout(workers=2, slots=1, threads=2))
+"""The layouts the reduced seed table runs on (2 cores): the README's (declared threads = cores) and
+the issue's two worker processes, each declaring a whole training's threads."""
+
+
+def _local_cluster(workers: int, resources: dict | None = None, slots: int = 1):
     from distributed import LocalCluster
 
     return LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, resources=resources
+        n_workers=workers, threads_per_worker=slots, processes=True, dashboard_address=None, resources=resources
     )
 
 
@@ -118,9 +142,9 @@ def seed_table_wall(
     split: str = "test_unseen",
     artifacts_dir: Path = Path("artifacts"),
 ) -> dict:
-    """Wall time of the same reduced seed table trained and evaluated from nothing three ways: one
-    local worker, two local workers, a two-worker ``LocalCluster`` (each worker declaring the
-    recipe's threads, so that it may hold one training). The rows must agree."""
+    """Wall time of the same reduced seed table trained and evaluated from nothing on one local
+    worker, two local workers and each of :data:`CLUSTER_LAYOUTS`. The cluster's rows must equal
+    the two local workers' (both plan with one torch thread per task)."""
     config = SeedTableConfig(profile, methods=methods, seeds=seeds, splits=(split,))
     dataset = ensure_dataset(artifacts_dir, profile)
     threads = train_config_for_profile(profile).threads
@@ -128,14 +152,16 @@ def seed_table_wall(
     walls: dict[str, float] = {}
     tables: dict[str, list[dict]] = {}
     try:
-        for where in ("1 local worker", "2 local workers", "LocalCluster, 2 workers"):
-            root = scratch / where.replace(" ", "_").replace(",", "")
+        places: list[tuple[str, ClusterLayout | None]] = [("1 local worker", None), ("2 local workers", None)]
+        places += [(layout.label(), layout) for layout in CLUSTER_LAYOUTS]
+        for i, (where, layout) in enumerate(places):
+            root = scratch / f"place{i}"
             shared = default_dataset_dir(root, profile)
             shared.parent.mkdir(parents=True)
             shared.symlink_to(Path(dataset).resolve())  # the same demonstrations, new trainings
             start = time.perf_counter()
-            if where.startswith("LocalCluster"):
-                with _local_cluster(2, {"threads": threads}) as cluster:
+            if layout is not None:
+                with _local_cluster(layout.workers, {"threads": layout.threads}, layout.slots) as cluster:
                     rows = run_seed_table(
                         config, root, root / "table.json", progress=False, scheduler=cluster.scheduler_address
                     )
@@ -160,8 +186,15 @@ def seed_table_wall(
         "train_threads": threads,
         "wall_s": {k: round(v, 1) for k, v in walls.items()},
         "rows": reference,
-        "rows_agree": measured["LocalCluster, 2 workers"] == reference,
+        "rows_agree": {layout.label(): measured[layout.label()] == reference for layout in CLUSTER_LAYOUTS},
+        "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", "(unset)"),
     }
+
+
+def _agreement(rows_agree: dict[str, bool], where: str) -> str:
+    if where not in rows_agree:
+        return "(reference)" if where == "2 local workers" else "-"
+    return "yes" if rows_agree[where] else "NO"
 
 
 def cluster_markdown(record: dict) -> str:
@@ -198,12 +231,15 @@ def cluster_markdown(record: dict) -> str:
         lines += [
             f"Reduced seed table: {', '.join(f'`{m}`' for m in s['methods'])} from training seeds "
             f"{', '.join(map(str, s['seeds']))} at `{s['profile']}`, {s['episodes']} scenarios of `{s['split']}`, "
-            f"trained ({s['train_threads']} threads each) and evaluated from nothing; the cluster's rows equal "
-            f"the two local workers': {'yes' if s['rows_agree'] else 'NO'}.",
+            f"trained ({s['train_threads']} threads each) and evaluated from nothing "
+            f"(`OMP_WAIT_POLICY` {s['omp_wait_policy']}).",
             "",
-            "| where | wall time (min) |",
-            "|---|---|",
-            *(f"| {where} | {wall / 60:.1f} |" for where, wall in s["wall_s"].items()),
+            "| where | wall time (min) | rows equal the 2 local workers' |",
+            "|---|---|---|",
+            *(
+                f"| {where} | {wall / 60:.1f} | {_agreement(s['rows_agree'], where)} |"
+                for where, wall in s["wall_s"].items()
+            ),
             "",
         ]
     return "\n".join(lines)
