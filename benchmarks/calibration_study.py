@@ -2,6 +2,7 @@
 
     python benchmarks/calibration_study.py --axis execute --values 1 2 4 8 --regime shipped
     python benchmarks/calibration_study.py --axis execute --values 1 8 --regime selected --seeds 0 1 2
+    python benchmarks/calibration_study.py --axis arm_stiffness --values 3000 5000 8000 --regime stiff
 
 ``shipped``: the shipped ``quick`` models (checkpoints selected replanning every tick) at every value;
 ``selected``: V and V+T trained with the ``quick`` recipe per training seed, each checkpoint selected on
@@ -15,7 +16,8 @@ tool whose labels compensate each lean once it has begun (for the ``lean_n`` axi
 trained 4 epochs, each checkpoint selected on validation rollouts under the lean; ``push4_dagger``: the
 ``push4`` models after one DAgger round under the lean (their own loops, where the force shows the
 pushes they did not answer, relabelled by the oracle compensating each push once begun), selected under
-the lean.
+the lean; ``stiff``: V and V+T trained on demonstrations on the arm of each ``arm_stiffness`` point (the
+demonstrator following that arm's lead schedule), each checkpoint selected on rollouts on that arm.
 Writes ``benchmarks/results/calibration_study.json`` (resumable, one row per evaluation) and ``.md``
 (``safediff_core.studies.calibration``), the figure of the axis and regime run
 (``calibration_study_<axis>_<regime>.png``), and the force sensitivity of each V+T model in its regime to
@@ -32,6 +34,7 @@ from safediff_core.paths import ProjectPaths, eval_dir
 from safediff_core.shipping import shipped_run
 from safediff_core.studies.calibration import (
     AXES,
+    arm_setting,
     calibration_markdown,
     dagger_runs,
     learned_variants,
@@ -42,6 +45,7 @@ from safediff_core.studies.calibration import (
     run_axis,
     run_sensitivity,
     selected_runs,
+    stiffness_trained_runs,
 )
 from safediff_core.utils.atomic import atomic_path, write_text_atomic
 from safediff_core.viz.benchmark_plots import plot_calibration_axis
@@ -50,8 +54,10 @@ if __name__ == "__main__":
     paths = ProjectPaths.find()
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--axis", default="execute", choices=AXES)
-    parser.add_argument("--values", nargs="+", type=int, default=[1, 2, 4, 8], help="axis points (lean_n: N)")
-    regimes = ("shipped", "selected", "dagger", "rule", "push", "push4", "push4_dagger")
+    parser.add_argument(
+        "--values", nargs="+", type=int, default=[1, 2, 4, 8], help="axis points (lean_n: N, arm_stiffness: N/m)"
+    )
+    regimes = ("shipped", "selected", "dagger", "rule", "push", "push4", "push4_dagger", "stiff")
     parser.add_argument("--regime", default="shipped", choices=regimes)
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds (regime selected)")
     parser.add_argument("--episodes", type=int, default=40)
@@ -59,6 +65,8 @@ if __name__ == "__main__":
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "calibration_study.json")
     parser.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask scheduler: the evaluations run there")
     args = parser.parse_args()
+    if args.regime == "stiff" and args.axis != "arm_stiffness":
+        parser.error("--regime stiff trains on the arm of each point of --axis arm_stiffness")
 
     sensitivity = args.results.with_name(args.results.stem + "_sensitivity.json")
 
@@ -72,6 +80,8 @@ if __name__ == "__main__":
                 runs = push_trained_runs(paths.artifacts, "quick", seed)
             elif args.regime.startswith("push4"):
                 runs = push_trained_runs(paths.artifacts, "quick", seed, epochs=4, select_under_push=True)
+            elif args.regime == "stiff":
+                runs = stiffness_trained_runs(paths.artifacts, "quick", seed, arm_setting(value))
             else:
                 runs = selected_runs(paths.artifacts, "quick", execute, seed)
             if args.regime == "dagger":

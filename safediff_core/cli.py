@@ -65,6 +65,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "--execute", type=int, default=1, help="planned states executed per plan, 1..L (default 1: replan every tick)"
     )
     ev.add_argument(
+        "--arm-stiffness", type=float, default=None, help="mean of the arm's impedance stiffness, N/m (default 3000)"
+    )
+    ev.add_argument(
         "--force-ablation",
         default=None,
         help="learned methods: show the training mean force (mean), another training episode's (other) or zeros",
@@ -93,6 +96,7 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--disturbance-kind", default=None, help="demonstrations under this disturbance (tool_lean)")
     gen.add_argument("--disturbance-size", type=float, default=None, help="its size in its kind's unit")
     gen.add_argument("--execute", type=int, default=1, help="planned states the executor runs per plan (default 1)")
+    gen.add_argument("--arm-stiffness", type=float, default=None, help="mean arm stiffness, N/m (default 3000)")
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help=f"one of {', '.join(learned_methods())}")
     tr.add_argument(
@@ -184,6 +188,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         checkpoint=args.checkpoint,
         batch=args.batch,
         execute=args.execute,
+        arm_stiffness=args.arm_stiffness,
         force_ablation=args.force_ablation,
     )
     ensure_output_folder(args.out)
@@ -277,6 +282,7 @@ def _generate(args: argparse.Namespace) -> int:
         disturbance_kind=args.disturbance_kind,
         disturbance_size=args.disturbance_size,
         execute=args.execute,
+        arm_stiffness=args.arm_stiffness,
     )
     ensure_output_folder(args.out)
     report = generate(config)

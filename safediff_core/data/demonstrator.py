@@ -105,13 +105,14 @@ def record_demonstration(
     *,
     seed: int,
     door_id: int,
-    horizon: int = 16,
+    expert: ArcFollowerConfig | None = None,
     on_tick: Callable[[DoorOpeningEnv], None] | None = None,
     executor: Planner | None = None,
     execute: int = 1,
 ) -> Demonstration:
     """Run the perturbed expert for one episode and record every tick.
 
+    ``expert``: the oracle's schedule (default: 16 planned states, the paper's arm).
     ``on_tick(env)`` is called after the reset and after every tick (e.g. a meshcat recorder).
     ``executor``: execute this planner's states, unperturbed, and label with the oracle (on-policy
     relabelling, see the module docstring); ``offsets`` then hold how far the executed target was
@@ -124,7 +125,7 @@ def record_demonstration(
     if env.config.camera is None:
         raise ConfigError("demonstrations record images: build the environment with a camera")
     obs, _ = env.reset(seed=seed, options={"door_id": door_id})
-    planner = OraclePlanner(ArcFollowerConfig(horizon=horizon))
+    planner = OraclePlanner(expert or ArcFollowerConfig())
     planner.reset(PlannerContext.of(env, np.random.default_rng([seed, 0x5AFED1FF])))
     if executor is not None:
         executor.reset(PlannerContext.of(env, np.random.default_rng([seed, 0xE8EC])))

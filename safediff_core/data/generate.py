@@ -34,9 +34,10 @@ from safediff_core.data.storage import (
 )
 from safediff_core.errors import ConfigError
 from safediff_core.paths import dataset_dir
-from safediff_core.policies.planners import ArcFollowerConfig
+from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
 from safediff_core.sim.doors import get_door
 from safediff_core.sim.env import EnvConfig
+from safediff_core.sim.stiffness import check_arm_stiffness, with_arm_stiffness
 from safediff_core.task.metrics import MetricsConfig, success_rule
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.scenarios import Scenario, scenario_set
@@ -91,6 +92,10 @@ class GenerateConfig:
     oracle labels: demonstrations whose executed plans carry the error that planner makes."""
     execute: int = 1
     """Planned states the executor runs per plan (its closed loop's regime); 1 without an executor."""
+    arm_stiffness: float | None = None
+    """Mean of the arm's impedance stiffness (N/m, :mod:`safediff_core.sim.stiffness`); the demonstrator
+    plans with that arm's lead schedule (``policies.planners.schedule_for_arm_stiffness``). ``None``: the
+    paper's arm and today's schedule."""
 
     def __post_init__(self) -> None:
         get_profile(self.profile)
@@ -113,6 +118,9 @@ class GenerateConfig:
             disturbance_of_kind(self.disturbance_kind, self.disturbance_size)  # a bad kind or size: one line
         if self.execute != 1 and not executed:
             raise ConfigError("--execute sets the executor's planned states per plan: it needs an executor")
+        check_arm_stiffness(self.arm_stiffness, "--arm-stiffness")
+        if self.arm_stiffness is not None and executed:
+            raise ConfigError("--arm-stiffness sets the demonstrator's arm; relabelled executors run at the paper's")
         for name in ("workers", "episodes_per_shard", "horizon", "image_size", "execute"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
@@ -144,14 +152,18 @@ class GenerateConfig:
             from safediff_core.sim.disturbance import disturbance_of_kind
 
             disturbance = disturbance_of_kind(self.disturbance_kind, self.disturbance_size)
-        return get_split(self.split).env_config(image_size=self.image_size, disturbance=disturbance)
+        env = get_split(self.split).env_config(image_size=self.image_size, disturbance=disturbance)
+        return with_arm_stiffness(env, self.arm_stiffness)
+
+    def expert(self) -> ArcFollowerConfig:
+        """The demonstrator's schedule: ``horizon`` planned states, the lead schedule of the arm."""
+        return schedule_for_arm_stiffness(ArcFollowerConfig(horizon=self.horizon), self.arm_stiffness)
 
     def fingerprint(self) -> str:
         """What makes two shards interchangeable: format, environment, the demonstrator's settings,
         label horizon, seeds, sharding. (The demonstrator's settings were added when its planner lost its
         hidden phase: datasets of the old demonstrator get another fingerprint and are never reused.)"""
-        expert = ArcFollowerConfig(horizon=self.horizon)
-        parts = (FORMAT_VERSION, self.env_config(), expert, self.split, self.seed, self.episodes_per_shard)
+        parts = (FORMAT_VERSION, self.env_config(), self.expert(), self.split, self.seed, self.episodes_per_shard)
         if self.executor is not None:
             parts += (checkpoint_digest(self.executor),)
         if self.executor_rule is not None:
@@ -179,7 +191,7 @@ class ShardTask:
     path: str
     fingerprint: str
     env_config: EnvConfig
-    horizon: int
+    expert: ArcFollowerConfig
     executor: str | None = None
     executor_rule: str | None = None
     execute: int = 1
@@ -250,7 +262,7 @@ def _run_shard(task: ShardTask) -> tuple[int, int]:
                 env,
                 seed=scenario.seed,
                 door_id=scenario.door_id,
-                horizon=task.horizon,
+                expert=task.expert,
                 executor=executor,
                 execute=task.execute,
             )
@@ -273,7 +285,7 @@ def _plan(config: GenerateConfig) -> list[ShardTask]:
             path=str(config.split_dir / shard_name(i)),
             fingerprint=config.fingerprint(),
             env_config=env_config,
-            horizon=config.horizon,
+            expert=config.expert(),
             executor=str(config.executor) if config.executor is not None else None,
             executor_rule=config.executor_rule,
             execute=config.execute,
@@ -466,4 +478,6 @@ def generate_command(config: GenerateConfig) -> str:
         command += f" --disturbance-size {config.disturbance_size:g}"
     if config.execute != 1:
         command += f" --execute {config.execute}"
+    if config.arm_stiffness is not None:
+        command += f" --arm-stiffness {config.arm_stiffness:g}"
     return command

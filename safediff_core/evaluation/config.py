@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 from safediff_core.errors import ConfigError
+from safediff_core.sim.stiffness import check_arm_stiffness
 from safediff_core.task.methods import get_method
 from safediff_core.task.splits import get_split
 from safediff_core.utils.inputs import check_count, check_finite, check_seed, parse_scheduler
@@ -62,6 +63,10 @@ class EvalConfig:
     """Planned states handed to the controller per plan, 1..L (1: replan at every 10 Hz tick, the
     paper's setting; more: the plan runs open loop for that many ticks, as diffusion policies are
     usually deployed)."""
+    arm_stiffness: float | None = None
+    """Mean of the arm's impedance stiffness (N/m, :mod:`safediff_core.sim.stiffness`; the paper's spread
+    kept); the arc-following references plan with the lead schedule of that arm
+    (``policies.planners.schedule_for_arm_stiffness``). ``None``: the split's own (the paper's 3 kN/m)."""
     force_ablation: str | None = None
     """A learned method shown another force history instead of the measured one
     (``policies.force_ablation.FORCE_ABLATIONS``: the training mean, another training episode's
@@ -71,9 +76,9 @@ class EvalConfig:
     the checkpoint was trained on (its ``config.json`` names it)."""
 
     def record(self) -> dict:
-        """The config as stored in ``metrics.json``; ``shifts``, ``sample_steps``, ``execute`` and
-        ``force_ablation`` only when set, so results stored before those fields existed still match
-        their configuration; a disturbed run names the kind that ran."""
+        """The config as stored in ``metrics.json``; ``shifts``, ``sample_steps``, ``execute``,
+        ``arm_stiffness`` and ``force_ablation`` only when set, so results stored before those fields
+        existed still match their configuration; a disturbed run names the kind that ran."""
         record = asdict(self)
         record["batch"] = self.lockstep  # what ran, so every caller's results match
         del record["scheduler"]
@@ -83,6 +88,7 @@ class EvalConfig:
             ("force_ablation", None),
             ("force_donors", None),
             ("disturbance_size", None),
+            ("arm_stiffness", None),
         )
         for name, default in optional:
             if record[name] == default:
@@ -139,6 +145,7 @@ class EvalConfig:
         if self.sample_steps is not None and (not method.learned or self.sample_steps <= 0):
             raise ConfigError(f"sample_steps must be > 0 and given for a learned method, got {self.sample_steps}")
         check_count(self.execute, "--execute", maximum=MAX_EXECUTE)
+        check_arm_stiffness(self.arm_stiffness, "--arm-stiffness")
         if self.force_ablation is not None:
             from safediff_core.policies.force_ablation import FORCE_ABLATIONS
 

@@ -31,6 +31,7 @@ from safediff_core.policies.rollout import TRACE_COLUMNS, run_episodes_lockstep
 from safediff_core.sim.disturbance import disturbance_of_kind
 from safediff_core.sim.domains import partial_domain
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
+from safediff_core.sim.stiffness import with_arm_stiffness
 from safediff_core.task.methods import get_method
 from safediff_core.task.metrics import compute_metrics
 from safediff_core.task.scenarios import Scenario, scenario_set
@@ -41,16 +42,18 @@ from safediff_core.utils.threads import set_process_threads, torch_threads
 
 
 def make_env_config(config: EvalConfig) -> EnvConfig:
-    """Environment of an evaluation: the split's domain and doors; no camera for the non-learned
-    planners (they need no image)."""
+    """Environment of an evaluation: the split's domain and doors, its arm's stiffness where set; no
+    camera for the non-learned planners (they need no image)."""
     disturbance = None
     if config.disturbance:
         disturbance = disturbance_of_kind(config.resolved_disturbance_kind, config.disturbance_size)
     render = get_method(config.method).learned
     if config.shifts is not None:
         domain = partial_domain(config.shifts)
-        return domain.env_config(get_split(config.split).doors, render=render, disturbance=disturbance)
-    return get_split(config.split).env_config(render=render, disturbance=disturbance)
+        env = domain.env_config(get_split(config.split).doors, render=render, disturbance=disturbance)
+    else:
+        env = get_split(config.split).env_config(render=render, disturbance=disturbance)
+    return with_arm_stiffness(env, config.arm_stiffness)
 
 
 @dataclass

@@ -34,31 +34,40 @@ def register_planner(name: str) -> Callable[[PlannerBuilder], PlannerBuilder]:
 
 
 @register_planner("oracle")
+def _schedule(config: EvalConfig):
+    """The arc followers' lead schedule for the evaluation's arm."""
+    from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
+
+    return schedule_for_arm_stiffness(ArcFollowerConfig(), config.arm_stiffness)
+
+
 def _oracle(config: EvalConfig) -> Planner:
     from safediff_core.policies import OraclePlanner
 
-    return OraclePlanner()
+    return OraclePlanner(_schedule(config))
 
 
 @register_planner("geometric")
 def _geometric(config: EvalConfig) -> Planner:
     from safediff_core.policies import GeometricPlanner
 
-    return GeometricPlanner(hinge_error_m=config.hinge_noise_m, lateral_offset_m=config.lateral_offset_m)
+    return GeometricPlanner(config.hinge_noise_m, config.lateral_offset_m, _schedule(config))
 
 
 @register_planner("admittance")
 def _admittance(config: EvalConfig) -> Planner:
     from safediff_core.policies import AdmittancePlanner
 
-    return AdmittancePlanner(hinge_error_m=config.hinge_noise_m, lateral_offset_m=config.lateral_offset_m)
+    return AdmittancePlanner(
+        hinge_error_m=config.hinge_noise_m, lateral_offset_m=config.lateral_offset_m, config=_schedule(config)
+    )
 
 
 @register_planner("proprio")
 def _proprio(config: EvalConfig) -> Planner:
     from safediff_core.policies.proprioceptive import ProprioceptivePlanner
 
-    return ProprioceptivePlanner()
+    return ProprioceptivePlanner(config=_schedule(config))
 
 
 def _learned(config: EvalConfig) -> Planner:

@@ -20,6 +20,7 @@ import numpy as np
 
 from safediff_core.errors import ConfigError
 from safediff_core.sim.arc import DoorArc
+from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS, check_arm_stiffness, series_stiffness
 
 if TYPE_CHECKING:
     from safediff_core.sim.env import DoorOpeningEnv
@@ -113,6 +114,46 @@ class ArcFollowerConfig:
             raise ConfigError(f"speed_m_s and max_lead_m must be > 0, got {self.speed_m_s}, {self.max_lead_m}")
         if self.ramp_deg <= 0 or not 0 < self.ramp_floor <= 1:
             raise ConfigError(f"need ramp_deg > 0 and 0 < ramp_floor <= 1, got {self.ramp_deg}, {self.ramp_floor}")
+
+
+LEAD_EXPONENT = 0.5
+"""How the lead (``lead_bias_m`` and ``max_lead_m``) scales with the arm: x r**LEAD_EXPONENT, with
+r = K_s(3 kN/m) / K_s(K_a) (:func:`schedule_for_arm_stiffness`)."""
+GAIN_EXPONENT = 2.0
+"""How the speed regulator's gain (``speed_gain_s``) scales with the arm: x r**GAIN_EXPONENT."""
+
+
+def schedule_for_arm_stiffness(
+    config: ArcFollowerConfig,
+    arm_stiffness: float | None,
+    lead_exponent: float = LEAD_EXPONENT,
+    gain_exponent: float = GAIN_EXPONENT,
+) -> ArcFollowerConfig:
+    """``config``'s lead schedule for an arm of impedance stiffness ``arm_stiffness`` (N/m; ``None``:
+    ``config`` itself, the paper's arm).
+
+    The lead is a pull in disguise (about ``K_s x lead``, the arm and the grasp in series,
+    :mod:`safediff_core.sim.stiffness`). Today's schedule on a stiffer arm pulls harder and runs
+    faster (at 8 kN/m: 6.0 N of mean harmful force instead of 1.0, 10 % of the doors over the peak
+    limit); keeping the pull itself (the lead x r) leaves the speed regulator oscillating, the pull
+    changing sign every few ticks, and a quarter of the doors short of the goal at the time limit.
+    Scaling the lead by r**LEAD_EXPONENT and the regulator's gain by r**GAIN_EXPONENT, the exponents
+    fitted on the oracle on ``val`` scenarios (:mod:`safediff_core.studies.arm_schedule`: every door
+    open, in the time it takes on the paper's arm), opens the doors at 5 and 8 kN/m as at 3
+    (``benchmarks/results/arm_stiffness_schedule.md``). A robot knows its own controller's gain, so
+    every arc-following planner may use it.
+    """
+    if arm_stiffness is None:
+        return config
+    check_arm_stiffness(arm_stiffness, "arm_stiffness")
+    r = series_stiffness(PAPER_ARM_STIFFNESS) / series_stiffness(arm_stiffness)
+    lead = r**lead_exponent
+    return dataclasses.replace(
+        config,
+        lead_bias_m=config.lead_bias_m * lead,
+        max_lead_m=config.max_lead_m * lead,
+        speed_gain_s=config.speed_gain_s * r**gain_exponent,
+    )
 
 
 class _ArcFollower(abc.ABC):

@@ -37,6 +37,7 @@ from safediff_core.sim.force_sensor import ForceSensor, ForceSensorConfig
 from safediff_core.sim.grasp import grasp_spring
 from safediff_core.sim.impedance import ImpedanceController, ImpedanceGains
 from safediff_core.sim.randomization import EpisodeParams, RandomizationConfig, draw_episode_params
+from safediff_core.sim.stiffness import GRASP_STIFFNESS
 from safediff_core.sim.transforms import (
     canonical_hemisphere,
     orientation_error,
@@ -135,7 +136,7 @@ class EnvConfig:
     """A handle force above this ends the episode as a physics failure."""
     max_grasp_error_m: float = 0.02
     """A tool-to-handle distance above this ends the episode as a physics failure (the grasp slipped)."""
-    grasp_stiffness: float | None = 20000.0
+    grasp_stiffness: float | None = GRASP_STIFFNESS
     """Stiffness of the compliant grasp (N/m, :mod:`safediff_core.sim.grasp`): a gripper's fingers and
     pads give about 1 mm per 20 N. ``None``: a rigid point constraint that keeps the tool exactly on the
     handle, under which the force history says nothing the robot state does not (the grasp probe of

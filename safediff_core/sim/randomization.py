@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from safediff_core.errors import ConfigError
+from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class RandomizationConfig:
     """Coulomb friction torque of the hinge, N m, uniform."""
     hinge_stiffness_range: tuple[float, float] = (1.0, 10.0)
     """Hinge spring stiffness, N m / rad, uniform."""
-    ee_stiffness: tuple[float, float] = (3000.0, 100.0)
+    ee_stiffness: tuple[float, float] = (PAPER_ARM_STIFFNESS, 100.0)
     """Translational impedance stiffness, N/m: (mean, std) of a normal."""
     ee_damping: tuple[float, float] = (100.0, 10.0)
     """Translational impedance damping, N s/m: (mean, std) of a normal."""

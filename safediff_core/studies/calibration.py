@@ -16,7 +16,10 @@ the paper's loop; 8 = half of a 16-state plan open loop, as Diffusion Policy dep
 the plan runs blind, so whatever the observation could not tell about the arc ahead turns into force
 that only the next observation's force reading shows. ``lean_n``: a person leaning on the arm for 0.3 s
 of every 0.67 s (``sim.disturbance``); the lean moves the tool off the plan, and only the state and
-force of the next tick show where it is pressing.
+force of the next tick show where it is pressing. ``arm_stiffness``: the mean of the arm's impedance
+stiffness in N/m (:mod:`safediff_core.sim.stiffness`); a stiffer arm turns the same plan error into more
+force and shows more of it in the tool's own position, and the references follow that arm's lead
+schedule.
 
 Rows accumulate in one JSON (an interrupted run resumes, an evaluation is never redone); each row is
 one (axis, value, variant, training seed) with SuR, AHF and MHF and their 95 % scenario-bootstrap
@@ -37,15 +40,16 @@ from tqdm.auto import tqdm
 
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.methods import get_method
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
-AXES = ("execute", "lean_n")
-"""The axes :func:`run_axis` knows how to set on an evaluation: ``execute`` (planned states per plan)
-and ``lean_n`` (the sustained lean on the tool, ``sim.disturbance``'s ``tool_lean``, at that force in N,
-replanning every tick)."""
+AXES = ("execute", "lean_n", "arm_stiffness")
+"""The axes :func:`run_axis` knows how to set on an evaluation: ``execute`` (planned states per plan),
+``lean_n`` (the sustained lean on the tool, ``sim.disturbance``'s ``tool_lean``, at that force in N,
+replanning every tick) and ``arm_stiffness`` (the arm's mean stiffness in N/m, replanning every tick)."""
 REPORTED = ("SuR", "AHF", "MHF")
 
 
@@ -183,6 +187,41 @@ def push_trained_runs(
     return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
 
 
+def arm_setting(value: float) -> float | None:
+    """The ``arm_stiffness`` of an axis point: ``None`` at the paper's arm, so that point is today's task
+    and its datasets, runs and evaluations are today's."""
+    return None if float(value) == PAPER_ARM_STIFFNESS else float(value)
+
+
+def stiffness_dataset(artifacts_dir: Path, profile: str, arm_stiffness: float | None) -> Path:
+    """The demonstrations on an arm of mean stiffness ``arm_stiffness``, the demonstrator following that
+    arm's lead schedule: the same scenarios as the calm training set, in a dataset folder of its own,
+    generated if missing; the training set itself at the paper's arm (``None``)."""
+    from safediff_core.data.generate import ensure_dataset, fingerprinted_config, generate
+
+    if arm_stiffness is None:
+        return ensure_dataset(artifacts_dir, profile, progress=False)
+    config = fingerprinted_config(artifacts_dir, profile, "dataset-arm", split="train", arm_stiffness=arm_stiffness)
+    generate(config, progress=False)
+    return config.out
+
+
+def stiffness_trained_runs(
+    artifacts_dir: Path,
+    profile: str,
+    seed: int,
+    arm_stiffness: float | None,
+    methods: tuple[str, ...] = ("safediff_v", "safediff"),
+) -> dict[str, Path]:
+    """V and V+T trained with ``profile``'s recipe on :func:`stiffness_dataset`, each checkpoint selected
+    on validation rollouts on the same arm."""
+    from safediff_core.training.runs import train_for_profile
+
+    data = stiffness_dataset(artifacts_dir, profile, arm_stiffness)
+    recipe = {"rollout_arm_stiffness": arm_stiffness}
+    return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
+
+
 def _config(
     axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int, scheduler: str | None = None
 ) -> EvalConfig:
@@ -192,6 +231,8 @@ def _config(
     setting = {"execute": int(value)} if axis == "execute" else {}
     if axis == "lean_n":
         setting = {"disturbance": True, "disturbance_kind": "tool_lean", "disturbance_size": float(value)}
+    if axis == "arm_stiffness":
+        setting = {"arm_stiffness": arm_setting(value)}
     return EvalConfig(
         method=variant.method,
         split="test_unseen",

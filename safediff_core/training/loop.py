@@ -119,20 +119,27 @@ class RolloutScorer:
     ``evaluate --batch`` does."""
 
     def __init__(
-        self, episodes: int, seed: int, split: str = "val", execute: int = 1, disturbance: str | None = None
+        self,
+        episodes: int,
+        seed: int,
+        split: str = "val",
+        execute: int = 1,
+        disturbance: str | None = None,
+        arm_stiffness: float | None = None,
     ) -> None:
         from safediff_core.sim.env import DoorOpeningEnv
+        from safediff_core.sim.stiffness import with_arm_stiffness
         from safediff_core.task.scenarios import scenario_set
         from safediff_core.task.splits import get_split
 
         self.scenarios = scenario_set(split, episodes, seed)
-        self.execute, self.disturbance = execute, disturbance
+        self.execute, self.disturbance, self.arm_stiffness = execute, disturbance, arm_stiffness
         push = None
         if disturbance is not None:
             from safediff_core.sim.disturbance import disturbance_of_kind
 
             push = disturbance_of_kind(disturbance)
-        config = get_split(split).env_config(disturbance=push)
+        config = with_arm_stiffness(get_split(split).env_config(disturbance=push), arm_stiffness)
         self.envs = [DoorOpeningEnv(config) for _ in range(min(episodes, ROLLOUT_BATCH))]
 
     def score(self, model: torch.nn.Module, normalizer) -> dict[str, float]:
@@ -463,6 +470,7 @@ def _train(
             get_split(data.split).validation,
             train_config.rollout_execute,
             train_config.rollout_disturbance,
+            train_config.rollout_arm_stiffness,
         )
     first_epoch = len(log_rows)
     start = set_up_start - (log_rows[-1]["seconds"] if log_rows else 0.0)
@@ -576,7 +584,8 @@ def _rule(scorer: RolloutScorer | None) -> str:
     cost = f"AHF + {rule.max_force_n:g} N x fraction of doors left below {rule.success_angle_deg:g} deg"
     executing = f", {scorer.execute} planned states executed per plan" if scorer.execute > 1 else ""
     pushed = f", under the {scorer.disturbance} disturbance" if scorer.disturbance is not None else ""
-    return f"lowest rollout cost ({cost}) on {len(scorer.scenarios)} val scenarios{executing}{pushed}"
+    arm = f", arm stiffness {scorer.arm_stiffness:g} N/m" if scorer.arm_stiffness is not None else ""
+    return f"lowest rollout cost ({cost}) on {len(scorer.scenarios)} val scenarios{executing}{pushed}{arm}"
 
 
 def _save_state(path: Path, model, ema, optimizer, generator, settings, log_rows, best) -> None:

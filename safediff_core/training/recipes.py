@@ -28,6 +28,7 @@ from safediff_core.errors import ConfigError
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import default_config, method_spec
+from safediff_core.sim.stiffness import check_arm_stiffness
 from safediff_core.task.methods import get_method
 from safediff_core.task.profiles import get_profile
 from safediff_core.utils.inputs import check_seed
@@ -59,6 +60,9 @@ class TrainConfig:
     rollout_disturbance: str | None = None
     """The rollouts run under this disturbance kind (``sim.disturbance``, at its calibrated size), the
     regime the model will be evaluated in; ``None``: calm."""
+    rollout_arm_stiffness: float | None = None
+    """The rollouts' arm stiffness mean (N/m, :mod:`safediff_core.sim.stiffness`), the arm the model will
+    be evaluated on; ``None``: the paper's."""
     seed: int = 0
     threads: int = 2
     """Torch intra-op threads on the CPU."""
@@ -78,6 +82,7 @@ class TrainConfig:
             from safediff_core.sim.disturbance import disturbance_of_kind
 
             disturbance_of_kind(self.rollout_disturbance)  # an unknown kind: one line
+        check_arm_stiffness(self.rollout_arm_stiffness, "TrainConfig.rollout_arm_stiffness")
 
 
 CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}
@@ -88,7 +93,7 @@ test set's, and a success more or less (12.5 points of SuR) decided it. ``full``
 40, so that its training is ``quick``'s recipe."""
 
 
-REGIME_FIELDS = {"rollout_execute": 1, "rollout_disturbance": None}
+REGIME_FIELDS = {"rollout_execute": 1, "rollout_disturbance": None, "rollout_arm_stiffness": None}
 """Fields of the rollouts' regime and their defaults: a run at the defaults keeps the folder name it had
 before the fields existed (``training.runs.run_dir_for`` leaves them out of its fingerprint)."""
 
