@@ -13,7 +13,6 @@ door open on every arm, then the paper's arm's pace), then scores the chosen pai
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
@@ -32,7 +31,6 @@ if __name__ == "__main__":
     parser.add_argument("--test-episodes", type=int, default=150)
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "arm_stiffness_schedule.json")
     args = parser.parse_args()
-    start = time.perf_counter()
     pairs = tuple((a, b) for a in args.lead_exponents for b in args.gain_exponents)
     rows = schedule_grid(tuple(args.arms), pairs, args.results, "val", args.episodes)
     chosen = best_exponents(rows)
@@ -47,8 +45,8 @@ if __name__ == "__main__":
         f"paper's arm): a = {chosen[0]:g}, b = {chosen[1]:g}"
         + ("" if chosen == in_code else f" (the code's defaults: a = {in_code[0]:g}, b = {in_code[1]:g}; update them)")
         + f". On {args.test_episodes} `test_unseen` scenarios only the chosen pair and today's schedule (a = b = 0). "
-        f"Machine: {machine_description()['processor']}, {(time.perf_counter() - start) / 60:.1f} min for what "
-        f"this call ran.\n\n"
+        f"Machine: {machine_description()['processor']}; s: each row's seconds, "
+        f"{sum(r['seconds'] for r in rows) / 60:.1f} min in all.\n\n"
     )
     write_text_atomic(args.results.with_suffix(".md"), head + schedule_markdown(rows))
     print(args.results.with_suffix(".md").read_text())

@@ -116,10 +116,10 @@ class ArcFollowerConfig:
             raise ConfigError(f"need ramp_deg > 0 and 0 < ramp_floor <= 1, got {self.ramp_deg}, {self.ramp_floor}")
 
 
-LEAD_EXPONENT = 0.5
+LEAD_EXPONENT = 0.4
 """How the lead (``lead_bias_m`` and ``max_lead_m``) scales with the arm: x r**LEAD_EXPONENT, with
 r = K_s(3 kN/m) / K_s(K_a) (:func:`schedule_for_arm_stiffness`)."""
-GAIN_EXPONENT = 2.0
+GAIN_EXPONENT = 4.0
 """How the speed regulator's gain (``speed_gain_s``) scales with the arm: x r**GAIN_EXPONENT."""
 
 

@@ -14,6 +14,7 @@ demonstrations keep their pace), summed over the arms. Test scenarios are only f
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -68,9 +69,10 @@ def schedule_grid(
     cells = [(arm, pair) for arm in arms for pair in ([(0.0, 0.0)] if arm == PAPER_ARM_STIFFNESS else exponents)]
     cells = [(arm, (a, b)) for arm, (a, b) in cells if (arm, a, b, split, episodes) not in done]
     for arm, (a, b) in tqdm(cells, desc=f"lead schedule on {split}", disable=not progress):
+        start = time.perf_counter()
         scores = score_schedule(arm, a, b, split, episodes)
         row = {"arm": arm, "lead_exponent": a, "gain_exponent": b, "split": split, "episodes": episodes}
-        rows.append(row | scores | {"commit": git_commit()})
+        rows.append(row | scores | {"seconds": round(time.perf_counter() - start, 1), "commit": git_commit()})
         write_json_atomic(results, rows)
     return rows
 
@@ -96,15 +98,15 @@ def best_exponents(rows: list[dict], split: str = "val") -> tuple[float, float]:
 
 
 def schedule_markdown(rows: list[dict]) -> str:
-    """Every row: split, arm, exponents, SuR, AHF, MHF with intervals, mean ticks."""
+    """Every row: split, arm, exponents, SuR, AHF, MHF with intervals, mean ticks, seconds."""
     lines = [
-        "| split | arm (N/m) | lead exponent a | gain exponent b | SuR % | AHF (N) | MHF (N) | ticks | commit |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| split | arm (N/m) | lead exponent a | gain exponent b | SuR % | AHF (N) | MHF (N) | ticks | s | commit |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         cells = " | ".join(interval_cell(r, m, digits) for m, digits in (("SuR", 1), ("AHF", 2), ("MHF", 2)))
         lines.append(
             f"| {r['split']} | {r['arm']:g} | {r['lead_exponent']:g} | {r['gain_exponent']:g} | {cells} | "
-            f"{r['ticks']:.1f} | `{r['commit'][:8]}` |"
+            f"{r['ticks']:.1f} | {r['seconds']:.0f} | `{r['commit'][:8]}` |"
         )
     return "\n".join(lines) + "\n"
