@@ -33,7 +33,6 @@ def register_planner(name: str) -> Callable[[PlannerBuilder], PlannerBuilder]:
     return register
 
 
-@register_planner("oracle")
 def _schedule(config: EvalConfig):
     """The arc followers' lead schedule for the evaluation's arm."""
     from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
@@ -41,6 +40,7 @@ def _schedule(config: EvalConfig):
     return schedule_for_arm_stiffness(ArcFollowerConfig(), config.arm_stiffness)
 
 
+@register_planner("oracle")
 def _oracle(config: EvalConfig) -> Planner:
     from safediff_core.policies import OraclePlanner
 

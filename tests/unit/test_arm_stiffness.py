@@ -112,3 +112,12 @@ def test_the_fit_opens_every_door_first_then_keeps_the_papers_pace():
     assert best_exponents(rows) == (0.5, 2.0)
     with pytest.raises(ValueError, match="no pair of exponents opens"):
         best_exponents([r | {"SuR": 90.0} if r["arm"] == 8000.0 else r for r in rows])
+
+
+@pytest.mark.parametrize("method", ["oracle", "geometric", "admittance", "proprio"])
+def test_every_reference_plans_with_the_schedule_of_the_evaluated_arm(method):
+    from safediff_core.evaluation.planners import make_planner
+
+    stiff = make_planner(EvalConfig(method, "test_unseen", 4, arm_stiffness=8000.0))
+    assert stiff.config == schedule_for_arm_stiffness(ArcFollowerConfig(), 8000.0)
+    assert make_planner(EvalConfig(method, "test_unseen", 4)).config == ArcFollowerConfig()
