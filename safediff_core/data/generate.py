@@ -37,7 +37,7 @@ from safediff_core.paths import dataset_dir
 from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
 from safediff_core.sim.doors import get_door
 from safediff_core.sim.env import EnvConfig
-from safediff_core.sim.stiffness import check_arm_stiffness, with_arm_stiffness
+from safediff_core.sim.stiffness import check_arm_stiffness
 from safediff_core.task.metrics import MetricsConfig, success_rule
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.scenarios import Scenario, scenario_set
@@ -153,7 +153,7 @@ class GenerateConfig:
 
             disturbance = disturbance_of_kind(self.disturbance_kind, self.disturbance_size)
         env = get_split(self.split).env_config(image_size=self.image_size, disturbance=disturbance)
-        return with_arm_stiffness(env, self.arm_stiffness)
+        return env.with_arm_stiffness(self.arm_stiffness)
 
     def expert(self) -> ArcFollowerConfig:
         """The demonstrator's schedule: ``horizon`` planned states, the lead schedule of the arm."""

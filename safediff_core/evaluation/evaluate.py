@@ -31,7 +31,6 @@ from safediff_core.policies.rollout import TRACE_COLUMNS, run_episodes_lockstep
 from safediff_core.sim.disturbance import disturbance_of_kind
 from safediff_core.sim.domains import partial_domain
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
-from safediff_core.sim.stiffness import with_arm_stiffness
 from safediff_core.task.methods import get_method
 from safediff_core.task.metrics import compute_metrics
 from safediff_core.task.scenarios import Scenario, scenario_set
@@ -53,7 +52,7 @@ def make_env_config(config: EvalConfig) -> EnvConfig:
         env = domain.env_config(get_split(config.split).doors, render=render, disturbance=disturbance)
     else:
         env = get_split(config.split).env_config(render=render, disturbance=disturbance)
-    return with_arm_stiffness(env, config.arm_stiffness)
+    return env.with_arm_stiffness(config.arm_stiffness)
 
 
 @dataclass

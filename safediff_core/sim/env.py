@@ -19,6 +19,7 @@ door's actual angle.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,7 +38,7 @@ from safediff_core.sim.force_sensor import ForceSensor, ForceSensorConfig
 from safediff_core.sim.grasp import grasp_spring
 from safediff_core.sim.impedance import ImpedanceController, ImpedanceGains
 from safediff_core.sim.randomization import EpisodeParams, RandomizationConfig, draw_episode_params
-from safediff_core.sim.stiffness import GRASP_STIFFNESS
+from safediff_core.sim.stiffness import GRASP_STIFFNESS, check_arm_stiffness
 from safediff_core.sim.transforms import (
     canonical_hemisphere,
     orientation_error,
@@ -148,6 +149,17 @@ class EnvConfig:
     force_sensor: ForceSensorConfig | None = None
     """Errors of the force the planner observes (noise, bias, drift, latency); ``None``: the exact force.
     ``info`` and every metric always use the true force."""
+
+    def with_arm_stiffness(self, stiffness: float | None) -> EnvConfig:
+        """This environment with its arm's impedance stiffness drawn around ``stiffness`` (N/m, the
+        paper's spread kept; :mod:`safediff_core.sim.stiffness`); ``None``: this one, unchanged."""
+        if stiffness is None:
+            return self
+        check_arm_stiffness(stiffness, "arm_stiffness")
+        spread = self.randomization.ee_stiffness[1]
+        return dataclasses.replace(
+            self, randomization=dataclasses.replace(self.randomization, ee_stiffness=(float(stiffness), spread))
+        )
 
     def __post_init__(self) -> None:
         if self.physics_hz % self.control_hz:

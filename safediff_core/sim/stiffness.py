@@ -12,13 +12,7 @@ planners then rescale their lead so that they open the door as they do at 3 kN/m
 
 from __future__ import annotations
 
-import dataclasses
-from typing import TYPE_CHECKING
-
 from safediff_core.errors import ConfigError
-
-if TYPE_CHECKING:
-    from safediff_core.sim.env import EnvConfig
 
 PAPER_ARM_STIFFNESS = 3000.0
 """Mean translational impedance stiffness of the paper's table (N/m); ``RandomizationConfig.ee_stiffness``."""
@@ -41,14 +35,3 @@ def check_arm_stiffness(value: float | None, name: str) -> None:
     low, high = ARM_STIFFNESS_RANGE
     if value is not None and not low <= value <= high:
         raise ConfigError(f"{name} must lie in [{low:g}, {high:g}] N/m, got {value:g}")
-
-
-def with_arm_stiffness(config: EnvConfig, stiffness: float | None) -> EnvConfig:
-    """``config`` with its arm's stiffness drawn around ``stiffness`` (the spread of the paper's
-    table kept); ``None``: ``config`` itself, unchanged."""
-    if stiffness is None:
-        return config
-    check_arm_stiffness(stiffness, "arm_stiffness")
-    spread = config.randomization.ee_stiffness[1]
-    randomization = dataclasses.replace(config.randomization, ee_stiffness=(float(stiffness), spread))
-    return dataclasses.replace(config, randomization=randomization)

@@ -23,7 +23,7 @@ from tqdm.auto import tqdm
 from safediff_core.policies import OraclePlanner, run_episode
 from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
 from safediff_core.sim.env import DoorOpeningEnv
-from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS, with_arm_stiffness
+from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 from safediff_core.studies.table1 import interval_cell, interval_scores
 from safediff_core.task.scenarios import scenario_set
 from safediff_core.task.splits import get_split
@@ -39,7 +39,7 @@ def score_schedule(arm: float, lead_exponent: float, gain_exponent: float, split
     ``episodes`` scenarios of ``split`` (base seed 0): SuR, AHF, MHF with intervals and the mean
     episode length in ticks."""
     schedule = schedule_for_arm_stiffness(ArcFollowerConfig(), arm, lead_exponent, gain_exponent)
-    env = DoorOpeningEnv(with_arm_stiffness(get_split(split).env_config(render=False), arm))
+    env = DoorOpeningEnv(get_split(split).env_config(render=False).with_arm_stiffness(arm))
     try:
         planner = OraclePlanner(schedule)
         traces = [

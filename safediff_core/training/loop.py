@@ -128,7 +128,6 @@ class RolloutScorer:
         arm_stiffness: float | None = None,
     ) -> None:
         from safediff_core.sim.env import DoorOpeningEnv
-        from safediff_core.sim.stiffness import with_arm_stiffness
         from safediff_core.task.scenarios import scenario_set
         from safediff_core.task.splits import get_split
 
@@ -139,7 +138,7 @@ class RolloutScorer:
             from safediff_core.sim.disturbance import disturbance_of_kind
 
             push = disturbance_of_kind(disturbance)
-        config = with_arm_stiffness(get_split(split).env_config(disturbance=push), arm_stiffness)
+        config = get_split(split).env_config(disturbance=push).with_arm_stiffness(arm_stiffness)
         self.envs = [DoorOpeningEnv(config) for _ in range(min(episodes, ROLLOUT_BATCH))]
 
     def score(self, model: torch.nn.Module, normalizer) -> dict[str, float]:

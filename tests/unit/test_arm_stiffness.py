@@ -16,7 +16,7 @@ from safediff_core.evaluation.config import EvalConfig
 from safediff_core.policies import OraclePlanner, run_episode
 from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
-from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS, series_stiffness, with_arm_stiffness
+from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS, series_stiffness
 from safediff_core.studies.arm_schedule import best_exponents
 from safediff_core.training.recipes import TrainConfig
 
@@ -25,7 +25,7 @@ from safediff_core.training.recipes import TrainConfig
 def test_a_held_target_off_the_handle_pulls_by_the_series_stiffness(arm):
     """A target 5 mm off the handle along the radius (which turns no door) settles at F = K_s e, the
     arm and the grasp in series, with the episode's own arm stiffness."""
-    env = DoorOpeningEnv(with_arm_stiffness(EnvConfig(camera=None), arm))
+    env = DoorOpeningEnv(EnvConfig(camera=None).with_arm_stiffness(arm))
     try:
         obs, _ = env.reset(seed=2, options={"door_id": MID_DOOR})
         radial = env.arc.grasp_offset.copy()
@@ -55,7 +55,7 @@ def test_the_papers_arm_keeps_todays_schedule_and_a_stiffer_one_scales_it():
 
 
 def test_the_oracle_opens_a_door_softly_on_a_stiff_arm_with_its_schedule():
-    env = DoorOpeningEnv(with_arm_stiffness(EnvConfig(camera=None), 8000.0))
+    env = DoorOpeningEnv(EnvConfig(camera=None).with_arm_stiffness(8000.0))
     try:
         planner = OraclePlanner(schedule_for_arm_stiffness(ArcFollowerConfig(), 8000.0))
         trace = run_episode(env, planner, seed=1, door_id=MID_DOOR).trace
@@ -66,10 +66,10 @@ def test_the_oracle_opens_a_door_softly_on_a_stiff_arm_with_its_schedule():
 
 def test_only_the_mean_of_the_arms_stiffness_moves():
     base = EnvConfig(camera=None)
-    stiff = with_arm_stiffness(base, 8000.0)
+    stiff = base.with_arm_stiffness(8000.0)
     assert stiff.randomization.ee_stiffness == (8000.0, base.randomization.ee_stiffness[1])
     assert dataclasses.replace(stiff, randomization=base.randomization) == base
-    assert with_arm_stiffness(base, None) is base
+    assert base.with_arm_stiffness(None) is base
 
 
 @pytest.mark.parametrize(
