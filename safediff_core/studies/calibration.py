@@ -156,16 +156,31 @@ def rule_relabelled_runs(
     return runs
 
 
+def _training_set(artifacts_dir: Path, profile: str, prefix: str, **fields) -> Path:
+    """A training set of ``profile`` generated with ``fields`` of ``GenerateConfig``, in a dataset folder
+    named by its fingerprint, generated if missing."""
+    from safediff_core.data.generate import fingerprinted_config, generate
+
+    config = fingerprinted_config(artifacts_dir, profile, prefix, split="train", **fields)
+    generate(config, progress=False)
+    return config.out
+
+
+def _trained(
+    data: Path, artifacts_dir: Path, profile: str, seed: int, methods: tuple[str, ...], **recipe
+) -> dict[str, Path]:
+    """Each of ``methods`` trained on ``data`` with ``profile``'s recipe and ``recipe``'s overrides (a run
+    already complete is reused)."""
+    from safediff_core.training.runs import train_for_profile
+
+    return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
+
+
 def push_dataset(artifacts_dir: Path, profile: str, kind: str = "tool_lean", size: float | None = None) -> Path:
     """The demonstrations under the periodic push ``kind`` (at ``size``, default its calibrated one)
     whose labels compensate each push once it has begun (``data.demonstrator.push_compensated``): the
     same scenarios as the calm training set, in a dataset folder of its own, generated if missing."""
-    from safediff_core.data.generate import fingerprinted_config, generate
-
-    fields = {"split": "train", "disturbance_kind": kind, "disturbance_size": size}
-    config = fingerprinted_config(artifacts_dir, profile, f"dataset-{kind}", **fields)
-    generate(config, progress=False)
-    return config.out
+    return _training_set(artifacts_dir, profile, f"dataset-{kind}", disturbance_kind=kind, disturbance_size=size)
 
 
 def push_trained_runs(
@@ -180,11 +195,9 @@ def push_trained_runs(
 ) -> dict[str, Path]:
     """V and V+T trained with ``profile``'s recipe on :func:`push_dataset`. ``epochs``: train longer
     than the recipe; ``select_under_push``: pick the checkpoint on validation rollouts under the push."""
-    from safediff_core.training.runs import train_for_profile
-
     data = push_dataset(artifacts_dir, profile, kind, size)
     recipe = {"epochs": epochs, "rollout_disturbance": kind if select_under_push else None}
-    return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
+    return _trained(data, artifacts_dir, profile, seed, methods, **recipe)
 
 
 def arm_setting(value: float) -> float | None:
@@ -197,13 +210,11 @@ def stiffness_dataset(artifacts_dir: Path, profile: str, arm_stiffness: float | 
     """The demonstrations on an arm of mean stiffness ``arm_stiffness``, the demonstrator following that
     arm's lead schedule: the same scenarios as the calm training set, in a dataset folder of its own,
     generated if missing; the training set itself at the paper's arm (``None``)."""
-    from safediff_core.data.generate import ensure_dataset, fingerprinted_config, generate
+    from safediff_core.data.generate import ensure_dataset
 
     if arm_stiffness is None:
         return ensure_dataset(artifacts_dir, profile, progress=False)
-    config = fingerprinted_config(artifacts_dir, profile, "dataset-arm", split="train", arm_stiffness=arm_stiffness)
-    generate(config, progress=False)
-    return config.out
+    return _training_set(artifacts_dir, profile, "dataset-arm", arm_stiffness=arm_stiffness)
 
 
 def stiffness_trained_runs(
@@ -215,11 +226,8 @@ def stiffness_trained_runs(
 ) -> dict[str, Path]:
     """V and V+T trained with ``profile``'s recipe on :func:`stiffness_dataset`, each checkpoint selected
     on validation rollouts on the same arm."""
-    from safediff_core.training.runs import train_for_profile
-
     data = stiffness_dataset(artifacts_dir, profile, arm_stiffness)
-    recipe = {"rollout_arm_stiffness": arm_stiffness}
-    return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
+    return _trained(data, artifacts_dir, profile, seed, methods, rollout_arm_stiffness=arm_stiffness)
 
 
 def _config(
