@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 if TYPE_CHECKING:
+    from safediff_core.policies.planners import ArcFollowerConfig
     from safediff_core.sim.env import EnvConfig
 
 
@@ -56,9 +57,12 @@ def _offsets(states, force_histories, labels, perturbations, episodes) -> Offset
     )
 
 
-def demonstration_offsets(env_config: EnvConfig, episodes: int, seed: int = 0) -> Offsets:
+def demonstration_offsets(
+    env_config: EnvConfig, episodes: int, seed: int = 0, expert: ArcFollowerConfig | None = None
+) -> Offsets:
     """Record ``episodes`` demonstrations of the ``train`` scenarios in ``env_config`` (in this process;
-    the images are not needed, so a tiny camera keeps it fast) and return their offsets."""
+    the images are not needed, so a tiny camera keeps it fast) by the oracle with ``expert``'s schedule
+    (default: the paper's arm's) and return their offsets."""
     from safediff_core.data.demonstrator import record_demonstration
     from safediff_core.sim.env import CameraConfig, DoorOpeningEnv
     from safediff_core.task.scenarios import scenario_set
@@ -67,7 +71,7 @@ def demonstration_offsets(env_config: EnvConfig, episodes: int, seed: int = 0) -
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("states", "force_histories", "labels", "offsets", "ep")}
     try:
         for scenario in scenario_set("train", episodes, seed):
-            demo = record_demonstration(env, seed=scenario.seed, door_id=scenario.door_id)
+            demo = record_demonstration(env, seed=scenario.seed, door_id=scenario.door_id, expert=expert)
             for key in ("states", "force_histories", "labels", "offsets"):
                 parts[key].append(getattr(demo, key))
             parts["ep"].append(np.full(demo.length, scenario.index))
@@ -175,6 +179,46 @@ def grasp_probe(episodes: int = 200, seed: int = 0) -> dict:
             "correlations": offset_correlations(data),
         }
     return out
+
+
+def arm_label_slopes(arms: tuple[float, ...], episodes: int = 200, seed: int = 0) -> dict:
+    """:func:`label_force_slopes` of demonstrations on arms of each mean stiffness in ``arms`` (N/m, the
+    demonstrator with that arm's lead schedule), beside the two references: the grasp's give
+    ``1 / K_grasp`` and the series compliance ``1 / K_s`` that undoing a plan error needs."""
+    from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
+    from safediff_core.sim.stiffness import GRASP_STIFFNESS, series_stiffness
+    from safediff_core.task.splits import get_split
+
+    base = get_split("train").env_config(render=False)
+    rows = []
+    for arm in arms:
+        expert = schedule_for_arm_stiffness(ArcFollowerConfig(), arm)
+        slopes = label_force_slopes(demonstration_offsets(base.with_arm_stiffness(arm), episodes, seed, expert))
+        references = {"grasp_mm_per_n": 1e3 / GRASP_STIFFNESS, "series_mm_per_n": 1e3 / series_stiffness(arm)}
+        rows.append({"arm": arm} | slopes | references)
+    return {"episodes": episodes, "seed": seed, "arms": rows}
+
+
+def arm_label_slopes_markdown(record: dict) -> str:
+    """The per-arm label slopes as a markdown table."""
+    figures = record["figures"]
+    lines = [
+        f"# What the labels teach per newton, by arm ({figures['episodes']} demonstrations, seed "
+        f"{figures['seed']}, commit {record['git_commit'][:10]})",
+        "",
+        "Least-squares slope of the first label's offset from the tool on the latest force reading "
+        "(`studies.diagnosis.label_force_slopes`), against the grasp's give 1/K_grasp and the series "
+        "compliance 1/K_s that undoing a plan error seen as force needs.",
+        "",
+        "| arm (N/m) | radial mm/N | vertical mm/N | 1/K_grasp mm/N | 1/K_s mm/N |",
+        "|---|---|---|---|---|",
+    ]
+    for r in figures["arms"]:
+        lines.append(
+            f"| {r['arm']:g} | {r['radial_mm_per_n']:.3f} | {r['vertical_mm_per_n']:.3f} | "
+            f"{r['grasp_mm_per_n']:.3f} | {r['series_mm_per_n']:.3f} |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def grasp_probe_markdown(record: dict) -> str:
