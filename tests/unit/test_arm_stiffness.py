@@ -121,3 +121,15 @@ def test_every_reference_plans_with_the_schedule_of_the_evaluated_arm(method):
     stiff = make_planner(EvalConfig(method, "test_unseen", 4, arm_stiffness=8000.0))
     assert stiff.config == schedule_for_arm_stiffness(ArcFollowerConfig(), 8000.0)
     assert make_planner(EvalConfig(method, "test_unseen", 4)).config == ArcFollowerConfig()
+
+
+def test_the_labels_teach_the_grasps_give_on_every_arm():
+    """The first label sits on the true arc and the tool off it by F / K_grasp, so what the labels
+    teach per newton is the grasp's give on a stiff arm too, not the 1 / K_s that undoing a plan error
+    would take."""
+    from safediff_core.studies.diagnosis import arm_label_slopes
+
+    rows = arm_label_slopes((PAPER_ARM_STIFFNESS, 8000.0), episodes=2)["arms"]
+    for row in rows:
+        assert row["radial_mm_per_n"] == pytest.approx(-row["grasp_mm_per_n"], abs=0.015)
+    assert [r["series_mm_per_n"] for r in rows] == pytest.approx([1e3 / series_stiffness(r["arm"]) for r in rows])
