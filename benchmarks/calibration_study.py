@@ -3,6 +3,7 @@
     python benchmarks/calibration_study.py --axis execute --values 1 2 4 8 --regime shipped
     python benchmarks/calibration_study.py --axis execute --values 1 8 --regime selected --seeds 0 1 2
     python benchmarks/calibration_study.py --axis arm_stiffness --values 3000 5000 8000 --regime stiff
+    python benchmarks/calibration_study.py --axis grasp_shift_mm --values -40 0 40 --regime shipped
 
 ``shipped``: the shipped ``quick`` models (checkpoints selected replanning every tick) at every value;
 ``selected``: V and V+T trained with the ``quick`` recipe per training seed, each checkpoint selected on
@@ -55,7 +56,7 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--axis", default="execute", choices=AXES)
     parser.add_argument(
-        "--values", nargs="+", type=int, default=[1, 2, 4, 8], help="axis points (lean_n: N, arm_stiffness: N/m)"
+        "--values", nargs="+", type=int, default=[1, 2, 4, 8], help="axis points (lean_n: N, arm_stiffness: N/m, grasp_shift_mm: mm)"
     )
     regimes = ("shipped", "selected", "dagger", "rule", "push", "push4", "push4_dagger", "stiff")
     parser.add_argument("--regime", default="shipped", choices=regimes)

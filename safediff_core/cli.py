@@ -68,6 +68,12 @@ def _build_parser() -> argparse.ArgumentParser:
         "--arm-stiffness", type=float, default=None, help="mean of the arm's impedance stiffness, N/m (default 3000)"
     )
     ev.add_argument(
+        "--grasp-shift",
+        type=float,
+        default=0.0,
+        help="where the fingers hold each handle along the panel, from its centre, m (+ away from the hinge)",
+    )
+    ev.add_argument(
         "--force-ablation",
         default=None,
         help="learned methods: show the training mean force (mean), another training episode's (other) or zeros",
@@ -189,6 +195,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         batch=args.batch,
         execute=args.execute,
         arm_stiffness=args.arm_stiffness,
+        grasp_shift_m=args.grasp_shift,
         force_ablation=args.force_ablation,
     )
     ensure_output_folder(args.out)

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 from safediff_core.errors import ConfigError
+from safediff_core.sim.doors import check_grasp_shift
 from safediff_core.sim.stiffness import check_arm_stiffness
 from safediff_core.task.methods import get_method
 from safediff_core.task.splits import get_split
@@ -67,6 +68,9 @@ class EvalConfig:
     """Mean of the arm's impedance stiffness (N/m, :mod:`safediff_core.sim.stiffness`; the paper's spread
     kept); the arc-following references plan with the lead schedule of that arm
     (``policies.planners.schedule_for_arm_stiffness``). ``None``: the split's own (the paper's 3 kN/m)."""
+    grasp_shift_m: float = 0.0
+    """Where along the panel the fingers hold each handle, from its centre (m, + away from the hinge;
+    ``EnvConfig.grasp_shift_m``): a radius the camera cannot see. 0: the handle's centre."""
     force_ablation: str | None = None
     """A learned method shown another force history instead of the measured one
     (``policies.force_ablation.FORCE_ABLATIONS``: the training mean, another training episode's
@@ -77,7 +81,7 @@ class EvalConfig:
 
     def record(self) -> dict:
         """The config as stored in ``metrics.json``; ``shifts``, ``sample_steps``, ``execute``,
-        ``arm_stiffness`` and ``force_ablation`` only when set, so results stored before those fields
+        ``arm_stiffness``, ``grasp_shift_m`` and ``force_ablation`` only when set, so results stored before those fields
         existed still match their configuration; a disturbed run names the kind that ran."""
         record = asdict(self)
         record["batch"] = self.lockstep  # what ran, so every caller's results match
@@ -89,6 +93,7 @@ class EvalConfig:
             ("force_donors", None),
             ("disturbance_size", None),
             ("arm_stiffness", None),
+            ("grasp_shift_m", 0.0),
         )
         for name, default in optional:
             if record[name] == default:
@@ -146,6 +151,7 @@ class EvalConfig:
             raise ConfigError(f"sample_steps must be > 0 and given for a learned method, got {self.sample_steps}")
         check_count(self.execute, "--execute", maximum=MAX_EXECUTE)
         check_arm_stiffness(self.arm_stiffness, "--arm-stiffness")
+        check_grasp_shift(self.grasp_shift_m, "--grasp-shift")
         if self.force_ablation is not None:
             from safediff_core.policies.force_ablation import FORCE_ABLATIONS
 

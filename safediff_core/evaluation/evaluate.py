@@ -18,7 +18,7 @@ import math
 import os
 import traceback
 from contextlib import closing, nullcontext
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pandas as pd
@@ -41,8 +41,8 @@ from safediff_core.utils.threads import set_process_threads, torch_threads
 
 
 def make_env_config(config: EvalConfig) -> EnvConfig:
-    """Environment of an evaluation: the split's domain and doors, its arm's stiffness where set; no
-    camera for the non-learned planners (they need no image)."""
+    """Environment of an evaluation: the split's domain and doors, its arm's stiffness and the grasp's
+    shift along the handle where set; no camera for the non-learned planners (they need no image)."""
     disturbance = None
     if config.disturbance:
         disturbance = disturbance_of_kind(config.resolved_disturbance_kind, config.disturbance_size)
@@ -52,7 +52,8 @@ def make_env_config(config: EvalConfig) -> EnvConfig:
         env = domain.env_config(get_split(config.split).doors, render=render, disturbance=disturbance)
     else:
         env = get_split(config.split).env_config(render=render, disturbance=disturbance)
-    return env.with_arm_stiffness(config.arm_stiffness)
+    env = env.with_arm_stiffness(config.arm_stiffness)
+    return replace(env, grasp_shift_m=config.grasp_shift_m) if config.grasp_shift_m else env
 
 
 @dataclass

@@ -48,6 +48,17 @@ DOOR_JOINT_UPPER = 1.75
 """Hinge upper limit (rad), about 100 degrees: far beyond any task goal."""
 URDF_FORMAT_VERSION = 1
 """Bumped whenever the generated URDF changes, so stale cache files are never reused."""
+MAX_GRASP_SHIFT_M = 0.06
+"""The farthest the fingers may hold a handle from its centre along the panel (m): half the lever's
+12 cm, beyond which they would close on the panel, not the handle."""
+
+
+def check_grasp_shift(value: float, name: str) -> float:
+    """``value`` (m) unless it is not finite or farther than :data:`MAX_GRASP_SHIFT_M` from the
+    handle's centre: then one :class:`ConfigError` line naming ``name``."""
+    if not isinstance(value, int | float) or not abs(value) <= MAX_GRASP_SHIFT_M:
+        raise ConfigError(f"{name} must lie in [-{MAX_GRASP_SHIFT_M:g}, {MAX_GRASP_SHIFT_M:g}] m, got {value}")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -105,15 +116,18 @@ class DoorSpec:
         """Joint axis in the door frame that makes positive ``q`` open the door towards the robot."""
         return (0.0, 0.0, self.side_sign)
 
-    def grasp_point(self, scale: float = 1.0) -> np.ndarray:
-        """Grasp point relative to the hinge origin, in the door frame at ``q = 0``."""
-        return scale * np.array(
+    def grasp_point(self, scale: float = 1.0, shift: float = 0.0) -> np.ndarray:
+        """Grasp point relative to the hinge origin, in the door frame at ``q = 0``: the handle's centre,
+        or ``shift`` metres from it along the panel (+ away from the hinge: a longer radius), where
+        fingers that close off the handle's centre hold it."""
+        centre = scale * np.array(
             [
                 -(0.5 * self.thickness + self.handle_depth),
                 self.side_sign * (self.width - self.handle_inset),
                 self.handle_height,
             ]
         )
+        return centre + np.array([0.0, self.side_sign * shift, 0.0])
 
     def radius(self, scale: float = 1.0) -> float:
         """Horizontal distance from the hinge axis to the grasp point: the radius of the handle's arc."""

@@ -33,7 +33,14 @@ import pybullet_data
 from safediff_core.errors import ConfigError
 from safediff_core.sim.arc import DoorArc, decompose_force
 from safediff_core.sim.disturbance import DisturbanceConfig
-from safediff_core.sim.doors import SEEN_DOOR_IDS, DoorSpec, get_door, write_texture, write_urdf
+from safediff_core.sim.doors import (
+    SEEN_DOOR_IDS,
+    DoorSpec,
+    check_grasp_shift,
+    get_door,
+    write_texture,
+    write_urdf,
+)
 from safediff_core.sim.force_sensor import ForceSensor, ForceSensorConfig
 from safediff_core.sim.grasp import grasp_spring
 from safediff_core.sim.impedance import ImpedanceController, ImpedanceGains
@@ -144,6 +151,12 @@ class EnvConfig:
     ``safediff_core.studies.diagnosis``)."""
     grasp_damping: float = 50.0
     """Damping of the compliant grasp (N s/m)."""
+    grasp_shift_m: float = 0.0
+    """Where along the panel the fingers hold the handle, from its centre (m, + away from the hinge,
+    at most ``sim.doors.MAX_GRASP_SHIFT_M``): the handle's arc radius grows by about this much. A
+    gripper that closes a few centimetres off the handle's centre is invisible to the camera (its
+    fingers cover the handle, and a pixel spans about 3 cm at the door), so the radius the door's
+    look implies is off by the shift while the tool moves on the true arc. 0: the handle's centre."""
     handle_ft_sensor: bool = False
     """Enable the force/torque sensor on the handle's fixed joint (a cross-check; costs time)."""
     force_sensor: ForceSensorConfig | None = None
@@ -170,6 +183,7 @@ class EnvConfig:
             raise ConfigError(f"EnvConfig.goal_angle_deg must lie in (0, 90), got {self.goal_angle_deg}")
         if self.force_history < 1:
             raise ConfigError(f"EnvConfig.force_history must be >= 1, got {self.force_history}")
+        check_grasp_shift(self.grasp_shift_m, "EnvConfig.grasp_shift_m")
         if self.grasp_stiffness is not None and (self.grasp_stiffness <= 0 or self.grasp_damping < 0):
             raise ConfigError(
                 f"EnvConfig.grasp_stiffness must be > 0 and grasp_damping >= 0, got {self.grasp_stiffness}, "
@@ -449,7 +463,8 @@ class DoorOpeningEnv(gym.Env):
         if self._door is not None:
             p.removeBody(self._door, physicsClientId=c)
         goal = self.config.goal_angle
-        radius = spec.radius(params.scale)
+        grasp_local = spec.grasp_point(params.scale, self.config.grasp_shift_m)
+        radius = float(np.linalg.norm(grasp_local[:2]))
         yaw = -spec.side_sign * math.radians(self.config.door_yaw_deg)
         door_quat = quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
         door_rot = quat_to_matrix(door_quat)
@@ -459,7 +474,6 @@ class DoorOpeningEnv(gym.Env):
             [0.5 * radius * math.sin(goal), spec.side_sign * 0.5 * radius * (1 - math.cos(goal)), 0.0]
         )
         start = np.asarray(self.config.arc_centre) + door_rot @ half_travel + np.asarray(params.position_offset)
-        grasp_local = spec.grasp_point(params.scale)
         base = start - door_rot @ grasp_local
         self._door = p.loadURDF(
             str(write_urdf(spec, self._cache_dir)),

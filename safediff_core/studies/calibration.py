@@ -19,7 +19,9 @@ of every 0.67 s (``sim.disturbance``); the lean moves the tool off the plan, and
 force of the next tick show where it is pressing. ``arm_stiffness``: the mean of the arm's impedance
 stiffness in N/m (:mod:`safediff_core.sim.stiffness`); a stiffer arm turns the same plan error into more
 force and shows more of it in the tool's own position, and the references follow that arm's lead
-schedule.
+schedule. ``grasp_shift_mm``: where along the panel the fingers hold each handle, from its centre (mm,
++ away from the hinge; ``EnvConfig.grasp_shift_m``), a radius the camera cannot see while the tool
+moves on the true arc.
 
 Rows accumulate in one JSON (an interrupted run resumes, an evaluation is never redone); each row is
 one (axis, value, variant, training seed) with SuR, AHF and MHF and their 95 % scenario-bootstrap
@@ -46,10 +48,11 @@ from safediff_core.task.methods import get_method
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
-AXES = ("execute", "lean_n", "arm_stiffness")
+AXES = ("execute", "lean_n", "arm_stiffness", "grasp_shift_mm")
 """The axes :func:`run_axis` knows how to set on an evaluation: ``execute`` (planned states per plan),
 ``lean_n`` (the sustained lean on the tool, ``sim.disturbance``'s ``tool_lean``, at that force in N,
-replanning every tick) and ``arm_stiffness`` (the arm's mean stiffness in N/m, replanning every tick)."""
+replanning every tick), ``arm_stiffness`` (the arm's mean stiffness in N/m, replanning every tick) and
+``grasp_shift_mm`` (the grasp's shift along the handle in mm, replanning every tick)."""
 REPORTED = ("SuR", "AHF", "MHF")
 
 
@@ -241,6 +244,8 @@ def _config(
         setting = {"disturbance": True, "disturbance_kind": "tool_lean", "disturbance_size": float(value)}
     if axis == "arm_stiffness":
         setting = {"arm_stiffness": arm_setting(value)}
+    if axis == "grasp_shift_mm":
+        setting = {"grasp_shift_m": value / 1000.0}
     return EvalConfig(
         method=variant.method,
         split="test_unseen",

@@ -285,6 +285,15 @@ def plot_seed_table(rows: list[dict], metrics: tuple[str, ...] = ("SuR", "AHF"))
     return fig
 
 
+AXIS_LABELS = {
+    "execute": "planned states executed per plan",
+    "lean_n": "lean on the tool (N)",
+    "arm_stiffness": "arm stiffness (N/m)",
+    "grasp_shift_mm": "grasp shift along the handle (mm)",
+}
+"""x-axis label of each calibration-study axis."""
+
+
 def plot_calibration_axis(rows: list[dict], axis: str = "execute", regime: str = "shipped") -> plt.Figure:
     """The tactile-calibration study along ``axis`` (:mod:`safediff_core.studies.calibration`): SuR and
     AHF of every variant against the axis value with 95% scenario-bootstrap intervals (the references
@@ -320,7 +329,7 @@ def plot_calibration_axis(rows: list[dict], axis: str = "execute", regime: str =
     axes[2].axhline(0.0, color="grey", lw=0.8)
     titles = ("success rate (%)", "mean harmful force (N)", "V+T ahead of V: SuR points, AHF newtons")
     for ax, title in zip(axes, titles, strict=True):
-        ax.set_xlabel({"execute": "planned states executed per plan", "lean_n": "lean on the tool (N)"}.get(axis, axis))
+        ax.set_xlabel(AXIS_LABELS.get(axis, axis))
         ax.set_title(title, fontsize=9)
         if axis == "execute":
             ax.set_xscale("log", base=2)
