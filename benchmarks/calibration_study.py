@@ -56,7 +56,11 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--axis", default="execute", choices=AXES)
     parser.add_argument(
-        "--values", nargs="+", type=int, default=[1, 2, 4, 8], help="axis points (lean_n: N, arm_stiffness: N/m, grasp_shift_mm: mm)"
+        "--values",
+        nargs="+",
+        type=int,
+        default=[1, 2, 4, 8],
+        help="axis points (lean_n: N, arm_stiffness: N/m, grasp_shift_mm: mm)",
     )
     regimes = ("shipped", "selected", "dagger", "rule", "push", "push4", "push4_dagger", "stiff")
     parser.add_argument("--regime", default="shipped", choices=regimes)
