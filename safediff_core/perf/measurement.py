@@ -29,7 +29,9 @@ def median_ms(fn: Callable[[], object], repeats: int, warmup: bool = False) -> f
 
 def write_measurement(out_path: Path, measure: Callable[[], dict], markdown: Callable[[dict], str]) -> dict:
     """Run ``measure``, write its figures with commit, machine and wall time to ``out_path`` (JSON) and
-    ``markdown(record)`` beside it (``.md``); return the record."""
+    ``markdown(record)`` beside it (``.md``); return the record. The output folder is made first, so
+    minutes of measuring are never lost to a folder that did not exist."""
+    Path(out_path).parent.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     figures = measure()
     record = {

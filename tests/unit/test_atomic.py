@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import stat
 
@@ -42,3 +43,13 @@ def test_a_file_gets_ordinary_permissions_whatever_its_writer_chose(tmp_path):
     umask = os.umask(0)
     os.umask(umask)
     assert stat.S_IMODE((tmp_path / "model.safetensors").stat().st_mode) == 0o666 & ~umask
+
+
+def test_a_measurement_into_a_folder_not_yet_made_is_written(tmp_path):
+    """Minutes of measuring are never lost to a missing output folder."""
+    from safediff_core.perf.measurement import write_measurement
+
+    out = tmp_path / "new" / "deeper" / "record.json"
+    record = write_measurement(out, lambda: {"x": 1.0}, lambda r: f"x = {r['figures']['x']}\n")
+    assert json.loads(out.read_text())["figures"] == {"x": 1.0} == record["figures"]
+    assert out.with_suffix(".md").read_text() == "x = 1.0\n"
