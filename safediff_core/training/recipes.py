@@ -183,6 +183,19 @@ def distils(profile_name: str, method: str) -> bool:
     return method in DISTILLED_METHODS and get_profile(profile_name).name in PROFILE_SAMPLE_STEPS
 
 
+def teacher_recipe(profile_name: str, method: str, config: TrainConfig) -> TrainConfig:
+    """The recipe of the network a student is distilled from: ``config`` without validation rollouts,
+    its ``best/`` the epoch of lowest validation loss.
+
+    A teacher is a source of labels, never the deployed planner: the student distilled from it is the
+    policy that is evaluated, and it is selected by rollouts in the regime it is evaluated in. The
+    teacher's own rollouts cost a closed-loop pass of a DDIM network per epoch (4 of ``quick``'s 10
+    teacher rollouts, 6 of the real-proxy trainings'), and in the shipped ``quick`` runs both teachers'
+    rollouts chose the epoch the validation loss chooses (the last). Elsewhere ``config`` is unchanged.
+    """
+    return dataclasses.replace(config, rollout_episodes=0) if distils(profile_name, method) else config
+
+
 def planner_configs(profile_name: str, method: str) -> tuple[PlanIOConfig, DiffusionConfig | None]:
     """The network and sampler of the model that plans for ``method`` at a profile: the distilled
     student's where the profile distils (:func:`distils`), else the trained network's own."""

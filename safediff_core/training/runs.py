@@ -23,6 +23,7 @@ from safediff_core.training.recipes import (
     distils,
     model_config_for_profile,
     student_configs,
+    teacher_recipe,
     train_config_for_profile,
 )
 
@@ -80,9 +81,9 @@ def teacher_run_dir_for(
 ) -> Path:
     """The run of the network ``method`` trains on ``data`` (the teacher, where the profile distils;
     the planner itself elsewhere): :func:`run_dir_for`'s fingerprint of the teacher's data, model
-    and recipe."""
+    and recipe (:func:`~safediff_core.training.recipes.teacher_recipe`)."""
     data = _teacher_data(data if isinstance(data, TrainingData) else TrainingData(Path(data)), profile, method)
-    config = _recipe(profile, data, seed, rollout_execute, recipe_overrides)
+    config = teacher_recipe(profile, method, _recipe(profile, data, seed, rollout_execute, recipe_overrides))
     model_config = model_config_for_profile(profile, method)
     init = resolve_checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
     key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), _recipe_key(config)]
@@ -178,7 +179,8 @@ def train_for_profile(
     if not run_is_complete(teacher, profile, data.proxy, seed, data.dagger, config.epochs):
         model_config = model_config_for_profile(profile, method)
         diffusion = diffusion_config_for_profile(profile, method)
-        train_planner(teacher_data, teacher, method, model_config, config, diffusion, progress=progress)
+        recipe = teacher_recipe(profile, method, config)
+        train_planner(teacher_data, teacher, method, model_config, recipe, diffusion, progress=progress)
     if not distils(profile, method):
         return teacher
     student = run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute, **recipe_overrides)

@@ -4,6 +4,8 @@ with 2 DDIM steps, and SafeDiff plans with a one-pass student distilled from the
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 import torch
 from test_models import batch
@@ -169,14 +171,21 @@ def test_safediff_plans_with_a_student_distilled_from_the_network_it_trains():
         student_configs("quick", "shf")
 
 
-def test_a_teachers_run_keeps_the_folder_its_ddim_run_had_and_the_student_names_it(tmp_path):
-    """The sampler fields stay out of a DDIM run's fingerprint at their defaults, so the runs (and the
-    shipped models' source runs) of before the samplers are found again as teachers."""
+def test_a_teacher_is_selected_by_validation_loss_and_its_student_by_rollouts(tmp_path):
+    """A teacher only labels its student's data: it trains the profile's recipe without validation
+    rollouts, its run is named by that recipe, and the student, the planner that is evaluated, keeps
+    the rollouts that select it. Methods that do not distil keep their recipe and their folder."""
+    from safediff_core.training.recipes import teacher_recipe, train_config_for_profile
     from safediff_core.training.runs import run_dir_for, teacher_run_dir_for
 
+    recipe = train_config_for_profile("quick")
+    assert recipe.rollout_episodes == 40
+    assert teacher_recipe("quick", "safediff", recipe) == dataclasses.replace(recipe, rollout_episodes=0)
+    assert teacher_recipe("quick", "unidoormanip", recipe) == recipe
+    assert teacher_recipe("paper", "safediff", recipe) == recipe, "paper plans with the DDIM network itself"
     data = tmp_path / "dataset-e78b1a11"
-    assert teacher_run_dir_for(tmp_path, "quick", "safediff", data).name == "safediff-dfc9cf0b"
-    assert teacher_run_dir_for(tmp_path, "quick", "safediff_v", data).name == "safediff_v-c3bc8ab1"
+    assert teacher_run_dir_for(tmp_path, "quick", "safediff", data).name == "safediff-6b186703"
+    assert teacher_run_dir_for(tmp_path, "quick", "safediff_v", data).name == "safediff_v-df10093d"
     student = run_dir_for(tmp_path, "quick", "safediff", data)
     assert student != teacher_run_dir_for(tmp_path, "quick", "safediff", data)
     assert run_dir_for(tmp_path, "quick", "unidoormanip", data) == teacher_run_dir_for(
