@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PROFILE ?= quick
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast reproduce bootstrap lint clean-venv
+.PHONY: test test-fast reproduce bootstrap lint clean-venv grade student-notebooks
 
 bootstrap: $(STAMP)
 
@@ -19,7 +19,7 @@ $(STAMP): requirements.txt pyproject.toml
 lint: bootstrap
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
-	$(VENV)/bin/nbstripout --verify notebooks/*.ipynb
+	$(VENV)/bin/nbstripout --verify notebooks/*.ipynb instructor/*.ipynb
 
 # Two workers: the notebooks in order on one, the other lanes on the other (tests/conftest.py).
 # Passive OpenMP waits: two processes' torch threads share two cores, and spinning threads stalled a
@@ -35,6 +35,15 @@ test-fast: bootstrap
 # ONLY="03 04" runs those notebooks alone (a long reproduction in parts; earlier runs are reused).
 reproduce: bootstrap
 	$(PY) -m safediff_core notebooks --profile $(PROFILE) $(if $(ONLY),--only $(ONLY))
+
+# The course: notebooks/ (the students') is generated from instructor/ (with the answers); edit the
+# instructor's copy, then regenerate. `make grade SUBMISSIONS="folder ..."` grades students' copies.
+student-notebooks: bootstrap
+	$(PY) -m safediff_core student-notebooks
+
+SUBMISSIONS ?= notebooks
+grade: bootstrap
+	$(PY) -m safediff_core grade $(SUBMISSIONS) --out grades.json
 
 clean-venv:
 	rm -rf $(VENV)

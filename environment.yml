@@ -31,6 +31,7 @@ dependencies:
       - ipywidgets==8.1.9
       - jupyterlab==4.6.7
       - nbstripout==0.9.2
+      - nbgrader==0.9.6
       - ruff==0.17.7
       - pytest==9.2.0
       - pytest-xdist==3.9.0

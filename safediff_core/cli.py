@@ -154,7 +154,62 @@ def _build_parser() -> argparse.ArgumentParser:
     nb.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)}")
     nb.add_argument("--seed", type=int, default=0)
     nb.add_argument("--only", nargs="+", metavar="NN", help="run only these notebooks (two-digit numbers), in order")
+    gr = sub.add_parser(
+        "grade", help="grade students' notebooks: a table of points per file and exercise, and a JSON report"
+    )
+    gr.add_argument("submissions", nargs="+", type=Path, help="student notebooks, or folders of them (searched below)")
+    gr.add_argument("--out", type=Path, default=None, help="JSON report (Gradescope's results per file)")
+    gr.add_argument("--timeout", type=float, default=None, help="seconds one exercise cell may run (default 120)")
+    st = sub.add_parser(
+        "student-notebooks", parents=[rooted], help="regenerate notebooks/ from the instructor's sources (instructor/)"
+    )
+    st.add_argument("--check", action="store_true", help="write nothing; exit 1 when notebooks/ is out of date")
     return parser
+
+
+def _grade(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from safediff_core.exercises.submissions import TIMEOUT_S, grade_submission, grade_table, write_report
+
+    files = []
+    for path in args.submissions:
+        if path.is_dir():
+            files += sorted(p for p in path.rglob("*.ipynb") if ".ipynb_checkpoints" not in p.parts)
+        elif path.is_file():
+            files.append(path)
+        else:
+            raise ConfigError(f"{path}: no such notebook or folder")
+    if not files:
+        raise ConfigError(f"no notebooks under {', '.join(map(str, args.submissions))}")
+    if args.out is not None:
+        ensure_output_file(args.out)
+    timeout = args.timeout if args.timeout is not None else TIMEOUT_S
+    grades = [grade_submission(f, timeout_s=timeout) for f in tqdm(files, desc="grading", unit="file", leave=False)]
+    print(grade_table(grades).to_string(float_format=lambda v: f"{v:g}"))
+    for g in grades:
+        for result in g.results:
+            if result.earned < result.points:
+                print(f"{g.file}: {result}")
+    if args.out is not None:
+        print(f"-> {write_report(grades, args.out)}")
+    return 0
+
+
+def _student_notebooks(args: argparse.Namespace) -> int:
+    from safediff_core.exercises.student_version import stale_student_notebooks, write_student_notebooks
+
+    paths = ProjectPaths.find(args.root)
+    if args.check:
+        stale = stale_student_notebooks(paths)
+        if stale:
+            print(f"out of date with instructor/: {', '.join(stale)} (run: python -m safediff_core student-notebooks)")
+            return 1
+        print("notebooks/ is what instructor/ generates")
+        return 0
+    for path in write_student_notebooks(paths):
+        print(f"wrote {path.relative_to(paths.root)}")
+    return 0
 
 
 def _shipped_checkpoint(args: argparse.Namespace) -> str:
@@ -341,6 +396,10 @@ def _run(args: argparse.Namespace) -> int:
         for key, value in record["figures"].items():
             print(f"{key:32s} {value:.3f}")
         return 0
+    if args.command == "grade":
+        return _grade(args)
+    if args.command == "student-notebooks":
+        return _student_notebooks(args)
     if args.command == "notebooks":
         from safediff_core.shipping import refresh_pretrained
         from safediff_core.studies.table2 import shipped_sources

@@ -72,6 +72,11 @@ class ProjectPaths:
     def notebooks(self) -> Path:
         return self.root / "notebooks"
 
+    @property
+    def instructor(self) -> Path:
+        """The instructor's notebooks, with the exercises' answers: the sources of ``notebooks/``."""
+        return self.root / "instructor"
+
 
 def profile_dir(artifacts_dir: Path, profile: str) -> Path:
     """``artifacts/<profile>``: everything one profile generates."""

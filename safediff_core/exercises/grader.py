@@ -1,12 +1,15 @@
-"""The exercise table and :func:`grade`: run one exercise's check on a student's function."""
+"""The exercise table and :func:`grade`: run one exercise's checks on a student's function, with partial
+credit per check and the package's own reference disabled while the student's function runs."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 
 from safediff_core.errors import ConfigError
 from safediff_core.exercises import checks
+from safediff_core.exercises.guard import ReferenceCalled, guarded
 
 
 @dataclass(frozen=True)
@@ -18,8 +21,16 @@ class Exercise:
     notebook: str
     task: str
     points: int
-    check: Callable[[Callable], None]
-    """Raises ``AssertionError`` (with a hint) when the function is wrong, returns when it is right."""
+    check: Callable[[Callable, checks.Case], None]
+    """Runs the cases, each a ``with case(what, points):`` block (:class:`CheckRun`)."""
+    references: tuple[str, ...] = ()
+    """The package's (or a library's) implementations of the same thing (``module:attribute``), disabled
+    while the student's function runs (:mod:`safediff_core.exercises.guard`)."""
+
+    @property
+    def function(self) -> str:
+        """The name of the function the student writes."""
+        return self.key.split(".", 1)[1]
 
 
 EXERCISES: dict[str, Exercise] = {
@@ -31,6 +42,7 @@ EXERCISES: dict[str, Exercise] = {
             "the harmful force |F - (F . t) t| of each force against its unit arc tangent",
             2,
             checks.check_harmful_force,
+            ("safediff_core.sim.arc:decompose_force",),
         ),
         Exercise(
             "01.perturbation_offset",
@@ -38,6 +50,7 @@ EXERCISES: dict[str, Exercise] = {
             "the demonstrator's target offset: decaying perturbation cycles orthogonal to the arc",
             2,
             checks.check_perturbation_offset,
+            ("safediff_core.data.demonstrator:perturbation_offset",),
         ),
         Exercise(
             "02.ddim_step",
@@ -45,6 +58,7 @@ EXERCISES: dict[str, Exercise] = {
             "one deterministic DDIM step (eta = 0) from a predicted clean plan",
             3,
             checks.check_ddim_step,
+            ("diffusers:DDIMScheduler.step",),
         ),
         Exercise(
             "03.attention_weights",
@@ -52,6 +66,7 @@ EXERCISES: dict[str, Exercise] = {
             "the cross-attention weights of Eq. 5: each planned step's softmax over the force tokens",
             2,
             checks.check_attention_weights,
+            ("safediff_core.models.blocks:CrossAttention1d.forward",),
         ),
         Exercise(
             "04.bootstrap_interval",
@@ -59,6 +74,7 @@ EXERCISES: dict[str, Exercise] = {
             "the 95% percentile-bootstrap interval of a mean over scenarios",
             3,
             checks.check_bootstrap_interval,
+            ("safediff_core.studies.table1:bootstrap_intervals",),
         ),
         Exercise(
             "05.recovery_time",
@@ -66,6 +82,7 @@ EXERCISES: dict[str, Exercise] = {
             "seconds from an impulse until the harmful force is back under a threshold",
             2,
             checks.check_recovery_time,
+            ("safediff_core.studies.disturbance:recovery_times",),
         ),
         Exercise(
             "06.measured_forces",
@@ -73,6 +90,7 @@ EXERCISES: dict[str, Exercise] = {
             "the real-proxy force sensor: a late reading plus bias and drift",
             2,
             checks.check_measured_forces,
+            ("safediff_core.sim.force_sensor:ForceSensor.measure",),
         ),
         Exercise(
             "07.dagger_aggregate",
@@ -87,6 +105,7 @@ EXERCISES: dict[str, Exercise] = {
             "whether a claim holds, and whether it holds clearly (95% intervals apart)",
             1,
             checks.check_claim_verdict,
+            ("safediff_core.studies.table1:compare_methods",),
         ),
     )
 }
@@ -94,36 +113,81 @@ EXERCISES: dict[str, Exercise] = {
 
 
 @dataclass(frozen=True)
+class CaseResult:
+    """One check of an exercise: what it tests, the points it earned of those it is worth, and why not."""
+
+    what: str
+    earned: float
+    points: float
+    message: str = ""
+
+    def describe(self) -> str:
+        """The failure as a student reads it: the check's hint, led by what it tests unless it says so."""
+        return self.message if self.message.startswith(self.what) else f"{self.what}: {self.message}"
+
+
+@dataclass
+class CheckRun:
+    """The cases of one exercise on one function. Calling it opens a case (``with run(what, points):``):
+    the case earns its points when its block runs through; an ``AssertionError`` (a wrong answer, with
+    its hint), a stub's ``NotImplementedError`` or any other exception from the student's code earns
+    nothing and is recorded, and the next case runs."""
+
+    cases: list[CaseResult] = field(default_factory=list)
+
+    @contextmanager
+    def __call__(self, what: str, points: float) -> Iterator[None]:
+        try:
+            yield
+        except NotImplementedError:
+            self.cases.append(CaseResult(what, 0.0, points, "not attempted"))
+        except (AssertionError, ReferenceCalled) as err:
+            self.cases.append(CaseResult(what, 0.0, points, str(err) or "the check failed"))
+        except Exception as err:  # noqa: BLE001 - the student's code may raise anything; name it
+            self.cases.append(CaseResult(what, 0.0, points, f"your function raised {type(err).__name__}: {err}"))
+        else:
+            self.cases.append(CaseResult(what, points, points))
+
+
+@dataclass(frozen=True)
 class GradeResult:
     key: str
-    earned: int
+    earned: float
     points: int
     message: str
+    cases: tuple[CaseResult, ...] = ()
 
     def __str__(self) -> str:
         mark = "correct" if self.earned == self.points else "not yet"
-        return f"{self.key}: {mark}, {self.earned}/{self.points} points. {self.message}"
+        lines = [f"{self.key}: {mark}, {self.earned:g}/{self.points} points. {self.message}".rstrip()]
+        if self.message.endswith("checks pass."):
+            lines += [f"  - {c.describe()}" for c in self.cases if c.earned < c.points]
+        return "\n".join(lines)
 
 
 def grade(key: str, function: Callable, verbose: bool = True) -> GradeResult:
     """Grade ``function`` against exercise ``key``; prints the result unless ``verbose`` is false.
 
-    A stub that still raises ``NotImplementedError`` earns nothing and says so; so does a function that
-    raises anything else (the error is named, so the student sees where their code broke).
+    Each check earns its own points (partial credit). A stub that still raises ``NotImplementedError``
+    earns nothing and says so; a function that calls the exercise's reference (the package's own
+    implementation, disabled while it runs) earns nothing, whatever it returned, and is told why.
     """
     if key not in EXERCISES:
         raise ConfigError(f"no exercise {key!r}: choose one of {', '.join(EXERCISES)}")
     exercise = EXERCISES[key]
-    try:
-        exercise.check(function)
-    except NotImplementedError:
-        result = GradeResult(key, 0, exercise.points, "Not attempted: replace the stub's raise with your code.")
-    except AssertionError as err:
-        result = GradeResult(key, 0, exercise.points, str(err) or "The check failed.")
-    except Exception as err:  # noqa: BLE001 - the student's code may raise anything; name it
-        result = GradeResult(key, 0, exercise.points, f"Your function raised {type(err).__name__}: {err}")
+    run, called = CheckRun(), []
+    exercise.check(guarded(function, exercise.references, called), run)
+    earned = sum(c.earned for c in run.cases)
+    if called:
+        names = ", ".join(sorted({name.split(":")[-1] for name in called}))
+        earned, message = 0.0, f"Your function calls the package's own {names}: write the computation yourself."
+    elif earned == 0 and any(c.message == "not attempted" for c in run.cases):
+        message = "Not attempted: replace the stub's raise with your code."
+    elif earned < exercise.points:
+        message = f"{sum(c.earned == c.points for c in run.cases)} of {len(run.cases)} checks pass."
     else:
-        result = GradeResult(key, exercise.points, exercise.points, "")
+        message = ""
+    result = GradeResult(key, round(earned, 6), exercise.points, message, tuple(run.cases))
     if verbose:
         print(result)
     return result

@@ -1,10 +1,12 @@
 """Run the course notebooks with papermill, in order, at a profile.
 
-``make reproduce`` calls this at ``quick``: executed copies go to ``artifacts/<profile>/executed/``
-and figures to ``figures/``; every model is trained from scratch (``use_pretrained=False``), and
-the command line then ships the trained runs (``shipping.refresh_pretrained``). The tests call
-:func:`run_notebook` at ``smoke`` with a temporary figures directory, so a test run never
-overwrites the committed figures.
+``make reproduce`` calls this at ``quick`` on the instructor's notebooks (``instructor/``, the
+exercises answered): executed copies go to ``artifacts/<profile>/executed/`` and figures to
+``figures/``; every model is trained from scratch (``use_pretrained=False``), and the command line
+then ships the trained runs (``shipping.refresh_pretrained``). The tests call :func:`run_notebook` at
+``smoke`` on the students' notebooks (``notebooks/``, generated from the instructor's by
+:mod:`safediff_core.exercises.student_version`, the stubs scoring 0) with a temporary figures
+directory, so a test run never overwrites the committed figures.
 """
 
 from __future__ import annotations
@@ -16,13 +18,14 @@ from safediff_core.errors import ConfigError
 from safediff_core.paths import ProjectPaths, profile_dir
 
 
-def notebook_paths(paths: ProjectPaths | None = None) -> list[Path]:
+def notebook_paths(paths: ProjectPaths | None = None, instructor: bool = False) -> list[Path]:
     """The sequenced notebooks (``NN_name.ipynb``) of the project at ``paths`` (default: the found
-    root), in order."""
+    root), in order: the students' (``notebooks/``), or with ``instructor`` their sources."""
     paths = paths or ProjectPaths.find()
-    found = sorted(p for p in paths.notebooks.glob("[0-9][0-9]_*.ipynb"))
+    folder = paths.instructor if instructor else paths.notebooks
+    found = sorted(p for p in folder.glob("[0-9][0-9]_*.ipynb"))
     if not found:
-        raise ConfigError(f"no notebooks under {paths.notebooks}: run from the checkout or pass --root / SAFEDIFF_ROOT")
+        raise ConfigError(f"no notebooks under {folder}: run from the checkout or pass --root / SAFEDIFF_ROOT")
     return found
 
 
@@ -64,13 +67,16 @@ def run_notebook(
     return out
 
 
-def select_notebooks(only: list[str] | None = None, paths: ProjectPaths | None = None) -> list[Path]:
-    """The sequenced notebooks, or those whose two-digit number is in ``only`` (in order).
+def select_notebooks(
+    only: list[str] | None = None, paths: ProjectPaths | None = None, instructor: bool = False
+) -> list[Path]:
+    """The sequenced notebooks (:func:`notebook_paths`), or those whose two-digit number is in ``only``
+    (in order).
 
     A long ``make reproduce`` can then run in parts (``--only 00 01 02``, later ``--only 03 ...``):
     the runs and evaluations of earlier notebooks are reused by fingerprint.
     """
-    notebooks = notebook_paths(paths)
+    notebooks = notebook_paths(paths, instructor)
     if only is None:
         return notebooks
     numbers = {p.name[:2] for p in notebooks}
@@ -87,13 +93,13 @@ def run_all(
     only: list[str] | None = None,
     paths: ProjectPaths | None = None,
 ) -> list[tuple[str, float]]:
-    """Run every notebook (or those of ``only``) of the project at ``paths`` in order, each training
-    its models instead of using the shipped ones; returns (name, seconds) per notebook."""
+    """Run every instructor notebook (or those of ``only``) of the project at ``paths`` in order, each
+    training its models instead of using the shipped ones; returns (name, seconds) per notebook."""
     paths = paths or ProjectPaths.find()
     artifacts = paths.artifacts
     figures = figures_dir or paths.figures
     timings = []
-    for path in select_notebooks(only, paths):
+    for path in select_notebooks(only, paths, instructor=True):
         start = time.perf_counter()
         run_notebook(
             path,
