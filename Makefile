@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PROFILE ?= quick
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast reproduce bootstrap lint clean-venv grade student-notebooks
+.PHONY: test test-fast reproduce bootstrap lint clean-venv grade student-notebooks book
 
 bootstrap: $(STAMP)
 
@@ -44,6 +44,11 @@ student-notebooks: bootstrap
 SUBMISSIONS ?= notebooks
 grade: bootstrap
 	$(PY) -m safediff_core grade $(SUBMISSIONS) --out grades.json
+
+# The course site (build/book/index.html): the notebooks make reproduce executed, else each executed
+# at smoke here; the committed figures; the syllabus as its front page.
+book: bootstrap
+	$(PY) -m safediff_core book --out build/book
 
 clean-venv:
 	rm -rf $(VENV)

@@ -32,6 +32,9 @@ dependencies:
       - jupyterlab==4.6.7
       - nbstripout==0.9.2
       - nbgrader==0.9.6
+      - sphinx==9.0.4
+      - myst-nb==1.4.0
+      - sphinx-book-theme==1.4.0
       - ruff==0.17.7
       - pytest==9.2.0
       - pytest-xdist==3.9.0

@@ -160,6 +160,11 @@ def _build_parser() -> argparse.ArgumentParser:
     gr.add_argument("submissions", nargs="+", type=Path, help="student notebooks, or folders of them (searched below)")
     gr.add_argument("--out", type=Path, default=None, help="JSON report (Gradescope's results per file)")
     gr.add_argument("--timeout", type=float, default=None, help="seconds one exercise cell may run (default 120)")
+    bk = sub.add_parser(
+        "book", parents=[rooted], help="build the course site: the executed notebooks and the figures as HTML"
+    )
+    bk.add_argument("--out", type=Path, default=Path("build/book"), help="the site's folder (default build/book)")
+    bk.add_argument("--profile", default="quick", help="whose executed notebooks to take (default quick)")
     st = sub.add_parser(
         "student-notebooks", parents=[rooted], help="regenerate notebooks/ from the instructor's sources (instructor/)"
     )
@@ -398,6 +403,13 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     if args.command == "grade":
         return _grade(args)
+    if args.command == "book":
+        from safediff_core.book import book_sources, build_book
+
+        get_profile(args.profile)
+        index = build_book(book_sources(ProjectPaths.find(args.root), args.profile), args.out)
+        print(f"the course site: {index}")
+        return 0
     if args.command == "student-notebooks":
         return _student_notebooks(args)
     if args.command == "notebooks":
