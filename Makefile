@@ -39,6 +39,7 @@ reproduce: bootstrap
 # The course: notebooks/ (the students') is generated from instructor/ (with the answers); edit the
 # instructor's copy, then regenerate. `make grade SUBMISSIONS="folder ..."` grades students' copies.
 student-notebooks: bootstrap
+	$(VENV)/bin/nbstripout instructor/*.ipynb
 	$(PY) -m safediff_core student-notebooks
 
 SUBMISSIONS ?= notebooks
