@@ -52,7 +52,9 @@ CATALOGUE: dict[str, FigureEntry] = {
     "02_training_time.csv": FigureEntry("seconds per epoch and in total", "-"),
     "02_closed_loop_forces.png": FigureEntry("one unseen-door opening by SafeDiff V+T next to the oracle", "Sec. 5"),
     "02_closed_loop_scene.html": FigureEntry("the same opening in meshcat", "-"),
-    "02_plan_latency.csv": FigureEntry("plan latency at batch 1 (one planner, two threads, eager)", "-"),
+    "02_plan_latency.csv": FigureEntry(
+        "plan latency at batch 1, one thread, traced (the deployment path); cpu_share: the share of a core it got", "-"
+    ),
     "02_one_pass.png": FigureEntry("plans' spread across starting noises and error, per sampler", "-"),
     "03_tactile_ablation.csv": FigureEntry("V+T, V, oracle, geometric rows next to the paper's", "Table 1, Q1"),
     "03_tactile_ablation.md": FigureEntry("the same, as markdown", "Table 1, Q1"),
