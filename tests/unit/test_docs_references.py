@@ -17,7 +17,7 @@ TOP_LEVEL = {p.name for p in PACKAGE.iterdir() if p.is_dir() and not p.name.star
     p.stem for p in PACKAGE.glob("*.py") if not p.stem.startswith("__")
 }
 DOCUMENTS = [
-    *sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")),
+    *sorted((ROOT / "instructor").glob("[0-9][0-9]_*.ipynb")),
     ROOT / "README.md",
     ROOT / "notebooks" / "README.md",
     ROOT / "docs" / "design.md",
@@ -35,10 +35,14 @@ def prose(path: Path) -> str:
     return "\n".join("".join(c["source"]) for c in cells if c["cell_type"] == "markdown")
 
 
+FILE_PATH = re.compile(r"safediff_core/([\w/]+)\.py")
+"""A module named by its file (``safediff_core/studies/table1.py``)."""
+
+
 def package_references(text: str) -> set[str]:
-    """Full names (``safediff_core....``) of the dotted package names in ``text``; file names
-    (``cli.py``) are not references."""
-    found = set()
+    """Full names (``safediff_core....``) of the dotted package names in ``text`` and of the modules it
+    names by file path; other file names (``cli.py``) are not references."""
+    found = {"safediff_core." + m.replace("/", ".") for m in FILE_PATH.findall(text)}
     for ref, head in DOTTED.findall(text):
         if ref.endswith(".py") or (head != "safediff_core" and head not in TOP_LEVEL):
             continue
@@ -63,10 +67,14 @@ def resolves(name: str) -> bool:
 
 
 def test_the_reference_finder_sees_short_and_full_names_and_rejects_a_missing_one():
-    text = "see `studies.disturbance.recovery_times` and `safediff_core.sim.arc.DoorArc`, not `cli.py`"
+    text = (
+        "see `studies.disturbance.recovery_times` and `safediff_core.sim.arc.DoorArc`, not `cli.py`; "
+        "the table is in `safediff_core/data/recordings.py`"
+    )
     assert package_references(text) == {
         "safediff_core.studies.disturbance.recovery_times",
         "safediff_core.sim.arc.DoorArc",
+        "safediff_core.data.recordings",
     }
     assert not resolves("safediff_core.experiments.table1.recovery_times")
     assert not resolves("safediff_core.studies.table1.no_such_function")

@@ -104,38 +104,3 @@ def test_a_notebook_that_uses_models_offers_the_shipped_ones_and_opens_with_its_
         if "notebook_runs(" in code:
             assert values.get("use_pretrained") is True, f"{path.name}: use_pretrained = True in its parameters"
         assert "train_for_profile(DATA" not in code, f"{path.name}: trains its base models without the shipped path"
-
-
-def test_every_package_path_the_notebooks_name_resolves():
-    """A module, class or function the notebooks' prose names (``safediff_core.x.y``, dotted or as a
-    file path) exists, so moving code cannot leave a student a dead pointer."""
-    import importlib
-    import json
-
-    named = set()
-    for path in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")):
-        for cell in json.loads(path.read_text())["cells"]:
-            if cell["cell_type"] == "markdown":
-                text = "".join(cell["source"])
-                named |= {(path.name, m) for m in re.findall(r"safediff_core(?:\.\w+)+", text)}
-                named |= {
-                    (path.name, "safediff_core." + m.replace("/", "."))
-                    for m in re.findall(r"safediff_core/([\w/]+)\.py", text)
-                }
-    assert named, "the notebooks name package paths"
-    dead = []
-    for notebook, dotted in sorted(named):
-        parts = dotted.split(".")
-        for split in range(len(parts), 0, -1):
-            try:
-                target = importlib.import_module(".".join(parts[:split]))
-            except ImportError:
-                continue
-            for attribute in parts[split:]:
-                target = getattr(target, attribute, None)
-            break
-        else:
-            target = None
-        if target is None:
-            dead.append(f"{notebook}: {dotted}")
-    assert not dead, "\n".join(dead)
