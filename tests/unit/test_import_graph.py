@@ -25,12 +25,13 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("shipping",),
     ("studies",),
     ("perf", "viz", "exercises"),
+    ("book",),
     ("cli", "__main__"),
 )
 """Bottom first: the plumbing and the project's folders, the simulator, what is run and scored (the method
 records among it), networks, planners, data, training, the evaluation engine, shipped models, the studies
-(the paper's tables and the probes), performance, figures and the course's graded exercises, the command
-line."""
+(the paper's tables and the probes), performance, figures and the course's graded exercises, the course
+site built from the notebooks, the command line."""
 
 
 def module_name(path: Path) -> str:
