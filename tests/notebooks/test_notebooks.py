@@ -97,7 +97,15 @@ def test_the_course_site_builds_from_the_executed_notebooks_and_its_pages_open(s
         pytest.skip("built and its links checked; no Chromium on this machine to open it (apt-get install chromium)")
     for page in (index, site / "02_safediff.html"):
         dom = subprocess.run(
-            [CHROMIUM, "--headless=new", "--no-sandbox", "--disable-gpu", "--dump-dom", page.as_uri()],
+            [
+                CHROMIUM,
+                "--headless=new",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--virtual-time-budget=5000",  # scripts run, then the DOM is dumped (no network wait)
+                "--dump-dom",
+                page.as_uri(),
+            ],
             capture_output=True,
             text=True,
             timeout=120,
