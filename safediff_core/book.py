@@ -81,8 +81,16 @@ def _figures_page(figures: Path) -> str:
         "",
     ]
     for png in sorted(figures.glob("*.png")):
-        lines += [f"## {png.stem}", "", f"![{png.stem.replace('_', ' ')}](figures/{png.name})", ""]
+        lines += [f"## {png.stem}", "", f"![{figure_alt(png)}](figures/{png.name})", ""]
     return "\n".join(lines) + "\n"
+
+
+def figure_alt(png: Path) -> str:
+    """A figure's alt text: the words its provenance keeps (``viz.figures.save_figure(alt=...)``), else
+    its file name as words."""
+    provenance = png.with_suffix(".json")
+    alt = json.loads(provenance.read_text()).get("alt") if provenance.exists() else None
+    return (alt or png.stem.replace("_", " ")).replace("[", "(").replace("]", ")")
 
 
 def _front_page(syllabus: Path, notebooks: tuple[Path, ...]) -> str:

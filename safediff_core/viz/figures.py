@@ -126,14 +126,26 @@ def plot_camera_frames(frames: list[np.ndarray], titles: list[str] | None = None
 
 
 def save_figure(
-    fig: plt.Figure, path: Path, *, profile: str, seed: int, wall_time_s: float, produced_by: str, **extra
+    fig: plt.Figure,
+    path: Path,
+    *,
+    profile: str,
+    seed: int,
+    wall_time_s: float,
+    produced_by: str,
+    alt: str | None = None,
+    **extra,
 ) -> Path:
     """Save ``fig`` as PNG with a provenance JSON beside it (same stem), cropped to everything drawn
-    (a tight bounding box: colour bars and outer axis labels are not clipped)."""
+    (a tight bounding box: colour bars and outer axis labels are not clipped).
+
+    ``alt``: what the figure shows, in words, for a reader who cannot see it; kept in the PNG (its
+    ``Description`` text) and in the provenance, where the course site reads it as the image's alt text."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        fig.savefig(tmp, dpi=120, bbox_inches="tight", metadata={"Description": alt} if alt else None)
+    described = {"alt": alt} if alt else {}
     write_provenance(
         path.with_suffix(".json"),
         profile=profile,
@@ -141,6 +153,7 @@ def save_figure(
         wall_time_s=wall_time_s,
         produced_by=produced_by,
         figure=path.name,
+        **described,
         **extra,
     )
     return path

@@ -71,3 +71,26 @@ def test_the_site_builds_with_the_syllabus_as_front_page_and_a_broken_figure_sto
     with pytest.raises(BookError, match="none.png"):
         build_book(BookSources(notebooks, figures, syllabus), tmp_path / "site")
     assert index.exists(), "a failed build leaves the last site in place"
+
+
+def test_a_figures_alt_text_is_kept_in_the_png_and_its_provenance_and_the_site_reads_it(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    from safediff_core.book import figure_alt
+    from safediff_core.viz.figures import save_figure
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    alt = "harmful force against time: a line rising from 0 to 1 N"
+    described = save_figure(
+        fig, tmp_path / "00_a.png", profile="smoke", seed=0, wall_time_s=0.0, produced_by="t", alt=alt
+    )
+    plain = save_figure(fig, tmp_path / "00_b_plain.png", profile="smoke", seed=0, wall_time_s=0.0, produced_by="t")
+    plt.close(fig)
+    assert Image.open(described).info["Description"] == alt
+    assert json.loads(described.with_suffix(".json").read_text())["alt"] == alt
+    assert figure_alt(described) == alt and figure_alt(plain) == "00 b plain", "no alt: the file name as words"
