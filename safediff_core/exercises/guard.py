@@ -15,6 +15,7 @@ import importlib
 import inspect
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from functools import cache
 from types import CodeType, FunctionType
 
 
@@ -43,9 +44,11 @@ def resolve_reference(name: str) -> FunctionType:
     return target
 
 
+@cache
 def _disabled_code(name: str) -> CodeType:
     """Code that raises :class:`ReferenceCalled` for ``name``, whatever the arguments. It runs with the
-    reference's own globals, so it imports this module through the builtins every module has."""
+    reference's own globals, so it imports this module through the builtins every module has. Compiled
+    once per reference: a check calls the student's function hundreds of times."""
     source = (
         "def disabled(*args, **kwargs):\n"
         f"    raise __import__({__name__!r}, fromlist=['ReferenceCalled']).ReferenceCalled({name!r})\n"

@@ -44,13 +44,14 @@ def stale_student_notebooks(paths: ProjectPaths | None = None) -> list[str]:
     """Student notebooks that differ from (or lack) what their instructor source generates; empty when
     ``notebooks/`` is up to date."""
     paths = paths or ProjectPaths.find()
+    sources = instructor_notebooks(paths)
     stale = []
-    for source in instructor_notebooks(paths):
+    for source in sources:
         target = paths.notebooks / source.name
         expected = student_notebook(json.loads(source.read_text()))
         if not target.exists() or json.loads(target.read_text()) != expected:
             stale.append(target.name)
-    known = {p.name for p in instructor_notebooks(paths)}
+    known = {p.name for p in sources}
     stale += [p.name for p in sorted(paths.notebooks.glob("[0-9][0-9]_*.ipynb")) if p.name not in known]
     return stale
 
