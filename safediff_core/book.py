@@ -12,6 +12,7 @@ relative link and image of the built pages is checked to exist.
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -58,16 +59,25 @@ def executed_notebooks(paths: ProjectPaths, profile: str = "quick") -> tuple[Pat
     return found if found and all(p.exists() for p in found) else None
 
 
-def site_notebook(executed: dict) -> dict:
+FIGURE_CALL = re.compile(r"publish\.figure\(\s*\w+,\s*\"([^\"]+\.png)\"")
+"""A notebook cell that saves a figure (``viz.publish.Publisher.figure``), the figure's file name."""
+
+
+def site_notebook(executed: dict, figures: Path | None = None) -> dict:
     """An executed notebook as the site shows it: the instructor's answers cleared (as in the students'
-    copies) and the outputs of those cells removed, since they would show the answer's full marks."""
+    copies) and the outputs of those cells removed, since they would show the answer's full marks; the
+    image a cell shows given its figure's alt text from ``figures`` (myst-nb's cell metadata
+    ``mystnb.image.alt``), so the page describes it as the PNG does."""
     has_answers = any("### BEGIN SOLUTION" in "".join(c.get("source", "")) for c in executed["cells"])
-    if not has_answers:
-        return executed
-    site = student_notebook(executed)
+    site = student_notebook(executed) if has_answers else json.loads(json.dumps(executed))
     for cell in site["cells"]:
-        if cell.get("metadata", {}).get("nbgrader", {}).get("solution") and cell["cell_type"] == "code":
+        if cell["cell_type"] != "code":
+            continue
+        if has_answers and cell.get("metadata", {}).get("nbgrader", {}).get("solution"):
             cell["outputs"], cell["execution_count"] = [], None
+        saved = FIGURE_CALL.search("".join(cell.get("source", "")))
+        if saved and figures is not None:
+            cell.setdefault("metadata", {}).setdefault("mystnb", {})["image"] = {"alt": figure_alt(figures / saved[1])}
     return site
 
 
@@ -86,7 +96,7 @@ def _figures_page(figures: Path) -> str:
 
 
 def figure_alt(png: Path) -> str:
-    """A figure's alt text: the words its provenance keeps (``viz.figures.save_figure(alt=...)``), else
+    """A figure's alt text: the words its provenance keeps (``viz.publish.Publisher.figure(alt=...)``), else
     its file name as words."""
     provenance = png.with_suffix(".json")
     alt = json.loads(provenance.read_text()).get("alt") if provenance.exists() else None
@@ -105,7 +115,7 @@ def write_source_tree(sources: BookSources, folder: Path) -> None:
     (folder / "conf.py").write_text(CONF_PY)
     (folder / "index.md").write_text(_front_page(sources.syllabus, sources.notebooks))
     for path in sources.notebooks:
-        (folder / path.name).write_text(json.dumps(site_notebook(json.loads(path.read_text())), indent=1))
+        (folder / path.name).write_text(json.dumps(site_notebook(json.loads(path.read_text()), sources.figures), indent=1))
     shutil.copytree(sources.figures, folder / "figures", ignore=shutil.ignore_patterns("*.json", "*.csv", "*.md"))
     (folder / "figures.md").write_text(_figures_page(sources.figures))
 

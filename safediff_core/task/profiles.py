@@ -40,10 +40,11 @@ class Profile:
     """Real-proxy demonstrations on the proxy's seen door (the paper: 110 real ones)."""
     proxy_trials: int = 10
     """Trials per cell of the Table 2 analogue (the paper: 10)."""
-    proxy_epochs: int = 15
+    proxy_epochs: int = 10
     """Epochs of the real-proxy trainings: 110 demonstrations are a tenth of ``quick``'s data, so an
-    epoch is a tenth as long. ``quick`` trains 15, where the validation rollouts of longer runs had
-    levelled off ("Real-proxy epochs" in ``benchmarks/results/design_decisions.md``)."""
+    epoch is a tenth as long. ``quick`` trains 10: in the five 15-epoch runs the rollout cost at epoch
+    10 was within 0.07 of epoch 15's, as the 30-epoch runs before them had levelled off by epoch 15
+    ("Real-proxy epochs" in ``benchmarks/results/design_decisions.md``)."""
     onpolicy_episodes: int = 300
     """Closed-loop episodes of a trained model relabelled by the oracle (the ``onpolicy`` split,
     DAgger's aggregated data; see :mod:`safediff_core.data.demonstrator`)."""

@@ -93,6 +93,15 @@ test set's, and a success more or less (12.5 points of SuR) decided it. ``full``
 40, so that its training is ``quick``'s recipe."""
 
 
+CPU_ROLLOUT_EVERY = 2
+"""The main trainings of the CPU recipe roll out every second epoch, so ``quick``'s two-epoch runs
+roll out after their last epoch only. The cosine schedule ends at a learning rate of zero, and in
+every two-epoch run logged at ``quick`` (thirteen: the five shipped with commit 95a3b6d, the eight of
+``benchmarks/results/seed_study.md``'s default rows) the rollouts chose that last epoch; the first
+epoch's rollout (15-24 s a training, ``benchmarks/results/training_budget.md``) chose nothing. Longer
+runs (an ``epochs`` override) still choose among every second epoch."""
+
+
 REGIME_FIELDS = {"rollout_execute": 1, "rollout_disturbance": None, "rollout_arm_stiffness": None}
 """Fields of the rollouts' regime and their defaults: a run at the defaults keeps the folder name it had
 before the fields existed (``training.runs.run_dir_for`` leaves them out of its fingerprint)."""
@@ -114,6 +123,8 @@ def train_config_for_profile(profile_name: str, proxy: bool = False, dagger: boo
         values.update(epochs=profile.dagger_epochs)
     if profile.name != "paper":
         values.update(CPU_RECIPE)
+        if not proxy:
+            values["rollout_every"] = CPU_ROLLOUT_EVERY
     values.update({k: v for k, v in overrides.items() if v is not None})
     return TrainConfig(**values)
 
@@ -191,9 +202,13 @@ def teacher_recipe(profile_name: str, method: str, config: TrainConfig) -> Train
     policy that is evaluated, and it is selected by rollouts in the regime it is evaluated in. The
     teacher's own rollouts cost a closed-loop pass of a DDIM network per epoch (4 of ``quick``'s 10
     teacher rollouts, 6 of the real-proxy trainings'), and in the shipped ``quick`` runs both teachers'
-    rollouts chose the epoch the validation loss chooses (the last). Elsewhere ``config`` is unchanged.
+    rollouts chose the epoch the validation loss chooses (the last). Without rollouts a run has no
+    rollout cadence, so ``rollout_every`` takes its default and a teacher's fingerprint does not follow
+    its student's. Elsewhere ``config`` is unchanged.
     """
-    return dataclasses.replace(config, rollout_episodes=0) if distils(profile_name, method) else config
+    if not distils(profile_name, method):
+        return config
+    return dataclasses.replace(config, rollout_episodes=0, rollout_every=1)
 
 
 def planner_configs(profile_name: str, method: str) -> tuple[PlanIOConfig, DiffusionConfig | None]:

@@ -27,6 +27,11 @@ def _force_panel_top(tops: np.ndarray) -> tuple[float | None, int | None]:
     return 1.6 * finite[-2], int(np.nanargmax(tops))
 
 
+PAPER_MARK_OFFSET = 0.4
+"""Where a paper's value sits, in bar spacings right of its bar's centre (the bar's edge): the bar's
+own value is printed centred above it, and a mark at the centre covered it where the two agree."""
+
+
 def plot_benchmark_bars(
     long: pd.DataFrame,
     metrics: tuple[str, ...] = ("SuR", "AHF", "MHF", "SaR95@10", "SaR80@10"),
@@ -59,7 +64,10 @@ def plot_benchmark_bars(
                 ref = paper[paper["split"] == split].set_index("method")
                 if metric in ref.columns:
                     marks = np.array([ref[metric].get(m, np.nan) for m in methods], dtype=float)
-                    ax.scatter(x, marks, marker="D", s=22, facecolor="white", edgecolor="black", lw=1.0, zorder=3)
+                    # on the bar's right edge, clear of the value centred above the bar
+                    ax.scatter(
+                        x + PAPER_MARK_OFFSET, marks, marker="D", s=18, facecolor="white", edgecolor="black", lw=1.0, zorder=3
+                    )
             # The value on every bar, so a panel where every method scores 0 still reads as a result
             # ("n/a": the metric is undefined for that method, e.g. a SaR with no successful episode).
             texts = ["n/a" if np.isnan(v) else f"{v:.0f}" if percent else f"{v:.1f}" for v in value]

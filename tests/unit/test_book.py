@@ -82,15 +82,18 @@ def test_a_figures_alt_text_is_kept_in_the_png_and_its_provenance_and_the_site_r
 
     from safediff_core.book import figure_alt
     from safediff_core.viz.figures import save_figure
+    from safediff_core.viz.publish import Publisher
 
     fig, ax = plt.subplots()
     ax.plot([0, 1], [0, 1])
     alt = "harmful force against time: a line rising from 0 to 1 N"
-    described = save_figure(
-        fig, tmp_path / "00_a.png", profile="smoke", seed=0, wall_time_s=0.0, produced_by="t", alt=alt
-    )
+    described = Publisher(tmp_path, "smoke", 0, "t").figure(fig, "00_a.png", alt=alt)
     plain = save_figure(fig, tmp_path / "00_b_plain.png", profile="smoke", seed=0, wall_time_s=0.0, produced_by="t")
     plt.close(fig)
     assert Image.open(described).info["Description"] == alt
     assert json.loads(described.with_suffix(".json").read_text())["alt"] == alt
     assert figure_alt(described) == alt and figure_alt(plain) == "00 b plain", "no alt: the file name as words"
+    cell = {"cell_type": "code", "metadata": {}, "outputs": [], "source": ['publish.figure(\n    fig,\n    "00_a.png",']}
+    page = site_notebook({"cells": [cell, {**cell, "source": ["print(1)"]}]}, tmp_path)
+    assert page["cells"][0]["metadata"]["mystnb"]["image"]["alt"] == alt, "the page's image keeps its words"
+    assert "mystnb" not in page["cells"][1]["metadata"] and "mystnb" not in cell["metadata"], "the input is not changed"

@@ -179,8 +179,9 @@ def test_a_teacher_is_selected_by_validation_loss_and_its_student_by_rollouts(tm
     from safediff_core.training.runs import run_dir_for, teacher_run_dir_for
 
     recipe = train_config_for_profile("quick")
-    assert recipe.rollout_episodes == 40
-    assert teacher_recipe("quick", "safediff", recipe) == dataclasses.replace(recipe, rollout_episodes=0)
+    assert recipe.rollout_episodes == 40 and recipe.rollout_every == recipe.epochs == 2, "the last epoch only"
+    teacher = teacher_recipe("quick", "safediff", recipe)
+    assert teacher == dataclasses.replace(recipe, rollout_episodes=0, rollout_every=1)
     assert teacher_recipe("quick", "unidoormanip", recipe) == recipe
     assert teacher_recipe("paper", "safediff", recipe) == recipe, "paper plans with the DDIM network itself"
     data = tmp_path / "dataset-e78b1a11"

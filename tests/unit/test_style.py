@@ -97,6 +97,38 @@ def test_a_force_panel_is_cut_above_an_outlier_and_the_paper_mark_is_not_a_cap()
     plt.close(fig)
 
 
+def test_a_paper_value_near_ours_covers_none_of_our_value_labels_and_no_label_leaves_the_canvas():
+    """The rendered worst case: every paper value exactly where our bar's value label is printed."""
+    from safediff_core.viz.benchmark_plots import plot_benchmark_bars
+
+    methods = ("oracle", "geometric", "safediff", "safediff_v", "shf", "unidoormanip", "haptic_act")
+    ours = {m: 3.0 + 0.4 * i for i, m in enumerate(methods)}
+    long = pd.DataFrame(
+        [
+            {"method": m, "split": "test_unseen", "metric": "AHF", "value": v, "low": v - 0.2, "high": v + 0.2}
+            for m, v in ours.items()
+        ]
+    )
+    paper = pd.DataFrame([{"method": m, "split": "test_unseen", "AHF": v + 0.35} for m, v in ours.items()])
+    fig = plot_benchmark_bars(long, metrics=("AHF",), paper=paper)
+    fig.canvas.draw()
+    renderer, ax = fig.canvas.get_renderer(), fig.axes[0]
+    labels = [t.get_window_extent(renderer) for t in ax.texts]
+    marks = ax.collections[-1]
+    radius = np.sqrt(marks.get_sizes()[0]) / 2 * fig.dpi / 72  # points to pixels
+    centres = ax.transData.transform(marks.get_offsets())
+    assert len(labels) == len(centres) == len(methods)
+    for box, (cx, cy) in zip(labels, centres, strict=True):
+        dx = max(box.x0 - cx, 0, cx - box.x1)
+        dy = max(box.y0 - cy, 0, cy - box.y1)
+        assert np.hypot(dx, dy) > radius, f"a paper mark at ({cx:.0f}, {cy:.0f}) covers the label {box}"
+    canvas = fig.bbox
+    for text in [*ax.texts, *ax.get_xticklabels(), ax.title]:
+        box = text.get_window_extent(renderer)
+        assert box.x0 >= canvas.x0 and box.x1 <= canvas.x1 and box.y0 >= canvas.y0 and box.y1 <= canvas.y1, text
+    plt.close(fig)
+
+
 def test_force_traces_are_titled_by_method_name_and_the_door_angle_is_in_the_legend():
     t = np.arange(0.1, 1.0, 0.1)
     trace = pd.DataFrame({"t": t, "harmful_force": t, "effective_force": t, "door_angle_deg": 10 * t})

@@ -1,0 +1,41 @@
+"""The notebooks' publishing helper: every result lands with its provenance, a figure needs its words."""
+
+from __future__ import annotations
+
+import json
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+
+from safediff_core.viz.publish import Publisher  # noqa: E402
+
+
+def test_each_result_is_written_with_the_notebooks_provenance_and_its_own_facts(tmp_path):
+    publish = Publisher(tmp_path / "figures", "smoke", 3, "notebooks/09_x.ipynb")
+    frame = pd.DataFrame({"method": ["oracle"], "AHF": [1.25]})
+    table = publish.table(frame, "09_t.csv", markdown="| method |\n", episodes=4)
+    assert pd.read_csv(table).equals(frame) and (tmp_path / "figures" / "09_t.md").read_text() == "| method |\n"
+    record = json.loads(table.with_suffix(".json").read_text())
+    assert record["figure"] == "09_t.csv" and record["episodes"] == 4
+    assert (record["profile"], record["seed"], record["produced_by"]) == ("smoke", 3, "notebooks/09_x.ipynb")
+    assert record["wall_time_s"] >= 0 and "machine" in record and "git_commit" in record
+    text = publish.text("reading\n", "09_reading.md", profile="quick", seed=0)
+    assert json.loads(text.with_suffix(".json").read_text())["profile"] == "quick", "a fact overrides the notebook's"
+    assert pd.read_csv(publish.table(frame.set_index("method"), "09_i.csv", index=True))["method"].tolist() == ["oracle"]
+
+
+def test_a_figure_without_words_is_refused_and_a_record_needs_its_file(tmp_path):
+    publish = Publisher(tmp_path, "smoke", 0, "t")
+    fig, _ = plt.subplots()
+    with pytest.raises(ValueError, match="09_f.png: a figure needs its alt text"):
+        publish.figure(fig, "09_f.png", alt="  ")
+    plt.close(fig)
+    assert not (tmp_path / "09_f.png").exists()
+    with pytest.raises(FileNotFoundError, match="09_scene.html"):
+        publish.record("09_scene.html")
+    (tmp_path / "09_scene.html").write_text("<html></html>")
+    assert json.loads(publish.record("09_scene.html", door_id=4).read_text())["door_id"] == 4
