@@ -115,7 +115,9 @@ def write_source_tree(sources: BookSources, folder: Path) -> None:
     (folder / "conf.py").write_text(CONF_PY)
     (folder / "index.md").write_text(_front_page(sources.syllabus, sources.notebooks))
     for path in sources.notebooks:
-        (folder / path.name).write_text(json.dumps(site_notebook(json.loads(path.read_text()), sources.figures), indent=1))
+        (folder / path.name).write_text(
+            json.dumps(site_notebook(json.loads(path.read_text()), sources.figures), indent=1)
+        )
     shutil.copytree(sources.figures, folder / "figures", ignore=shutil.ignore_patterns("*.json", "*.csv", "*.md"))
     (folder / "figures.md").write_text(_figures_page(sources.figures))
 

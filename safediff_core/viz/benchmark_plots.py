@@ -66,7 +66,14 @@ def plot_benchmark_bars(
                     marks = np.array([ref[metric].get(m, np.nan) for m in methods], dtype=float)
                     # on the bar's right edge, clear of the value centred above the bar
                     ax.scatter(
-                        x + PAPER_MARK_OFFSET, marks, marker="D", s=18, facecolor="white", edgecolor="black", lw=1.0, zorder=3
+                        x + PAPER_MARK_OFFSET,
+                        marks,
+                        marker="D",
+                        s=18,
+                        facecolor="white",
+                        edgecolor="black",
+                        lw=1.0,
+                        zorder=3,
                     )
             # The value on every bar, so a panel where every method scores 0 still reads as a result
             # ("n/a": the metric is undefined for that method, e.g. a SaR with no successful episode).

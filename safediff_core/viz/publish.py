@@ -42,7 +42,9 @@ class Publisher:
             raise ValueError(f"{name}: a figure needs its alt text, what it shows in words")
         return save_figure(fig, self.folder / name, alt=alt.strip(), **self._facts(facts))
 
-    def table(self, frame: pd.DataFrame, name: str, *, index: bool = False, markdown: str | None = None, **facts) -> Path:
+    def table(
+        self, frame: pd.DataFrame, name: str, *, index: bool = False, markdown: str | None = None, **facts
+    ) -> Path:
         """Write ``frame`` as the CSV ``name``; ``markdown``: the same table as a reader sees it, written
         beside it with the ``.md`` suffix under the same provenance."""
         path = self.folder / name

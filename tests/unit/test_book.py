@@ -93,7 +93,12 @@ def test_a_figures_alt_text_is_kept_in_the_png_and_its_provenance_and_the_site_r
     assert Image.open(described).info["Description"] == alt
     assert json.loads(described.with_suffix(".json").read_text())["alt"] == alt
     assert figure_alt(described) == alt and figure_alt(plain) == "00 b plain", "no alt: the file name as words"
-    cell = {"cell_type": "code", "metadata": {}, "outputs": [], "source": ['publish.figure(\n    fig,\n    "00_a.png",']}
+    cell = {
+        "cell_type": "code",
+        "metadata": {},
+        "outputs": [],
+        "source": ['publish.figure(\n    fig,\n    "00_a.png",'],
+    }
     page = site_notebook({"cells": [cell, {**cell, "source": ["print(1)"]}]}, tmp_path)
     assert page["cells"][0]["metadata"]["mystnb"]["image"]["alt"] == alt, "the page's image keeps its words"
     assert "mystnb" not in page["cells"][1]["metadata"] and "mystnb" not in cell["metadata"], "the input is not changed"

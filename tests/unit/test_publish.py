@@ -25,7 +25,9 @@ def test_each_result_is_written_with_the_notebooks_provenance_and_its_own_facts(
     assert record["wall_time_s"] >= 0 and "machine" in record and "git_commit" in record
     text = publish.text("reading\n", "09_reading.md", profile="quick", seed=0)
     assert json.loads(text.with_suffix(".json").read_text())["profile"] == "quick", "a fact overrides the notebook's"
-    assert pd.read_csv(publish.table(frame.set_index("method"), "09_i.csv", index=True))["method"].tolist() == ["oracle"]
+    assert pd.read_csv(publish.table(frame.set_index("method"), "09_i.csv", index=True))["method"].tolist() == [
+        "oracle"
+    ]
 
 
 def test_a_figure_without_words_is_refused_and_a_record_needs_its_file(tmp_path):
