@@ -317,14 +317,20 @@ def results_markdown(figures_dir: Path) -> str:
         if reading.exists():
             out += [reading.read_text().strip(), ""]
     if not index.empty:
-        times = notebook_times(index)
+        times = notebook_times(index[index["notebook"] != REPORT_NOTEBOOK])
         out += [
-            "### Wall time per notebook (the latest provenance record of each; this machine)",
+            "### Wall time per notebook (the latest provenance record of each; this machine; the report's own "
+            "notebook runs in seconds)",
             "",
             times.to_markdown(index=False),
             "",
         ]
     return "\n".join(out).rstrip() + "\n"
+
+
+REPORT_NOTEBOOK = "08_results.ipynb"
+"""The notebook that writes the report: its own records are written after the report's wall-time
+table, so they would be its previous run's; the table leaves it out."""
 
 
 def notebook_times(index: pd.DataFrame) -> pd.DataFrame:

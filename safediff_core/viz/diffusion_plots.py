@@ -6,6 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import torch
+from matplotlib.ticker import MaxNLocator
 
 
 def layer_shapes(net: torch.nn.Module, call) -> pd.DataFrame:
@@ -93,17 +94,30 @@ def plot_training_log(log: pd.DataFrame) -> plt.Figure:
     ax.set_xlabel("epoch")
     ax.set_ylabel("denoising loss (MSE of the predicted target)")
     ax.legend(fontsize=8)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     if has_rollout:
+        rolled = log[log["rollout_AHF"].notna()]  # the epochs that were rolled out
         ax = axes[0, 1]
-        ax.plot(log["epoch"], log["rollout_AHF"], marker="o", color="#d1242f", label="AHF (N)")
-        ax.set_xlabel("epoch")
+        ax.plot(rolled["epoch"], rolled["rollout_AHF"], marker="o", color="#d1242f", label="AHF (N)")
+        ax.set_xlabel("epoch (rolled out)")
+        ax.set_xlim(axes[0, 0].get_xlim())
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylabel("val rollout AHF (N)")
         twin = ax.twinx()
-        twin.plot(log["epoch"], log["rollout_SuR"], marker="s", color="0.3", label="SuR (%)")
+        twin.plot(rolled["epoch"], rolled["rollout_SuR"], marker="s", color="0.3", label="SuR (%)")
         twin.set_ylabel("val rollout SuR (%)")
         twin.set_ylim(-5, 105)
         lines = ax.get_lines() + twin.get_lines()
-        ax.legend(lines, [line.get_label() for line in lines], fontsize=8, loc="best")
+        # above the panel, where no point of either axis can be
+        ax.legend(
+            lines,
+            [line.get_label() for line in lines],
+            fontsize=8,
+            loc="lower center",
+            bbox_to_anchor=(0.5, 1.0),
+            ncol=2,
+            frameon=False,
+        )
     fig.tight_layout()
     return fig
 

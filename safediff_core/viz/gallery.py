@@ -27,15 +27,24 @@ def render_catalogue(size: int = 96, scale: float = 0.9) -> dict[int, np.ndarray
 
 
 def plot_gallery(images: dict[int, np.ndarray], columns: int = 12) -> plt.Figure:
-    """Seen doors first, then unseen (red titles), each titled with id and handle radius at scale 0.9."""
-    specs = sorted(CATALOGUE, key=lambda s: (not s.seen, s.door_id))
-    rows = int(np.ceil(len(specs) / columns))
-    fig, axes = plt.subplots(rows, columns, figsize=(1.25 * columns, 1.45 * rows))
+    """Seen doors first, then the unseen ones from a row of their own (red titles), each titled just
+    above its image with its id and handle radius at scale 0.9."""
+    seen = sorted((s for s in CATALOGUE if s.seen), key=lambda s: s.door_id)
+    unseen = sorted((s for s in CATALOGUE if not s.seen), key=lambda s: s.door_id)
+    seen_rows = int(np.ceil(len(seen) / columns))
+    rows = seen_rows + int(np.ceil(len(unseen) / columns))
+    fig, axes = plt.subplots(rows, columns, figsize=(1.25 * columns, 1.6 * rows))
     for ax in axes.ravel():
         ax.axis("off")
-    for ax, spec in zip(axes.ravel(), specs, strict=False):
+    placed = [*zip(axes[:seen_rows].ravel(), seen, strict=False), *zip(axes[seen_rows:].ravel(), unseen, strict=False)]
+    for ax, spec in placed:
         ax.imshow(images[spec.door_id], interpolation="nearest")
-        ax.set_title(f"{spec.door_id} r={spec.radius(0.9):.2f}", fontsize=7, color="black" if spec.seen else "#d1242f")
-    fig.suptitle("The 57 doors: 45 seen (black), 12 unseen (red); r = handle radius (m) at scale 0.9", fontsize=10)
-    fig.tight_layout()
+        colour = "black" if spec.seen else "#d1242f"
+        ax.set_title(f"{spec.door_id} r={spec.radius(0.9):.2f}", fontsize=7, color=colour, pad=2)
+    fig.suptitle(
+        f"The {len(CATALOGUE)} doors: {len(seen)} seen (black), {len(unseen)} unseen (red, from a row of their own); "
+        "r = handle radius (m) at scale 0.9",
+        fontsize=10,
+    )
+    fig.tight_layout(h_pad=1.2)
     return fig

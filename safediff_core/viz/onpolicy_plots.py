@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import MaxNLocator
 
 
 def plot_target_deviations(deviations: dict[str, np.ndarray], limit_mm: float | None = None) -> plt.Figure:
@@ -32,18 +35,25 @@ def plot_target_deviations(deviations: dict[str, np.ndarray], limit_mm: float | 
     return fig
 
 
-def plot_training_comparison(logs: dict[str, pd.DataFrame]) -> plt.Figure:
-    """Validation loss and validation-rollout AHF per epoch, one line per training run."""
+def plot_training_comparison(
+    logs: dict[str, pd.DataFrame], first_epochs: Mapping[str, int] | None = None
+) -> plt.Figure:
+    """Validation loss and validation-rollout AHF per epoch, one line per training run (its rolled-out
+    epochs only on the right). ``first_epochs``: the epoch a run's first counts as, for a run that
+    continues another (a DAgger round continues the model its episodes came from)."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
     for label, log in logs.items():
-        axes[0].plot(log["epoch"], log["val_loss"], marker="o", label=label)
+        epoch = log["epoch"] + (first_epochs or {}).get(label, 0)
+        axes[0].plot(epoch, log["val_loss"], marker="o", label=label)
         if "rollout_AHF" in log:
-            axes[1].plot(log["epoch"], log["rollout_AHF"], marker="o", label=label)
+            rolled = log["rollout_AHF"].notna()
+            axes[1].plot(epoch[rolled], log.loc[rolled, "rollout_AHF"], marker="o", label=label)
     axes[0].set_yscale("log")
     axes[0].set_ylabel("validation loss (each method's own)")
     axes[1].set_ylabel("validation rollout AHF (N)")
     for ax in axes:
         ax.set_xlabel("epoch")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.legend(fontsize=8)
     fig.tight_layout()
     return fig

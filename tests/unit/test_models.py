@@ -309,7 +309,8 @@ def test_a_damaged_checkpoint_is_refused_naming_the_file(tmp_path, damage, messa
         (tmp_path / "run" / "SHA256SUMS").unlink()
     elif damage == "sums_flip":
         sums = tmp_path / "run" / "SHA256SUMS"
-        sums.write_text("0" + sums.read_text()[1:])
+        recorded = sums.read_text()  # another first hex digit: a "0" overwritten by "0" was no damage
+        sums.write_text(("1" if recorded[0] == "0" else "0") + recorded[1:])
     elif damage == "config_garbage":
         config.write_text("{not json")
     elif damage == "config_list":

@@ -41,3 +41,15 @@ def test_a_figure_without_words_is_refused_and_a_record_needs_its_file(tmp_path)
         publish.record("09_scene.html")
     (tmp_path / "09_scene.html").write_text("<html></html>")
     assert json.loads(publish.record("09_scene.html", door_id=4).read_text())["door_id"] == 4
+
+
+def test_the_reports_wall_time_table_times_each_notebooks_latest_run_and_not_its_own(tmp_path):
+    from safediff_core.studies.report import REPORT_NOTEBOOK, figures_index, notebook_times, results_markdown
+
+    for notebook, seconds in (("01_dataset.ipynb", 10.0), ("01_dataset.ipynb", 250.0), (REPORT_NOTEBOOK, 2.0)):
+        publish = Publisher(tmp_path, "quick", 0, f"notebooks/{notebook}")
+        publish.text("x\n", f"{notebook[:2]}_{int(seconds)}.md", wall_time_s=seconds)
+    times = notebook_times(figures_index(tmp_path))
+    assert times.set_index("notebook")["wall time (s)"].to_dict() == {"01_dataset.ipynb": 250.0, REPORT_NOTEBOOK: 2.0}
+    table = results_markdown(tmp_path).split("### Wall time per notebook")[1]
+    assert "01_dataset.ipynb" in table and REPORT_NOTEBOOK not in table, "its own record is the previous run's"
