@@ -259,14 +259,22 @@ def disturbance_summary(figures_dir: Path) -> pd.DataFrame | None:
     return pd.DataFrame(rows)
 
 
+REPORT_NOTEBOOK = "08_results.ipynb"
+"""The notebook that writes the report: its own records are written after the report, so they
+would be its previous run's; the report leaves them out."""
+
+
 def results_markdown(figures_dir: Path) -> str:
     """The README's results section, from the saved tables alone."""
     figures_dir = Path(figures_dir)
     index = figures_index(figures_dir)
+    if not index.empty:  # the report's own files would be its previous run's
+        index = index[index["notebook"] != REPORT_NOTEBOOK]
     profiles = sorted({str(p) for p in index["profile"].dropna()}) if not index.empty else []
     commits = sorted({str(c) for c in index["commit"].dropna()}) if not index.empty else []
     out = [
-        f"Generated from `figures/` ({len(index)} files with provenance; profile(s) {', '.join(profiles) or '-'}, "
+        f"Generated from `figures/` ({len(index)} files with provenance from the notebooks before this report; "
+        f"profile(s) {', '.join(profiles) or '-'}, "
         f"commit(s) {', '.join(commits) or '-'}). `figures/README.md` lists every file, what it reproduces and "
         "where it came from. The paper's numbers are the columns marked *paper*; nothing of ours is copied from it.",
         "",
@@ -317,7 +325,7 @@ def results_markdown(figures_dir: Path) -> str:
         if reading.exists():
             out += [reading.read_text().strip(), ""]
     if not index.empty:
-        times = notebook_times(index[index["notebook"] != REPORT_NOTEBOOK])
+        times = notebook_times(index)
         out += [
             "### Wall time per notebook (the latest provenance record of each; this machine; the report's own "
             "notebook runs in seconds)",
@@ -326,11 +334,6 @@ def results_markdown(figures_dir: Path) -> str:
             "",
         ]
     return "\n".join(out).rstrip() + "\n"
-
-
-REPORT_NOTEBOOK = "08_results.ipynb"
-"""The notebook that writes the report: its own records are written after the report's wall-time
-table, so they would be its previous run's; the table leaves it out."""
 
 
 def notebook_times(index: pd.DataFrame) -> pd.DataFrame:
