@@ -4,6 +4,8 @@ student distilled from the shipped model), on the same unseen scenarios, with tr
 and differences paired by scenario against DDIM-2.
 
     python benchmarks/samplers.py --method safediff --episodes 150
+    python benchmarks/samplers.py --method safediff --variants distilled --epochs 1 --ddim-steps 2 \
+        --teacher RUN_OF_THE_TEACHER --student RUN_OF_THE_TWO_EPOCH_STUDENT   # a one-epoch student
 
 Trains what is missing into ``artifacts/quick/sampler_study/<method>-<variant>`` (resumable; the
 ``quick`` dataset must exist: ``make data`` or any notebook makes it), then writes
@@ -18,7 +20,7 @@ from pathlib import Path
 from safediff_core.data.generate import ensure_dataset
 from safediff_core.paths import ProjectPaths
 from safediff_core.perf.measurement import write_measurement
-from safediff_core.perf.samplers import SamplerEntry, sampler_markdown, sampler_record, train_variants
+from safediff_core.perf.samplers import SAMPLER_VARIANTS, SamplerEntry, sampler_markdown, sampler_record, train_variants
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -26,15 +28,29 @@ if __name__ == "__main__":
     parser.add_argument("--teacher", type=Path, default=None, help="default: the shipped quick model of --method")
     parser.add_argument("--episodes", type=int, default=150)
     parser.add_argument("--seed", type=int, default=0, help="training seed of the candidates")
+    parser.add_argument("--variants", nargs="+", default=list(SAMPLER_VARIANTS), choices=SAMPLER_VARIANTS)
+    parser.add_argument("--epochs", type=int, default=None, help="the candidates' epochs (default: the recipe's)")
+    parser.add_argument(
+        "--ddim-steps", type=int, nargs="+", default=[1, 2, 10], help="the teacher's rows (2 is the reference)"
+    )
+    parser.add_argument("--student", type=Path, default=None, help="a distilled checkpoint to score beside them")
     args = parser.parse_args()
     paths = ProjectPaths.find()
     teacher = args.teacher or paths.root / "pretrained" / "quick" / args.method
     dataset = ensure_dataset(paths.artifacts, "quick", seed=0)
-    runs = train_variants(args.method, dataset, teacher, paths.artifacts / "quick" / "sampler_study", seed=args.seed)
-    entries = [SamplerEntry(f"ddim-{k}", teacher, k) for k in (1, 2, 10)]
-    entries += [SamplerEntry(f"{name}-{k}", runs[name], k) for name in ("ddim-small", "flow-small") for k in (1, 2)]
-    entries.append(SamplerEntry("distilled", runs["distilled"]))
-    out = paths.benchmark_results / f"samplers_{args.method}.json"
+    study = paths.artifacts / "quick" / "sampler_study"
+    runs = train_variants(
+        args.method, dataset, teacher, study, tuple(args.variants), seed=args.seed, epochs=args.epochs
+    )
+    entries = [SamplerEntry(f"ddim-{k}", teacher, k) for k in sorted({2, *args.ddim_steps})]
+    suffix = f"-{args.epochs}ep" if args.epochs else ""
+    for name in ("ddim-small", "flow-small"):
+        entries += [SamplerEntry(f"{name}{suffix}-{k}", runs[name], k) for k in (1, 2) if name in runs]
+    if "distilled" in runs:
+        entries.append(SamplerEntry(f"distilled{suffix}", runs["distilled"]))
+    if args.student is not None:
+        entries.append(SamplerEntry("student", args.student))
+    out = paths.benchmark_results / f"samplers_{args.method}{suffix}.json"
 
     def measure() -> dict:
         return sampler_record(entries, args.method, "ddim-2", args.episodes, dataset)

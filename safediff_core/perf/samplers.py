@@ -56,10 +56,12 @@ def train_variants(
     variants: tuple[str, ...] = SAMPLER_VARIANTS,
     profile: str = "quick",
     seed: int = 0,
+    epochs: int | None = None,
 ) -> dict[str, Path]:
     """Train each of ``variants`` of ``method`` into ``out_root/<method>-<variant>`` (resumed, or reused
     when complete); returns the run folders. The student's network and the profile's recipe for all,
-    so that the sampler is the only difference between them."""
+    so that the sampler is the only difference between them; ``epochs`` overrides the recipe's (the
+    folder then ends in ``-<epochs>ep``)."""
     from safediff_core.training import TrainingData, student_configs, train_config_for_profile, train_planner
     from safediff_core.training.runs import run_is_complete
 
@@ -75,9 +77,11 @@ def train_variants(
     runs = {}
     for variant in variants:
         data = TrainingData(Path(dataset_dir), teacher=Path(teacher) if variant == "distilled" else None)
-        runs[variant] = Path(out_root) / f"{method}-{variant}"
-        if not run_is_complete(runs[variant], profile, seed=seed):  # (a distillation's set-up alone takes a minute)
-            config = train_config_for_profile(profile, seed=seed)
+        runs[variant] = Path(out_root) / (f"{method}-{variant}" + (f"-{epochs}ep" if epochs else ""))
+        config = train_config_for_profile(profile, seed=seed, epochs=epochs)
+        if not run_is_complete(
+            runs[variant], profile, seed=seed, epochs=config.epochs
+        ):  # (a distillation's set-up alone takes a minute)
             train_planner(data, runs[variant], method, network, config, samplers[variant], progress=True)
     return runs
 
