@@ -69,7 +69,7 @@ def site_notebook(executed: dict, figures: Path | None = None) -> dict:
     image a cell shows given its figure's alt text from ``figures`` (myst-nb's cell metadata
     ``mystnb.image.alt``), so the page describes it as the PNG does."""
     has_answers = any("### BEGIN SOLUTION" in "".join(c.get("source", "")) for c in executed["cells"])
-    site = student_notebook(executed) if has_answers else json.loads(json.dumps(executed))
+    site = student_notebook(executed) if has_answers else json.loads(json.dumps(executed))  # no shared parts
     for cell in site["cells"]:
         if cell["cell_type"] != "code":
             continue

@@ -79,9 +79,8 @@ def train_variants(
         data = TrainingData(Path(dataset_dir), teacher=Path(teacher) if variant == "distilled" else None)
         runs[variant] = Path(out_root) / (f"{method}-{variant}" + (f"-{epochs}ep" if epochs else ""))
         config = train_config_for_profile(profile, seed=seed, epochs=epochs)
-        if not run_is_complete(
-            runs[variant], profile, seed=seed, epochs=config.epochs
-        ):  # (a distillation's set-up alone takes a minute)
+        # a complete run is reused: a distillation's set-up alone takes a minute
+        if not run_is_complete(runs[variant], profile, seed=seed, epochs=config.epochs):
             train_planner(data, runs[variant], method, network, config, samplers[variant], progress=True)
     return runs
 

@@ -47,8 +47,7 @@ class Publisher:
     ) -> Path:
         """Write ``frame`` as the CSV ``name``; ``markdown``: the same table as a reader sees it, written
         beside it with the ``.md`` suffix under the same provenance."""
-        path = self.folder / name
-        path.parent.mkdir(parents=True, exist_ok=True)
+        path = self._target(name)
         with atomic_path(path) as tmp:
             frame.to_csv(tmp, index=index)
         if markdown is not None:
@@ -58,8 +57,7 @@ class Publisher:
 
     def text(self, text: str, name: str, **facts) -> Path:
         """Write ``text`` (markdown, a reading of the results) as ``name``."""
-        path = self.folder / name
-        path.parent.mkdir(parents=True, exist_ok=True)
+        path = self._target(name)
         write_text_atomic(path, text)
         self._provenance(path, facts)
         return path
@@ -70,6 +68,10 @@ class Publisher:
         if not path.exists():
             raise FileNotFoundError(f"{path}: write the file before recording where it came from")
         return self._provenance(path, facts)
+
+    def _target(self, name: str) -> Path:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        return self.folder / name
 
     def _facts(self, facts: dict) -> dict:
         base = {"profile": self.profile, "seed": self.seed, "wall_time_s": self.clock.elapsed}
