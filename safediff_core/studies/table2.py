@@ -25,7 +25,7 @@ import pandas as pd
 
 from safediff_core.data.generate import default_dataset_dir
 from safediff_core.evaluation.config import EvalConfig
-from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.evaluation.evaluate import evaluate_many
 from safediff_core.shipping import pick_shipped
 from safediff_core.sim.domains import SHIFT_GROUPS
 from safediff_core.studies.table1 import benchmark_table
@@ -313,14 +313,14 @@ def shift_ablation(traces: dict[tuple[str, str], pd.DataFrame], resamples: int =
     return long.assign(worse_than_none=sign * (long["value"].to_numpy() - reference))
 
 
-def evaluate_table2_cells(
+def table2_cell_jobs(
     runs: dict[str, Path], profile: Profile, seed: int, eval_dir: Path
-) -> dict[tuple[str, str], pd.DataFrame]:
-    """Every recipe's model (``runs``: recipe key -> run folder) and the references in every cell of
-    Table 2, ``profile.proxy_trials`` trials each; returns the traces by (model key, cell name).
-    Each evaluation is kept under ``eval_dir`` and reused when its configuration is unchanged."""
+) -> dict[tuple[str, str], tuple[EvalConfig, Path]]:
+    """Every evaluation of Table 2, ``(model key, cell name): (config, folder)``: every recipe's model
+    (``runs``: recipe key -> run folder) and the references in every cell, ``profile.proxy_trials``
+    trials each."""
     models = [*((r.key, r.method, runs[r.key] / "best") for r in RECIPES), *((m, m, None) for m in REFERENCES)]
-    traces = {}
+    jobs = {}
     for cell in CELLS:
         for key, method, checkpoint in models:
             config = EvalConfig(
@@ -334,9 +334,20 @@ def evaluate_table2_cells(
                 checkpoint=str(checkpoint) if checkpoint else None,
             )
             folder = Path(eval_dir) / f"06-{key}-{cell.split}{'-disturbed' if cell.disturbance else ''}"
-            metrics, traces[key, cell.name] = evaluate_once(config, folder)
-            if metrics.get("errors"):
-                print(f"{key} / {cell.name}: {len(metrics['errors'])} trial(s) failed to run")
+            jobs[key, cell.name] = (config, folder)
+    return jobs
+
+
+def evaluate_table2_cells(
+    runs: dict[str, Path], profile: Profile, seed: int, eval_dir: Path
+) -> dict[tuple[str, str], pd.DataFrame]:
+    """The traces of :func:`table2_cell_jobs`, by (model key, cell name), on one pool of workers. Each
+    evaluation is kept under ``eval_dir`` and reused when its configuration is unchanged."""
+    traces = {}
+    jobs = table2_cell_jobs(runs, profile, seed, eval_dir)
+    for (key, cell), (metrics, traces[key, cell]) in evaluate_many(jobs, desc="Table 2").items():
+        if metrics.get("errors"):
+            print(f"{key} / {cell}: {len(metrics['errors'])} trial(s) failed to run")
     return traces
 
 
@@ -348,7 +359,7 @@ def evaluate_shift_ablation(
     under every condition of :data:`ABLATION_CONDITIONS`, its fine-tuned model under all shifts.
     Returns (in-domain metrics by recipe key, ablation traces by (recipe key, condition))."""
     methods = {r.key: r.method for r in RECIPES}
-    home = {}
+    jobs = {}
     for recipe in ZERO_SHOT:
         config = EvalConfig(
             method=recipe.method,
@@ -359,12 +370,11 @@ def evaluate_shift_ablation(
             batch=profile.eval_batch,
             checkpoint=str(runs[recipe.key] / "best"),
         )
-        home[recipe.key], _ = evaluate_once(config, Path(eval_dir) / f"{recipe.method}-test_seen")
+        jobs["home", recipe.key] = (config, Path(eval_dir) / f"{recipe.method}-test_seen")
     everything = ABLATION_CONDITIONS[-1]
     conditions = {r.key: ABLATION_CONDITIONS for r in ZERO_SHOT} | {
         FINE_TUNED_OF[r.key]: (everything,) for r in ZERO_SHOT
     }
-    traces = {}
     for key, wanted in conditions.items():
         for condition, shifts in wanted:
             config = EvalConfig(
@@ -378,5 +388,8 @@ def evaluate_shift_ablation(
                 shifts=shifts,
             )
             name = "all" if shifts is None else "+".join(shifts).replace(" ", "_") or "none"
-            _, traces[key, condition] = evaluate_once(config, Path(eval_dir) / f"06-ablation-{key}-{name}")
+            jobs["ablation", key, condition] = (config, Path(eval_dir) / f"06-ablation-{key}-{name}")
+    results = evaluate_many(jobs, desc="shift ablation")
+    home = {job[1]: metrics for job, (metrics, _) in results.items() if job[0] == "home"}
+    traces = {job[1:]: trace for job, (_, trace) in results.items() if job[0] == "ablation"}
     return home, traces

@@ -83,7 +83,7 @@ _held: dict[int, tuple[str, Any, WorkerSetup]] = {}
 _held_lock = threading.Lock()
 
 
-def _state_for(setup: WorkerSetup | None) -> Any:
+def state_for(setup: WorkerSetup | None) -> Any:
     """This thread's state for ``setup``, built on first use; a thread moving to another set-up closes
     its previous one (one evaluation's environments at a time, whatever ran before)."""
     if setup is None:
@@ -103,11 +103,11 @@ def _state_for(setup: WorkerSetup | None) -> Any:
 
 def _install(setup: WorkerSetup | None) -> None:
     """The local pool's initializer: build the state before the first task."""
-    _state_for(setup)
+    state_for(setup)
 
 
 def _call(fn: Callable[[Any, Any], Any], setup: WorkerSetup | None, item: Any) -> Any:
-    return fn(_state_for(setup), item)
+    return fn(state_for(setup), item)
 
 
 # --- this machine -------------------------------------------------------------------------------

@@ -251,3 +251,40 @@ def test_force_ablations_show_the_training_forces_and_v_ignores_force(dataset, t
     vt = force_sensitivity(tmp_path / "safediff", episodes=1)
     assert v["radial"]["median_mm_per_n"] == 0.0 and v["vertical"]["median_mm_per_n"] == 0.0
     assert vt["radial"]["q3"] - vt["radial"]["q1"] > 0.0 or vt["vertical"]["q3"] - vt["vertical"]["q1"] > 0.0
+
+
+def test_evaluations_on_one_pool_are_each_what_it_gives_alone(dataset, tmp_path):
+    """``evaluate_many`` runs a table's evaluations on one pool of two workers, their chunks
+    interleaved (a learned planner in lockstep, the same one under the push, a reference planner):
+    each result equals its evaluation alone, lands in its own folder, and is read back next time."""
+    import pandas as pd
+
+    from safediff_core.evaluation.config import EvalConfig
+    from safediff_core.evaluation.evaluate import evaluate, evaluate_many
+    from safediff_core.models.safediff import SafeDiffConfig
+    from safediff_core.training import TrainConfig, train_planner
+
+    tiny = SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16)
+    recipe = TrainConfig(epochs=1, batch_size=32, rollout_episodes=0)
+    train_planner(dataset, tmp_path / "run", "safediff", model_config=tiny, train_config=recipe, progress=False)
+    checkpoint = str(tmp_path / "run" / "best")
+    learned = {"method": "safediff", "checkpoint": checkpoint, "batch": 2, "workers": 2}
+    configs = {
+        "learned": EvalConfig(split="test_unseen", episodes=3, **learned),
+        "pushed": EvalConfig(split="test_seen", episodes=2, disturbance=True, **learned),
+        "geometric": EvalConfig(method="geometric", split="test_unseen", episodes=3, workers=2),
+    }
+    jobs = {key: (config, tmp_path / "eval" / key) for key, config in configs.items()}
+    together = evaluate_many(jobs, progress=False)
+    assert list(together) == list(configs)
+    for key, config in configs.items():
+        metrics, traces = together[key]
+        alone_metrics, alone_traces = evaluate(config, progress=False)
+        pd.testing.assert_frame_equal(traces, alone_traces)
+        as_text = [json.dumps(m, sort_keys=True, default=str) for m in (metrics, alone_metrics)]
+        assert as_text[0] == as_text[1]
+        assert json.loads((tmp_path / "eval" / key / "metrics.json").read_text())["episodes"] == config.episodes
+    written = {key: (tmp_path / "eval" / key / "traces.parquet").stat().st_mtime_ns for key in configs}
+    again = evaluate_many(jobs, progress=False)
+    assert written == {key: (tmp_path / "eval" / key / "traces.parquet").stat().st_mtime_ns for key in configs}
+    pd.testing.assert_frame_equal(again["pushed"][1], together["pushed"][1])
