@@ -1,6 +1,6 @@
 """Table 2's evaluations one after another and on one pool of workers (``evaluate_many``).
 
-    python benchmarks/evaluation_pool.py        # ~3 min on 2 cores, the shipped quick models
+    python benchmarks/evaluation_pool.py        # ~6 min on 2 cores (two rounds), the shipped quick models
 
 Writes ``benchmarks/results/evaluation_pool.json`` and ``.md``
 (``safediff_core.perf.evaluation_pool.evaluation_pool_cost``): both wall times and whether every

@@ -139,3 +139,22 @@ def q1_claims(long: pd.DataFrame) -> pd.DataFrame:
         rows.append(compare_methods(long, "safediff", "safediff_v", split, "SuR", lower_is_better=False))
         rows.append(compare_methods(long, "safediff", "geometric", split, "AHF", lower_is_better=True))
     return pd.DataFrame(rows)
+
+
+def across_machines(ours: pd.DataFrame, other: pd.DataFrame, metrics: tuple[str, ...] = ("SuR", "AHF")) -> pd.DataFrame:
+    """Two runs of Table 1 (long tables, same commit, profile and seed) side by side, one row per
+    (split, method): each metric on both machines, their difference and whether the two values are
+    bit for bit the same. What a CPU of another kind changes, where the code and seed do not."""
+    key = ["split", "method", "metric"]
+    both = ours.merge(other, on=key, suffixes=("_ours", "_other"))
+    rows = []
+    for (split, method), group in both.groupby(["split", "method"], sort=False):
+        row = {"split": split, "method": method}
+        for _, r in group[group["metric"].isin(metrics)].iterrows():
+            row[f"{r['metric']} ours"] = r["value_ours"]
+            row[f"{r['metric']} other"] = r["value_other"]
+            row[f"{r['metric']} diff"] = r["value_other"] - r["value_ours"]
+        same = group["value_ours"].eq(group["value_other"]) | (group["value_ours"].isna() & group["value_other"].isna())
+        row["every metric identical"] = bool(same.all())
+        rows.append(row)
+    return pd.DataFrame(rows)

@@ -35,14 +35,51 @@ def git_commit(repo: Path | None = None) -> str:
     return commit + ("-dirty" if dirty else "")
 
 
+VECTOR_EXTENSIONS = ("avx512f", "avx2", "asimd")
+"""CPU flags, widest first, of the vector units torch's CPU kernels choose between."""
+
+
+def cpu_description(cpuinfo: Path = Path("/proc/cpuinfo")) -> str | None:
+    """The CPU's model, family and widest vector extension (``AMD EPYC, family 26 model 2, avx512f``),
+    from ``cpuinfo``; ``None`` where there is none (not Linux).
+
+    It matters for results, not only timings: torch picks its kernels by the vector unit, and a
+    diffusion model trained with AVX-512 kernels differs in its last bits from one trained with AVX2,
+    which the closed loop amplifies into other episodes (the reference planners, whose physics
+    uses neither, stay bit-identical)."""
+    try:
+        text = cpuinfo.read_text()
+    except OSError:
+        return None
+    fields: dict[str, str] = {}
+    for line in text.splitlines():
+        key, sep, value = line.partition(":")
+        if not sep:
+            if fields:
+                break  # the first processor's block is enough
+            continue
+        fields.setdefault(key.strip(), value.strip())
+    flags = set(fields.get("flags", fields.get("Features", "")).split())
+    parts = [fields.get("model name", platform.machine())]
+    if "cpu family" in fields:
+        parts.append(f"family {fields['cpu family']} model {fields.get('model', '?')}")
+    parts.append(next((flag for flag in VECTOR_EXTENSIONS if flag in flags), "no vector extension named"))
+    return ", ".join(parts)
+
+
 def machine_description() -> dict[str, str | int]:
-    """The facts about this machine that matter for timings."""
-    return {
+    """The facts about this machine that matter for timings, and the CPU, which matters for the last
+    bits of a trained model (:func:`cpu_description`)."""
+    description: dict[str, str | int] = {
         "platform": platform.platform(),
         "processor": platform.processor() or platform.machine(),
         "cpu_count": os.cpu_count() or 0,
         "python": platform.python_version(),
     }
+    cpu = cpu_description()
+    if cpu is not None:
+        description["cpu"] = cpu
+    return description
 
 
 def write_provenance(path: Path, *, profile: str, seed: int, wall_time_s: float, produced_by: str, **extra) -> Path:

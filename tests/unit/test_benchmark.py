@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
 from test_metrics import make_trace
 
-from safediff_core.studies.table1 import benchmark_table, bootstrap_intervals, claims_table, wide_with_intervals
+from safediff_core.studies.table1 import (
+    across_machines,
+    benchmark_table,
+    bootstrap_intervals,
+    claims_table,
+    wide_with_intervals,
+)
 from safediff_core.task.metrics import metrics_from_episodes, metrics_over_draws, summarize_episodes
 
 
@@ -160,3 +168,23 @@ def test_the_q2_reading_asks_whether_the_push_poses_the_question_and_whether_v_t
     assert not q2_reading(long({"safediff": 3.0}, {"safediff": 70.0}), recovery).holds  # opens the door less
     assert not q2_reading(long({"safediff": 7.0}, {"safediff": 90.0}), recovery).holds  # more force
     assert "does not hold" in q2_reading(long({"safediff": 7.0}, {}), recovery).markdown()
+
+
+def test_two_machines_tables_side_by_side_name_the_rows_that_moved():
+    rows = [
+        ("oracle", "test_unseen", "SuR", 100.0),
+        ("oracle", "test_unseen", "AHF", 1.01),
+        ("oracle", "test_unseen", "SaR95@5", math.nan),
+        ("safediff", "test_unseen", "SuR", 100.0),
+        ("safediff", "test_unseen", "AHF", 3.78),
+        ("safediff", "test_unseen", "SaR95@5", 12.5),
+    ]
+    ours = pd.DataFrame(rows, columns=["method", "split", "metric", "value"])
+    other = ours.copy()
+    other.loc[3, "value"], other.loc[4, "value"], other.loc[5, "value"] = 95.0, 3.83, 18.4
+    table = across_machines(ours, other).set_index("method")
+    assert table.loc["oracle", "every metric identical"]  # a NaN on both machines is no difference
+    assert not table.loc["safediff", "every metric identical"]
+    assert table.loc["safediff", "SuR diff"] == -5.0
+    assert abs(table.loc["safediff", "AHF diff"] - 0.05) < 1e-12
+    assert "SaR95@5 ours" not in table.columns
