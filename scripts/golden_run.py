@@ -41,8 +41,9 @@ EVALUATIONS = (
 """(method, split, disturbed) of every evaluation; the learned one plans with the golden run's model. The
 disturbed ones are pinned to the setpoint jump (``target``), the disturbance the golden traces were
 first recorded with, whatever the default kind."""
-VOLATILE_METRICS = ("wall_time_s",)
-"""Metrics keys that are not results (how long it took)."""
+VOLATILE_METRICS = ("wall_time_s", "ran_on")
+"""Metrics keys that are not results: how long it took, and where it ran (the machine's description,
+which gains a field when the provenance learns to say more about the machine)."""
 LOCAL_CONFIG = ("checkpoint",)
 """Keys of the recorded evaluation config that name this machine's folders."""
 
