@@ -180,20 +180,20 @@ def _evaluate_in_process(job: _Job, bar: tqdm) -> tuple[dict, pd.DataFrame]:
     return job.results(results, LocalExecutor(1).describe())
 
 
-def _evaluate_pooled(jobs: list[_Job], bar: tqdm, on_result: Callable[[int, tuple], None]) -> None:
+def _evaluate_pooled(jobs: dict[int, _Job], bar: tqdm, on_result: Callable[[int, tuple], None]) -> None:
     """Every chunk of ``jobs`` on one pool of workers (``workers`` processes, or the cluster's): a
     worker starts once for all of them, and one evaluation's chunks run while another's finish. A
     chunk's episodes are the same whichever worker runs it and whatever ran there before (its
     environments and planner are built for it), so each job's results are those it gets alone.
     ``on_result(i, (metrics, traces))`` as soon as job ``i``'s last chunk is back."""
-    config = jobs[0].config
+    config = next(iter(jobs.values())).config
     tasks, owner = [], []
-    for i, job in enumerate(jobs):
+    for i, job in jobs.items():
         setup = WorkerSetup(_build_pool_worker, (job.config,), EvalWorker.close)
         tasks += [(setup, chunk) for chunk in job.chunks]
         owner += [i] * len(job.chunks)
-    left = [len(job.chunks) for job in jobs]
-    outcomes: list[list[Outcome]] = [[] for _ in jobs]
+    left = {i: len(job.chunks) for i, job in jobs.items()}
+    outcomes: dict[int, list[Outcome]] = {i: [] for i in jobs}
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     with closing(executor_for(config.workers, config.scheduler)) as executor:
         where = executor.describe()
@@ -228,7 +228,8 @@ def _evaluate_jobs(
     desc: str,
     on_result: Callable[[int, tuple], None] | None = None,
 ) -> list[tuple[dict, pd.DataFrame]]:
-    """:func:`evaluate` of each of ``configs``; those that share a pool of workers run on one."""
+    """:func:`evaluate` of each of ``configs``; those that share a pool of workers run on one.
+    ``on_result(i, (metrics, traces))`` as soon as ``configs[i]`` is done."""
     jobs = [_Job.of(config) for config in configs]
     results: list = [None] * len(jobs)
 
@@ -240,13 +241,13 @@ def _evaluate_jobs(
     bar = tqdm(total=sum(len(job.scenarios) for job in jobs), desc=desc, disable=not progress)
     pools: dict = {}
     for i, job in enumerate(jobs):
-        pools.setdefault(_pool_of(job.config), []).append(i)
+        pools.setdefault(_pool_of(job.config), {})[i] = job
     for pool, members in pools.items():
         if pool is None:
-            for i in members:
-                finished(i, _evaluate_in_process(jobs[i], bar))
+            for i, job in members.items():
+                finished(i, _evaluate_in_process(job, bar))
         else:
-            _evaluate_pooled([jobs[i] for i in members], bar, lambda k, result, m=members: finished(m[k], result))
+            _evaluate_pooled(members, bar, finished)
     bar.close()
     return results
 
