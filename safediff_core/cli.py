@@ -20,6 +20,7 @@ from safediff_core.evaluation.config import EvalConfig
 from safediff_core.paths import ROOT_VARIABLE, ProjectPaths
 from safediff_core.task.methods import METHODS, get_method, learned_methods
 from safediff_core.task.profiles import PROFILES, get_profile
+from safediff_core.task.regime import Regime
 from safediff_core.task.splits import SPLITS, splits_with_role
 from safediff_core.utils.atomic import ensure_output_file, ensure_output_folder
 
@@ -43,36 +44,9 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes", type=int, default=None, help="scenarios to run (default: the profile's)")
     ev.add_argument("--profile", default="quick", help=f"one of {', '.join(PROFILES)} (sets defaults)")
     ev.add_argument("--seed", type=int, default=0, help="base seed of the scenario set")
-    ev.add_argument(
-        "--disturbance",
-        action="store_true",
-        help="periodic 1.5 Hz disturbance (default kind: tool_lean, 25 N on the arm)",
-    )
-    ev.add_argument(
-        "--disturbance-kind",
-        default=None,
-        help="target (the setpoint jumps 3 cm), door_push, tool_bump or tool_lean (pushes in the physics)",
-    )
-    ev.add_argument(
-        "--disturbance-size",
-        type=float,
-        default=None,
-        help="the disturbance's size in its kind's unit (jump m, push N s, lean N); default: calibrated",
-    )
     ev.add_argument("--hinge-noise", type=float, default=0.03, help="geometric planner's hinge error (m)")
     ev.add_argument("--lateral-offset", type=float, default=0.0, help="geometric planner's target offset (m)")
-    ev.add_argument(
-        "--execute", type=int, default=1, help="planned states executed per plan, 1..L (default 1: replan every tick)"
-    )
-    ev.add_argument(
-        "--arm-stiffness", type=float, default=None, help="mean of the arm's impedance stiffness, N/m (default 3000)"
-    )
-    ev.add_argument(
-        "--grasp-shift",
-        type=float,
-        default=0.0,
-        help="where the fingers hold each handle along the panel, from its centre, m (+ away from the hinge)",
-    )
+    Regime.add_arguments(ev, what="the conditions the scenarios run under")
     ev.add_argument(
         "--force-ablation",
         default=None,
@@ -99,10 +73,7 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--episodes-per-shard", type=int, default=16)
     gen.add_argument("--executor", type=Path, default=None, help="onpolicy split: run directory of the executed model")
     gen.add_argument("--executor-rule", default=None, help="onpolicy split: a non-learned executor (proprio)")
-    gen.add_argument("--disturbance-kind", default=None, help="demonstrations under this disturbance (tool_lean)")
-    gen.add_argument("--disturbance-size", type=float, default=None, help="its size in its kind's unit")
-    gen.add_argument("--execute", type=int, default=1, help="planned states the executor runs per plan (default 1)")
-    gen.add_argument("--arm-stiffness", type=float, default=None, help="mean arm stiffness, N/m (default 3000)")
+    Regime.add_arguments(gen, what="the demonstrations' conditions; --execute: an executor's planned states per plan")
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help=f"one of {', '.join(learned_methods())}")
     tr.add_argument(
@@ -139,6 +110,7 @@ def _build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--batch-size", type=int, default=None, help="default: the profile's recipe")
     tr.add_argument("--rollouts", type=int, default=None, help="closed-loop val episodes per epoch (0: none)")
     tr.add_argument("--seed", type=int, default=0)
+    Regime.add_arguments(tr, prefix="rollout-", what="of the validation rollouts that choose best/")
     imp = sub.add_parser("import", help="import robot recordings (the schema of safediff_core.data.recordings)")
     imp.add_argument("--recordings", required=True, type=Path, help="folder with recording.json and episode_*.npz")
     imp.add_argument("--out", required=True, type=Path, help="dataset directory to import into")
@@ -244,18 +216,13 @@ def _evaluate(args: argparse.Namespace) -> int:
         split=args.split,
         episodes=args.episodes if args.episodes is not None else profile.eval_episodes,
         seed=args.seed,
-        disturbance=args.disturbance,
-        disturbance_kind=args.disturbance_kind,
-        disturbance_size=args.disturbance_size,
+        regime=Regime.from_arguments(args),
         hinge_noise_m=args.hinge_noise,
         lateral_offset_m=args.lateral_offset,
         workers=args.workers if args.workers is not None else profile.workers,
         scheduler=args.scheduler,
         checkpoint=args.checkpoint,
         batch=args.batch,
-        execute=args.execute,
-        arm_stiffness=args.arm_stiffness,
-        grasp_shift_m=args.grasp_shift,
         force_ablation=args.force_ablation,
     )
     ensure_output_folder(args.out)
@@ -314,6 +281,7 @@ def _train(args: argparse.Namespace) -> int:
         batch_size=args.batch_size,
         seed=args.seed,
         rollout_episodes=args.rollouts,
+        rollout_regime=Regime.from_arguments(args, prefix="rollout-"),
     )
     ensure_output_folder(args.out)
     if args.teacher is not None:
@@ -346,10 +314,7 @@ def _generate(args: argparse.Namespace) -> int:
         episodes_per_shard=args.episodes_per_shard,
         executor=args.executor,
         executor_rule=args.executor_rule,
-        disturbance_kind=args.disturbance_kind,
-        disturbance_size=args.disturbance_size,
-        execute=args.execute,
-        arm_stiffness=args.arm_stiffness,
+        regime=Regime.from_arguments(args),
     )
     ensure_output_folder(args.out)
     report = generate(config)

@@ -30,17 +30,32 @@ import zarr
 from safetensors.numpy import load_file
 
 SMOKE = ("--profile", "smoke")
-EVALUATIONS = (
-    ("oracle", "test_unseen", False),
-    ("geometric", "test_unseen", False),
-    ("admittance", "test_unseen", False),
-    ("oracle", "test_unseen", True),
-    ("safediff", "test_unseen", False),
-    ("safediff", "test_unseen", True),
+DATASETS = (
+    ("data", "train", ("--episodes", "8")),
+    ("data_lean", "train", ("--episodes", "4", "--disturbance-kind", "tool_lean")),
+    ("data_stiff", "train", ("--episodes", "4", "--arm-stiffness", "5000")),
+    ("data", "onpolicy", ("--episodes", "4", "--executor-rule", "proprio", "--execute", "4")),
 )
-"""(method, split, disturbed) of every evaluation; the learned one plans with the golden run's model. The
-disturbed ones are pinned to the setpoint jump (``target``), the disturbance the golden traces were
-first recorded with, whatever the default kind."""
+"""(folder, split, options) of every generation: the calm training set, demonstrations under the lean and
+on a stiffer arm, and relabelled closed-loop episodes of a non-learned executor run 4 states a plan."""
+EVALUATIONS = (
+    ("oracle", "test_unseen", ("--disturbance", "--disturbance-kind", "target")),
+    ("geometric", "test_unseen", ()),
+    ("admittance", "test_unseen", ()),
+    ("oracle", "test_unseen", ()),
+    ("oracle", "test_unseen", ("--disturbance",)),
+    ("oracle", "test_unseen", ("--arm-stiffness", "5000")),
+    ("geometric", "test_unseen", ("--grasp-shift", "0.02")),
+    ("admittance", "test_unseen", ("--disturbance", "--disturbance-size", "15")),
+    ("safediff", "test_unseen", ()),
+    ("safediff", "test_unseen", ("--disturbance", "--disturbance-kind", "target")),
+    ("safediff", "test_unseen", ("--execute", "4")),
+    ("student", "test_unseen", ()),
+)
+"""(method, split, options) of every evaluation: the learned ones plan with the golden run's model
+(``safediff``) or the one-pass student distilled from it (``student``). The first disturbed ones are pinned
+to the setpoint jump (``target``), the disturbance the golden traces were first recorded with; the
+others cover the default disturbance, a non-default size, arm and grasp, and chunked execution."""
 VOLATILE_METRICS = ("wall_time_s", "ran_on")
 """Metrics keys that are not results: how long it took, and where it ran (the machine's description,
 which gains a field when the provenance learns to say more about the machine)."""
@@ -86,22 +101,37 @@ def cli(*args: str) -> None:
     subprocess.run([sys.executable, "-m", "safediff_core", *args], check=True, stdout=subprocess.DEVNULL)
 
 
+def evaluation_name(method: str, split: str, options: tuple[str, ...]) -> str:
+    """The folder of one evaluation: method, split and its options, e.g. ``oracle_test_unseen_disturbance``."""
+    words = [w.lstrip("-").replace("-", "_").replace(".", "p") for w in options]
+    return "_".join([method, split, *words])
+
+
 def golden_run(out: Path, episodes: int) -> list[tuple[str, str]]:
     """Run the pipeline into ``out`` (resumable: finished stages are reused) and return its digests."""
-    data, run = out / "data", out / "run"
-    cli("generate", *SMOKE, "--split", "train", "--episodes", "8", "--workers", "1", "--out", str(data))
+    run, student = out / "run", out / "student"
+    digests = []
+    for folder, split, options in DATASETS:
+        data = out / folder
+        cli("generate", *SMOKE, "--split", split, *options, "--workers", "1", "--out", str(data))
+        digests += shard_digests(data / split)
+    data = out / "data"
     if not (run / "best").exists():
         cli("train", "--method", "safediff", *SMOKE, "--data", str(data), "--epochs", "1", "--out", str(run))
-    digests = [*shard_digests(data / "train"), *weight_digests(run)]
-    for method, split, disturbed in EVALUATIONS:
-        name = f"{method}_{split}" + ("_disturbed" if disturbed else "")
-        target = out / "eval" / name
+    if not (student / "best").exists():
+        cli(
+            "train", "--method", "safediff", *SMOKE, "--data", str(data), "--epochs", "1",
+            "--teacher", str(run / "best"), "--out", str(student),
+        )  # fmt: skip
+    digests += [*weight_digests(run), *(("student/" + k, v) for k, v in weight_digests(student))]
+    for method, split, options in EVALUATIONS:
+        target = out / "eval" / evaluation_name(method, split, options)
         if not (target / "metrics.json").exists():
-            extra = ["--disturbance", "--disturbance-kind", "target"] if disturbed else []
-            extra += ["--checkpoint", str(run / "best")] if method == "safediff" else []
+            model = {"safediff": run, "student": student}.get(method)
+            extra = ["--checkpoint", str(model / "best")] if model is not None else []
             cli(
-                "evaluate", "--method", method, "--split", split, *SMOKE, "--episodes", str(episodes),
-                "--workers", "1", *extra, "--out", str(target),
+                "evaluate", "--method", "safediff" if model is not None else method, "--split", split, *SMOKE,
+                "--episodes", str(episodes), "--workers", "1", *options, *extra, "--out", str(target),
             )  # fmt: skip
         digests += trace_digests(target)
     return digests

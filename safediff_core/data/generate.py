@@ -17,7 +17,7 @@ import json
 import os
 import shutil
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,13 +37,14 @@ from safediff_core.paths import dataset_dir
 from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
 from safediff_core.sim.doors import get_door
 from safediff_core.sim.env import EnvConfig
-from safediff_core.sim.stiffness import check_arm_stiffness
 from safediff_core.task.metrics import MetricsConfig, success_rule
 from safediff_core.task.profiles import get_profile
+from safediff_core.task.regime import Regime
 from safediff_core.task.scenarios import Scenario, scenario_set
 from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.executor import executor_for
+from safediff_core.utils.fingerprint import stable_repr, versioned
 from safediff_core.utils.inputs import check_count, check_seed, parse_scheduler, reach_scheduler
 from safediff_core.utils.locks import folder_lock
 from safediff_core.utils.threads import torch_threads
@@ -82,20 +83,15 @@ class GenerateConfig:
     executor: Path | None = None
     """Run directory (or checkpoint folder) of a trained planner whose plans are executed while the
     oracle labels: the ``onpolicy`` split's relabelled closed-loop data (DAgger)."""
-    disturbance_kind: str | None = None
-    """Demonstrations under a periodic disturbance (``sim.disturbance``, e.g. ``tool_lean``) whose labels
-    compensate the push the demonstrator applies (``data.demonstrator.push_compensated``); ``None``: calm."""
-    disturbance_size: float | None = None
-    """The disturbance's size in its kind's unit; ``None``: the kind's calibrated size."""
     executor_rule: str | None = None
     """Instead of a trained model, execute a non-learned planner (:data:`EXECUTOR_RULES`) while the
     oracle labels: demonstrations whose executed plans carry the error that planner makes."""
-    execute: int = 1
-    """Planned states the executor runs per plan (its closed loop's regime); 1 without an executor."""
-    arm_stiffness: float | None = None
-    """Mean of the arm's impedance stiffness (N/m, :mod:`safediff_core.sim.stiffness`); the demonstrator
-    plans with that arm's lead schedule (``policies.planners.schedule_for_arm_stiffness``). ``None``: the
-    paper's arm and today's schedule."""
+    regime: Regime = field(default_factory=Regime)
+    """The conditions the demonstrations run under (:class:`~safediff_core.task.regime.Regime`): under a
+    periodic disturbance (e.g. ``tool_lean``) the labels compensate the push the demonstrator applies
+    (``data.demonstrator.push_compensated``); on another arm the demonstrator plans with that arm's lead
+    schedule (``policies.planners.schedule_for_arm_stiffness``); with the grasp shifted it follows the
+    shifted handle's true arc; ``execute``: the planned states an executor runs per plan (1 without one)."""
 
     def __post_init__(self) -> None:
         get_profile(self.profile)
@@ -110,18 +106,14 @@ class GenerateConfig:
             raise ConfigError(
                 f"unknown --executor-rule {self.executor_rule!r}: choose one of {', '.join(EXECUTOR_RULES)}"
             )
-        if self.disturbance_size is not None and self.disturbance_kind is None:
-            raise ConfigError("--disturbance-size needs --disturbance-kind")
-        if self.disturbance_kind is not None:
-            from safediff_core.sim.disturbance import disturbance_of_kind
-
-            disturbance_of_kind(self.disturbance_kind, self.disturbance_size)  # a bad kind or size: one line
-        if self.execute != 1 and not executed:
+        if not isinstance(self.regime, Regime):
+            raise ConfigError(f"GenerateConfig.regime must be a Regime, got {type(self.regime).__name__}")
+        self.regime.check_split(self.split)
+        if self.regime.execute != 1 and not executed:
             raise ConfigError("--execute sets the executor's planned states per plan: it needs an executor")
-        check_arm_stiffness(self.arm_stiffness, "--arm-stiffness")
-        if self.arm_stiffness is not None and executed:
+        if self.regime.arm_stiffness is not None and executed:
             raise ConfigError("--arm-stiffness sets the demonstrator's arm; relabelled executors run at the paper's")
-        for name in ("workers", "episodes_per_shard", "horizon", "image_size", "execute"):
+        for name in ("workers", "episodes_per_shard", "horizon", "image_size"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.episodes is not None:
@@ -145,32 +137,27 @@ class GenerateConfig:
         return Path(self.out) / self.split
 
     def env_config(self) -> EnvConfig:
-        """The split's domain (main simulator or real-proxy) with its doors, at ``image_size``, under
-        the disturbance if one is set."""
-        disturbance = None
-        if self.disturbance_kind is not None:
-            from safediff_core.sim.disturbance import disturbance_of_kind
-
-            disturbance = disturbance_of_kind(self.disturbance_kind, self.disturbance_size)
-        env = get_split(self.split).env_config(image_size=self.image_size, disturbance=disturbance)
-        return env.with_arm_stiffness(self.arm_stiffness)
+        """The split's domain (main simulator or real-proxy) with its doors, at ``image_size``, in the
+        generation's regime."""
+        return self.regime.env_config(self.split, image_size=self.image_size)
 
     def expert(self) -> ArcFollowerConfig:
         """The demonstrator's schedule: ``horizon`` planned states, the lead schedule of the arm."""
-        return schedule_for_arm_stiffness(ArcFollowerConfig(horizon=self.horizon), self.arm_stiffness)
+        return schedule_for_arm_stiffness(ArcFollowerConfig(horizon=self.horizon), self.regime.arm_stiffness)
 
-    def fingerprint(self) -> str:
-        """What makes two shards interchangeable: format, environment, the demonstrator's settings,
-        label horizon, seeds, sharding. (The demonstrator's settings were added when its planner lost its
-        hidden phase: datasets of the old demonstrator get another fingerprint and are never reused.)"""
+    def fingerprint(self, executor_digest: str | None = None) -> str:
+        """What makes two shards interchangeable: format, environment (the regime's world among it), the
+        demonstrator's settings, label horizon, seeds, sharding, and the executor with its planned states
+        per plan (``utils.fingerprint``: a field added at its default leaves the digest unchanged).
+        ``executor_digest``: the executor's :func:`checkpoint_digest`, where the caller has read it once."""
         parts = (FORMAT_VERSION, self.env_config(), self.expert(), self.split, self.seed, self.episodes_per_shard)
         if self.executor is not None:
-            parts += (checkpoint_digest(self.executor),)
+            parts += (executor_digest or checkpoint_digest(self.executor),)
         if self.executor_rule is not None:
             parts += (("executor_rule", self.executor_rule),)
-        if self.execute != 1:  # only when set, so the fingerprints of earlier datasets stand
-            parts += (("execute", self.execute),)
-        return hashlib.sha1(repr(parts).encode()).hexdigest()[:16]
+        if self.regime.execute != 1:  # only when set, so the fingerprints of earlier datasets stand
+            parts += (("execute", self.regime.execute),)
+        return hashlib.sha1(stable_repr(versioned(parts)).encode()).hexdigest()[:16]
 
 
 def checkpoint_digest(run_dir: Path) -> str:
@@ -278,17 +265,18 @@ def _plan(config: GenerateConfig) -> list[ShardTask]:
     scenarios = scenario_set(config.split, config.n_episodes, config.seed)
     per = config.episodes_per_shard
     env_config = config.env_config()
+    fingerprint = config.fingerprint()  # the executor's weights read once, not once a shard
     return [
         ShardTask(
             index=i,
             scenarios=tuple(scenarios[start : start + per]),
             path=str(config.split_dir / shard_name(i)),
-            fingerprint=config.fingerprint(),
+            fingerprint=fingerprint,
             env_config=env_config,
             expert=config.expert(),
             executor=str(config.executor) if config.executor is not None else None,
             executor_rule=config.executor_rule,
-            execute=config.execute,
+            execute=config.regime.execute,
         )
         for i, start in enumerate(range(0, len(scenarios), per))
     ]
@@ -406,7 +394,7 @@ def _generation_record(config: GenerateConfig) -> dict:
             "format_version": FORMAT_VERSION,
             "command": generate_command(config),
         }
-        | ({"execute": config.execute} if config.execute != 1 else {})
+        | config.regime.record()
         | ({"executor_rule": config.executor_rule} if config.executor_rule is not None else {})
     )
 
@@ -472,12 +460,4 @@ def generate_command(config: GenerateConfig) -> str:
         command += f" --executor {config.executor}"
     if config.executor_rule is not None:
         command += f" --executor-rule {config.executor_rule}"
-    if config.disturbance_kind is not None:
-        command += f" --disturbance-kind {config.disturbance_kind}"
-    if config.disturbance_size is not None:
-        command += f" --disturbance-size {config.disturbance_size:g}"
-    if config.execute != 1:
-        command += f" --execute {config.execute}"
-    if config.arm_stiffness is not None:
-        command += f" --arm-stiffness {config.arm_stiffness:g}"
-    return command
+    return command + "".join(f" {option}" for option in config.regime.options())

@@ -20,7 +20,7 @@ import os
 import traceback
 from collections.abc import Callable, Mapping, Sequence
 from contextlib import closing, nullcontext
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TypeVar
 
@@ -31,13 +31,10 @@ from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.planners import evaluation_threads, make_planner
 from safediff_core.policies import Planner, run_episode
 from safediff_core.policies.rollout import TRACE_COLUMNS, run_episodes_lockstep
-from safediff_core.sim.disturbance import disturbance_of_kind
-from safediff_core.sim.domains import partial_domain
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
 from safediff_core.task.methods import get_method
 from safediff_core.task.metrics import compute_metrics
 from safediff_core.task.scenarios import Scenario, scenario_set
-from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import atomic_path, write_json_atomic
 from safediff_core.utils.executor import LocalExecutor, WorkerSetup, executor_for, state_for
 from safediff_core.utils.parallel import TaskOutcome
@@ -45,19 +42,9 @@ from safediff_core.utils.threads import set_process_threads, torch_threads
 
 
 def make_env_config(config: EvalConfig) -> EnvConfig:
-    """Environment of an evaluation: the split's domain and doors, its arm's stiffness and the grasp's
-    shift along the handle where set; no camera for the non-learned planners (they need no image)."""
-    disturbance = None
-    if config.disturbance:
-        disturbance = disturbance_of_kind(config.resolved_disturbance_kind, config.disturbance_size)
-    render = get_method(config.method).learned
-    if config.shifts is not None:
-        domain = partial_domain(config.shifts)
-        env = domain.env_config(get_split(config.split).doors, render=render, disturbance=disturbance)
-    else:
-        env = get_split(config.split).env_config(render=render, disturbance=disturbance)
-    env = env.with_arm_stiffness(config.arm_stiffness)
-    return replace(env, grasp_shift_m=config.grasp_shift_m) if config.grasp_shift_m else env
+    """Environment of an evaluation: the split in the run's regime; no camera for the non-learned planners
+    (they need no image)."""
+    return config.regime.env_config(config.split, render=get_method(config.method).learned)
 
 
 @dataclass
@@ -78,7 +65,7 @@ def _build_worker(config: EvalConfig) -> EvalWorker:
     planner = make_planner(config)
     size = config.lockstep
     envs = [DoorOpeningEnv(make_env_config(config)) for _ in range(size)]
-    return EvalWorker(envs, [planner] + [planner.replica() for _ in range(size - 1)], config.execute)
+    return EvalWorker(envs, [planner] + [planner.replica() for _ in range(size - 1)], config.regime.execute)
 
 
 def _build_pool_worker(config: EvalConfig) -> EvalWorker:

@@ -37,7 +37,7 @@ def _schedule(config: EvalConfig):
     """The arc followers' lead schedule for the evaluation's arm."""
     from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
 
-    return schedule_for_arm_stiffness(ArcFollowerConfig(), config.arm_stiffness)
+    return schedule_for_arm_stiffness(ArcFollowerConfig(), config.regime.arm_stiffness)
 
 
 @register_planner("oracle")
@@ -84,7 +84,7 @@ def _learned(config: EvalConfig) -> Planner:
     if config.force_ablation != "zero":
         source = Path(config.force_donors) if config.force_donors is not None else None
         donors = training_force_donors(Path(config.checkpoint), source)
-    return ForceAblatedPlanner(planner, config.force_ablation, donors, execute=config.execute)
+    return ForceAblatedPlanner(planner, config.force_ablation, donors, execute=config.regime.execute)
 
 
 def training_force_donors(checkpoint: Path, dataset: Path | None = None) -> ForceDonors:
@@ -112,15 +112,15 @@ def evaluation_threads(config: EvalConfig) -> int:
 
 def make_planner(config: EvalConfig) -> Planner:
     """The planner of ``config.method``: its registered builder, or its checkpoint for a learned one;
-    refused when it plans fewer states than ``config.execute`` asks to execute."""
+    refused when it plans fewer states than ``config.regime.execute`` asks to execute."""
     if get_method(config.method).learned:
         planner = _learned(config)
     elif config.method not in PLANNER_BUILDERS:
         raise ConfigError(f"method {config.method!r} is not learned and has no registered planner builder")
     else:
         planner = PLANNER_BUILDERS[config.method](config)
-    if config.execute > planner.horizon:
+    if config.regime.execute > planner.horizon:
         raise ConfigError(
-            f"--execute {config.execute} exceeds the {config.method} planner's horizon of {planner.horizon}"
+            f"--execute {config.regime.execute} exceeds the {config.method} planner's horizon of {planner.horizon}"
         )
     return planner

@@ -40,6 +40,7 @@ from torch.nn import functional as F  # noqa: N812
 
 from safediff_core.errors import ConfigError
 from safediff_core.models.common import PlanIOConfig
+from safediff_core.utils.fingerprint import added_field
 
 
 @dataclass(frozen=True)
@@ -52,9 +53,9 @@ class DiffusionConfig:
     """DDIM steps at planning time."""
     prediction_type: str = "sample"
     """What a ``"ddim"`` network predicts: ``"sample"`` (the clean plan) or ``"epsilon"`` (the noise)."""
-    sampler: str = "ddim"
+    sampler: str = added_field("ddim")
     """One of :data:`SAMPLERS` (the module docstring): how the network is trained and sampled."""
-    teacher_steps: int = 2
+    teacher_steps: int = added_field(2)
     """``"distilled"``: the DDIM steps of the teacher plans the student learns."""
 
     def __post_init__(self) -> None:

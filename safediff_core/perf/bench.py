@@ -223,11 +223,11 @@ def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
     ``threads`` threads); the training throughput of SafeDiff's network on ``threads`` threads."""
     import torch
 
-    from safediff_core.task.methods import LEARNED_METHODS
+    from safediff_core.task.methods import learned_methods
 
     set_process_threads(threads)
     out: dict[str, float] = {}
-    for method in LEARNED_METHODS:
+    for method in learned_methods():
         torch.manual_seed(0)
         repeats = plans if method == "safediff" else max(5, plans // 2)
         figures = _plan_latency(quick_planner(method).eval(), repeats)

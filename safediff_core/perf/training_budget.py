@@ -32,7 +32,7 @@ def training_budget(dataset_dir: Path, profile: str = "quick", methods: tuple[st
     from safediff_core.data.index import load_index
     from safediff_core.data.windows import WindowDataset, split_episodes
     from safediff_core.models.registry import build_model
-    from safediff_core.task.methods import LEARNED_METHODS
+    from safediff_core.task.methods import learned_methods
     from safediff_core.training import (
         assemble_batch,
         diffusion_config_for_profile,
@@ -54,7 +54,7 @@ def training_budget(dataset_dir: Path, profile: str = "quick", methods: tuple[st
     epoch_steps = len(train["state"]) // recipe.batch_size
     rows = {}
     try:
-        for method in methods or LEARNED_METHODS:
+        for method in methods or learned_methods():
             torch.manual_seed(0)
             network = model_config_for_profile(profile, method), diffusion_config_for_profile(profile, method)
             model = build_model(method, *network).to(device)

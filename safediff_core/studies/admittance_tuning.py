@@ -19,11 +19,10 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from safediff_core.policies import AdmittanceConfig, AdmittancePlanner, run_episode
-from safediff_core.sim.disturbance import disturbance_of_kind
 from safediff_core.sim.env import DoorOpeningEnv
 from safediff_core.studies.table1 import interval_scores, readings_cells
+from safediff_core.task.regime import Regime
 from safediff_core.task.scenarios import scenario_set
-from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit
 
@@ -34,7 +33,7 @@ def score_gains(
     """The admittance planner at (``gain``, ``leak``) on ``episodes`` scenarios of ``split`` (base seed 0)
     under the periodic push ``kind`` at ``size``: SuR under both readings, AHF and MHF with intervals."""
     admittance = dataclasses.replace(AdmittanceConfig(), gain=gain, leak=leak)
-    env = DoorOpeningEnv(get_split(split).env_config(render=False, disturbance=disturbance_of_kind(kind, size)))
+    env = DoorOpeningEnv(Regime(disturbance=kind, disturbance_size=size).env_config(split, render=False))
     try:
         planner = AdmittancePlanner(admittance=admittance)
         traces = [

@@ -25,8 +25,8 @@ from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_
 from safediff_core.sim.env import DoorOpeningEnv
 from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 from safediff_core.studies.table1 import interval_cell, interval_scores
+from safediff_core.task.regime import Regime
 from safediff_core.task.scenarios import scenario_set
-from safediff_core.task.splits import get_split
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit
 
@@ -39,7 +39,7 @@ def score_schedule(arm: float, lead_exponent: float, gain_exponent: float, split
     ``episodes`` scenarios of ``split`` (base seed 0): SuR, AHF, MHF with intervals and the mean
     episode length in ticks."""
     schedule = schedule_for_arm_stiffness(ArcFollowerConfig(), arm, lead_exponent, gain_exponent)
-    env = DoorOpeningEnv(get_split(split).env_config(render=False).with_arm_stiffness(arm))
+    env = DoorOpeningEnv(Regime(arm_stiffness=arm).env_config(split, render=False))
     try:
         planner = OraclePlanner(schedule)
         traces = [

@@ -45,6 +45,7 @@ from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.methods import get_method
+from safediff_core.task.regime import CALM, Regime
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
@@ -77,10 +78,12 @@ def reference_variants(methods: tuple[str, ...] = ("oracle", "admittance", "prop
 def learned_variants(
     checkpoints: Mapping[str, Path], train_seed: int, ablations: tuple[str, ...] = ("mean", "other")
 ) -> list[Variant]:
-    """V and V+T from ``checkpoints`` (method -> run), and V+T with each force ablation."""
+    """The learned planners of ``checkpoints`` (method -> run: V and V+T), then each that reads the force
+    history (``MethodRecord.reads_force``: V+T) with each force ablation."""
     variants = [Variant(m, Path(run), None, train_seed) for m, run in checkpoints.items()]
-    if "safediff" in checkpoints:
-        variants += [Variant("safediff", Path(checkpoints["safediff"]), a, train_seed) for a in ablations]
+    for method, run in checkpoints.items():
+        if get_method(method).reads_force:
+            variants += [Variant(method, Path(run), a, train_seed) for a in ablations]
     return variants
 
 
@@ -93,7 +96,8 @@ def selected_runs(
     from safediff_core.training.runs import train_for_profile
 
     data = ensure_dataset(artifacts_dir, profile)
-    return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, rollout_execute=execute) for m in methods}
+    regime = Regime(execute=execute)
+    return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, rollout_regime=regime) for m in methods}
 
 
 def dagger_runs(
@@ -123,8 +127,7 @@ def dagger_runs(
             run,
             rounds=1,
             seed=seed,
-            execute=execute,
-            disturbance_kind=disturbance_kind,
+            regime=Regime(disturbance=disturbance_kind, execute=execute),
         )[-1]["run"]
         for m, run in start_runs.items()
     }
@@ -147,14 +150,14 @@ def rule_relabelled_runs(
     from safediff_core.training import TrainingData, train_for_profile
 
     data = ensure_dataset(artifacts_dir, profile)
-    fields = {"split": "onpolicy", "seed": seed, "executor_rule": rule, "execute": execute}
+    fields = {"split": "onpolicy", "seed": seed, "executor_rule": rule, "regime": Regime(execute=execute)}
     config = fingerprinted_config(artifacts_dir, profile, "dataset-onpolicy", **fields)
     generate(config, progress=False)
     runs = {}
     for method, start in start_runs.items():
         training = TrainingData(Path(data), init_from=Path(start), add=(config.split_dir,))
         runs[method] = train_for_profile(
-            training, artifacts_dir, profile, method, seed=seed, progress=False, rollout_execute=execute
+            training, artifacts_dir, profile, method, seed=seed, progress=False, rollout_regime=Regime(execute=execute)
         )
     return runs
 
@@ -183,7 +186,8 @@ def push_dataset(artifacts_dir: Path, profile: str, kind: str = "tool_lean", siz
     """The demonstrations under the periodic push ``kind`` (at ``size``, default its calibrated one)
     whose labels compensate each push once it has begun (``data.demonstrator.push_compensated``): the
     same scenarios as the calm training set, in a dataset folder of its own, generated if missing."""
-    return _training_set(artifacts_dir, profile, f"dataset-{kind}", disturbance_kind=kind, disturbance_size=size)
+    regime = Regime(disturbance=kind, disturbance_size=size)
+    return _training_set(artifacts_dir, profile, f"dataset-{kind}", regime=regime)
 
 
 def push_trained_runs(
@@ -199,7 +203,7 @@ def push_trained_runs(
     """V and V+T trained with ``profile``'s recipe on :func:`push_dataset`. ``epochs``: train longer
     than the recipe; ``select_under_push``: pick the checkpoint on validation rollouts under the push."""
     data = push_dataset(artifacts_dir, profile, kind, size)
-    recipe = {"epochs": epochs, "rollout_disturbance": kind if select_under_push else None}
+    recipe = {"epochs": epochs, "rollout_regime": Regime(disturbance=kind) if select_under_push else None}
     return _trained(data, artifacts_dir, profile, seed, methods, **recipe)
 
 
@@ -217,7 +221,7 @@ def stiffness_dataset(artifacts_dir: Path, profile: str, arm_stiffness: float | 
 
     if arm_stiffness is None:
         return ensure_dataset(artifacts_dir, profile, progress=False)
-    return _training_set(artifacts_dir, profile, "dataset-arm", arm_stiffness=arm_stiffness)
+    return _training_set(artifacts_dir, profile, "dataset-arm", regime=Regime(arm_stiffness=arm_stiffness))
 
 
 def stiffness_trained_runs(
@@ -230,33 +234,37 @@ def stiffness_trained_runs(
     """V and V+T trained with ``profile``'s recipe on :func:`stiffness_dataset`, each checkpoint selected
     on validation rollouts on the same arm."""
     data = stiffness_dataset(artifacts_dir, profile, arm_stiffness)
-    return _trained(data, artifacts_dir, profile, seed, methods, rollout_arm_stiffness=arm_stiffness)
+    return _trained(data, artifacts_dir, profile, seed, methods, rollout_regime=Regime(arm_stiffness=arm_stiffness))
+
+
+def axis_regime(axis: str, value: float) -> Regime:
+    """The regime at one point of ``axis``: an edit of the calm task (:data:`AXES`)."""
+    if axis not in AXES:
+        raise ValueError(f"unknown axis {axis!r}: choose one of {', '.join(AXES)}")
+    if axis == "execute":
+        return CALM.replace(execute=int(value))
+    if axis == "lean_n":
+        return CALM.replace(disturbance="tool_lean", disturbance_size=float(value))
+    if axis == "arm_stiffness":
+        return CALM.replace(arm_stiffness=arm_setting(value))
+    return CALM.replace(grasp_shift_m=value / 1000.0)
 
 
 def _config(
     axis: str, value: int, variant: Variant, episodes: int, seed: int, workers: int, scheduler: str | None = None
 ) -> EvalConfig:
-    if axis not in AXES:
-        raise ValueError(f"unknown axis {axis!r}: choose one of {', '.join(AXES)}")
     learned = get_method(variant.method).learned
-    setting = {"execute": int(value)} if axis == "execute" else {}
-    if axis == "lean_n":
-        setting = {"disturbance": True, "disturbance_kind": "tool_lean", "disturbance_size": float(value)}
-    if axis == "arm_stiffness":
-        setting = {"arm_stiffness": arm_setting(value)}
-    if axis == "grasp_shift_mm":
-        setting = {"grasp_shift_m": value / 1000.0}
     return EvalConfig(
         method=variant.method,
         split="test_unseen",
         episodes=episodes,
         seed=seed,
+        regime=axis_regime(axis, value),
         checkpoint=str(variant.checkpoint) if variant.checkpoint is not None else None,
         workers=workers,
         scheduler=scheduler,
         batch=20 if learned else 1,
         force_ablation=variant.force_ablation,
-        **setting,
     )
 
 
@@ -299,7 +307,7 @@ def run_axis(
             if variant.train_seed is not None:
                 folder += f"-{row['regime'] or 'run'}-s{variant.train_seed}"
             _, traces = evaluate_once(config, Path(eval_root) / folder, progress=False)
-            scores = _scores(traces, disturbed=config.disturbance)
+            scores = _scores(traces, disturbed=not config.regime.calm)
             rows.append({**row, "method": variant.method, "force_ablation": variant.force_ablation, **scores})
             rows[-1]["episodes"] = episodes
             rows[-1]["commit"] = git_commit()
@@ -471,13 +479,11 @@ def reference_parts(
     import dataclasses
 
     from safediff_core.policies import AdmittanceConfig, AdmittancePlanner, run_episode
-    from safediff_core.sim.disturbance import disturbance_of_kind
     from safediff_core.sim.env import DoorOpeningEnv
     from safediff_core.task.scenarios import scenario_set
-    from safediff_core.task.splits import get_split
 
-    disturbance = disturbance_of_kind("tool_lean", lean_n) if lean_n is not None else None
-    env = DoorOpeningEnv(get_split("test_unseen").env_config(render=False, disturbance=disturbance))
+    regime = CALM if lean_n is None else CALM.replace(disturbance="tool_lean", disturbance_size=lean_n)
+    env = DoorOpeningEnv(regime.env_config("test_unseen", render=False))
     rows = []
     try:
         for value in values:

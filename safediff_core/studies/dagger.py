@@ -27,6 +27,7 @@ from safediff_core.data.generate import GenerateConfig, fingerprinted_config, ge
 from safediff_core.data.index import load_index
 from safediff_core.data.storage import read_shard
 from safediff_core.studies.table1 import compare_methods
+from safediff_core.task.regime import CALM, Regime
 from safediff_core.training import TrainingData, train_for_profile
 
 DAGGER = "+dagger"
@@ -43,18 +44,14 @@ def onpolicy_config(
     executor_run: Path,
     seed: int = 0,
     round_index: int = 0,
-    execute: int = 1,
-    disturbance_kind: str | None = None,
+    regime: Regime = CALM,
 ) -> GenerateConfig:
     """The generation of one round's on-policy episodes, in a folder named by its fingerprint (which
-    covers the executing model's weights: another model's episodes are another dataset). ``execute``:
-    the planned states the model runs per plan, the closed-loop regime it is relabelled in;
-    ``disturbance_kind``: the episodes run under that periodic push, and the oracle's labels
-    compensate it once begun (``data.demonstrator.push_compensated``)."""
+    covers the executing model's weights: another model's episodes are another dataset). ``regime``: the
+    closed loop's conditions (the planned states the model runs per plan; under a periodic push the
+    oracle's labels compensate it once begun, ``data.demonstrator.push_compensated``)."""
     fields = {"split": "onpolicy", "seed": seed + round_index * ROUND_SEED_STRIDE, "executor": Path(executor_run)}
-    if disturbance_kind is not None:
-        fields["disturbance_kind"] = disturbance_kind
-    return fingerprinted_config(artifacts_dir, profile, "dataset-onpolicy", **fields, execute=execute)
+    return fingerprinted_config(artifacts_dir, profile, "dataset-onpolicy", **fields, regime=regime)
 
 
 def dagger(
@@ -66,19 +63,17 @@ def dagger(
     rounds: int = 1,
     seed: int = 0,
     progress: bool = True,
-    execute: int = 1,
-    disturbance_kind: str | None = None,
+    regime: Regime = CALM,
 ) -> list[dict]:
     """``rounds`` DAgger rounds from ``start_run`` (a behaviour-cloned run of ``method`` on
     ``dataset_dir``'s ``train`` split). Returns one record per round: the executing run, the
     on-policy split folder it produced, and the run trained on the aggregate. Every step is reused
-    when its folder is complete, so a notebook re-run costs nothing. ``execute``: the regime of the
-    closed loop, planned states per plan, for the relabelled episodes and the checkpoint selection;
-    ``disturbance_kind``: that loop runs under the periodic push, its labels compensate it and the
-    checkpoints are selected under it."""
+    when its folder is complete, so a notebook re-run costs nothing. ``regime``: the conditions of the
+    closed loop (planned states per plan, a periodic push whose labels compensate it), for the relabelled
+    episodes and the checkpoint selection alike."""
     records, added, executor = [], (), Path(start_run)
     for r in range(rounds):
-        config = onpolicy_config(artifacts_dir, profile, executor, seed, r, execute, disturbance_kind)
+        config = onpolicy_config(artifacts_dir, profile, executor, seed, r, regime)
         generate(config, progress=progress)
         added = (*added, config.split_dir)
         data = TrainingData(Path(dataset_dir), init_from=executor, add=added)
@@ -89,8 +84,7 @@ def dagger(
             method,
             seed=seed,
             progress=progress,
-            rollout_execute=execute,
-            rollout_disturbance=disturbance_kind,
+            rollout_regime=regime,
         )
         records.append({"round": r + 1, "executor": executor, "onpolicy": config.split_dir, "run": run})
         executor = run

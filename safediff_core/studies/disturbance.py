@@ -17,7 +17,7 @@ import pandas as pd
 from safediff_core.sim.disturbance import DisturbanceConfig
 from safediff_core.studies.calibration import ANSWER_AHF_N, ANSWER_SUR_POINTS
 from safediff_core.studies.table1 import benchmark_table
-from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS
+from safediff_core.task.methods import METHOD_LABELS, learned_methods
 from safediff_core.task.metrics import MetricsConfig, summarize_episodes
 
 RECOVERY_MARGIN_N = 2.0
@@ -202,7 +202,7 @@ def q2_reading(long: pd.DataFrame, recovery: dict[str, pd.DataFrame]) -> Q2Readi
     methods = list(recovery)
     disturbed_ahf = {m: float(value[m, "disturbed", "AHF"]) for m in methods}
     disturbed_sur = {m: float(value[m, "disturbed", "SuR"]) for m in methods}
-    rank = tuple(sorted((m for m in LEARNED_METHODS if m in methods), key=lambda m: disturbed_ahf[m]))
+    rank = tuple(sorted((m for m in learned_methods() if m in methods), key=lambda m: disturbed_ahf[m]))
     holds = rank[0] == "safediff" and disturbed_sur["safediff"] >= max(disturbed_sur[m] for m in rank)
 
     def leads(a: str, b: str, sur_points: float, ahf_n: float) -> bool:

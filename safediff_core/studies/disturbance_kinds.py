@@ -17,6 +17,7 @@ from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.studies.table1 import interval_scores, readings_cells
 from safediff_core.task.methods import get_method, method_label
+from safediff_core.task.regime import Regime
 from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
 
@@ -48,8 +49,7 @@ def run_kinds(
                 method=method,
                 split="test_unseen",
                 episodes=episodes,
-                disturbance=kind != "calm",
-                disturbance_kind=None if kind == "calm" else kind,
+                regime=Regime(disturbance=None if kind == "calm" else kind),
                 checkpoint=str(checkpoint) if checkpoint is not None else None,
                 workers=workers,
                 scheduler=scheduler,

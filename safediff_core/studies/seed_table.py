@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
@@ -31,8 +31,9 @@ from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.paths import ProjectPaths, eval_dir
 from safediff_core.studies.paper_tables import paper_table1
 from safediff_core.studies.table1 import interval_scores
-from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS, REFERENCE_METHODS, get_method
+from safediff_core.task.methods import METHOD_LABELS, get_method, learned_methods, reference_methods
 from safediff_core.task.profiles import get_profile
+from safediff_core.task.regime import Regime
 from safediff_core.task.splits import TEST_SPLITS, get_split
 from safediff_core.training.recipes import train_config_for_profile
 from safediff_core.training.runs import read_train_log, run_dir_for, run_is_complete, train_for_profile
@@ -62,13 +63,16 @@ class SeedTableConfig:
     also scored with its force replaced as each of ``force_ablations`` says."""
 
     profile: str = "full"
-    methods: tuple[str, ...] = REFERENCE_METHODS + LEARNED_METHODS
+    methods: tuple[str, ...] = field(default_factory=lambda: reference_methods() + learned_methods())
     seeds: tuple[int, ...] | None = None
     episodes: int | None = None
     scenario_seed: int = 0
     splits: tuple[str, ...] = TEST_SPLITS
     disturbance_kind: str | None = None
     force_ablations: tuple[str, ...] = ()
+    ablated: tuple[str, ...] = ("safediff",)
+    """The methods scored again with each of ``force_ablations``: each must read the force history
+    (``MethodRecord.reads_force``). The default is the paper's tactile ablation, SafeDiff V+T's."""
 
     def __post_init__(self) -> None:
         from safediff_core.policies.force_ablation import FORCE_ABLATIONS
@@ -80,6 +84,9 @@ class SeedTableConfig:
             get_split(split)
         if self.disturbance_kind is not None and self.disturbance_kind not in DISTURBANCE_KINDS:
             raise ConfigError(f"SeedTableConfig.disturbance_kind must be one of {', '.join(DISTURBANCE_KINDS)}")
+        blind = [m for m in self.ablated if not get_method(m).reads_force]
+        if blind:
+            raise ConfigError(f"SeedTableConfig.ablated: {blind} read no force history, so there is none to replace")
         bad = [a for a in self.force_ablations if a not in FORCE_ABLATIONS]
         if bad:
             raise ConfigError(
@@ -100,8 +107,8 @@ class SeedTableConfig:
         return [
             (method, seed, ablation)
             for method in self.methods
-            for seed in (self.training_seeds if method in LEARNED_METHODS else (None,))
-            for ablation in ((None, *self.force_ablations) if method == "safediff" else (None,))
+            for seed in (self.training_seeds if method in learned_methods() else (None,))
+            for ablation in ((None, *self.force_ablations) if method in self.ablated else (None,))
         ]
 
 
@@ -230,8 +237,7 @@ def run_seed_table(
                 scheduler=scheduler,
                 batch=profile.eval_batch,
                 checkpoint=str(run / "best") if run is not None else None,
-                disturbance=config.disturbance_kind is not None,
-                disturbance_kind=config.disturbance_kind,
+                regime=Regime(disturbance=config.disturbance_kind),
                 force_ablation=ablation,
             )
             kind = f"{config.disturbance_kind}-" if config.disturbance_kind else ""

@@ -27,10 +27,12 @@ from safediff_core.data.generate import default_dataset_dir
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_many
 from safediff_core.shipping import pick_shipped
+from safediff_core.sim.disturbance import DEFAULT_KIND
 from safediff_core.sim.domains import SHIFT_GROUPS
 from safediff_core.studies.table1 import benchmark_table
-from safediff_core.task.methods import LEARNED_METHODS, METHOD_LABELS, SHORT_LABELS
+from safediff_core.task.methods import METHOD_LABELS, SHORT_LABELS, learned_methods
 from safediff_core.task.profiles import Profile
+from safediff_core.task.regime import Regime
 from safediff_core.training import TrainingData, run_dir_for, train_for_profile
 
 
@@ -129,7 +131,7 @@ def shipped_sources(artifacts_dir: Path, profile: str, seed: int = 0) -> tuple[d
     real-proxy runs by Table 2 recipe): every learned method's run of the notebooks and notebook 06's
     trainings (:func:`trained_recipe_runs`)."""
     data = default_dataset_dir(artifacts_dir, profile, seed)
-    main = {m: run_dir_for(artifacts_dir, profile, m, data, seed) for m in LEARNED_METHODS}
+    main = {m: run_dir_for(artifacts_dir, profile, m, data, seed) for m in learned_methods()}
     return main, trained_recipe_runs(artifacts_dir, profile, seed)
 
 
@@ -299,7 +301,7 @@ ABLATION_CONDITIONS: tuple[tuple[str, tuple[str, ...] | None], ...] = (
     *((group, (group,)) for group in SHIFT_GROUPS),
     ("all (the real-proxy domain)", None),
 )
-"""The per-shift ablation: (condition name, ``EvalConfig.shifts``). Every condition runs the real-proxy
+"""The per-shift ablation: (condition name, ``Regime.shifts``). Every condition runs the real-proxy
 seen door's trials; only the listed shift groups of the real-proxy domain are applied."""
 
 
@@ -328,7 +330,7 @@ def table2_cell_jobs(
                 split=cell.split,
                 episodes=profile.proxy_trials,
                 seed=seed,
-                disturbance=cell.disturbance,
+                regime=Regime(disturbance=DEFAULT_KIND if cell.disturbance else None),
                 workers=profile.workers,
                 batch=profile.eval_batch,
                 checkpoint=str(checkpoint) if checkpoint else None,
@@ -385,7 +387,7 @@ def evaluate_shift_ablation(
                 workers=profile.workers,
                 batch=profile.eval_batch,
                 checkpoint=str(runs[key] / "best"),
-                shifts=shifts,
+                regime=Regime(shifts=shifts),
             )
             name = "all" if shifts is None else "+".join(shifts).replace(" ", "_") or "none"
             jobs["ablation", key, condition] = (config, Path(eval_dir) / f"06-ablation-{key}-{name}")

@@ -13,7 +13,7 @@ one line before the simulator loads.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +48,13 @@ class MethodRecord:
     """Plans from a trained checkpoint (``--checkpoint``); its network is ``models.registry``'s entry."""
     colour: str
     """Its colour in every figure (hex): the references greys and brown, the learned methods saturated."""
+    reads_force: bool = False
+    """Its network takes the force history (learned methods only): a force ablation
+    (``policies.force_ablation``) can replace that history, and the studies' force-ablated twins are
+    built for it. A method that never reads force has nothing to ablate."""
+    distils: bool = False
+    """Below the ``paper`` profile it plans with a one-pass student distilled from the network it trains
+    (``training.recipes.distils``); learned diffusion methods only."""
     smoke_network: Mapping[str, Any] = field(default_factory=dict)
     """Network fields the ``smoke`` profile overrides (the same layers at a few thousand parameters);
     learned methods only."""
@@ -59,8 +66,8 @@ class MethodRecord:
     """Where the method's rows stand in the paper's tables (0 first), so ours print in its order."""
 
     def __post_init__(self) -> None:
-        if self.smoke_network and not self.learned:
-            raise ConfigError(f"method {self.name!r}: only a learned method has a smoke network")
+        if (self.smoke_network or self.reads_force or self.distils) and not self.learned:
+            raise ConfigError(f"method {self.name!r}: only a learned method has a network (smoke, force, student)")
         for split, scores in self.paper_table1.items():
             if len(scores) != len(TABLE1_SCORES):
                 raise ConfigError(f"method {self.name!r}: paper Table 1 row {split!r} needs {len(TABLE1_SCORES)}")
@@ -84,6 +91,8 @@ _RECORDS = (
         "SafeDiff V+T",
         True,
         "#1f77b4",
+        reads_force=True,
+        distils=True,
         smoke_network={**_SMOKE_UNET, "force_token_dim": 16},
         paper_position=4,
         paper_table1={
@@ -104,6 +113,7 @@ _RECORDS = (
         "SafeDiff V",
         True,
         "#17becf",
+        distils=True,
         smoke_network={**_SMOKE_UNET, "force_token_dim": 16},
         paper_position=3,
         paper_table1={
@@ -117,6 +127,7 @@ _RECORDS = (
         "SHF",
         True,
         "#2ca02c",
+        reads_force=True,
         smoke_network={**_SMOKE_TRANSFORMER, "layers": 1},
         paper_position=0,
         paper_table1={
@@ -148,6 +159,7 @@ _RECORDS = (
         "Haptic-ACT",
         True,
         "#ff7f0e",
+        reads_force=True,
         smoke_network={
             **_SMOKE_TRANSFORMER,
             "encoder_layers": 1,
@@ -184,15 +196,18 @@ VARIANTS = {"+dagger": ("+ DAgger", "+ DAgger")}
 
 
 def reference_methods() -> tuple[str, ...]:
+    """The non-learned planners, registered ones included (every call reads :data:`METHODS` anew)."""
     return tuple(name for name, m in METHODS.items() if not m.learned)
 
 
 def learned_methods() -> tuple[str, ...]:
+    """The methods that plan from a trained checkpoint, registered ones included."""
     return tuple(name for name, m in METHODS.items() if m.learned)
 
 
-REFERENCE_METHODS = reference_methods()
-LEARNED_METHODS = learned_methods()
+def force_reading_methods() -> tuple[str, ...]:
+    """The learned methods whose network reads the force history (:attr:`MethodRecord.reads_force`)."""
+    return tuple(name for name, m in METHODS.items() if m.reads_force)
 
 
 def get_method(name: str) -> MethodRecord:
@@ -224,8 +239,26 @@ def result_keys() -> tuple[str, ...]:
     return tuple(METHODS) + tuple(f"{m}{s}" for s in VARIANTS for m in learned_methods())
 
 
-RESULT_KEYS = result_keys()
-METHOD_LABELS: dict[str, str] = {key: method_label(key) for key in RESULT_KEYS}
+class _Labels(Mapping[str, str]):
+    """Every result key's label, read from the records at each lookup (so a method registered after
+    import is labelled like the others)."""
+
+    def __init__(self, short: bool) -> None:
+        self._short = short
+
+    def __getitem__(self, key: str) -> str:
+        if key not in result_keys():
+            raise KeyError(key)
+        return method_label(key, self._short)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(result_keys())
+
+    def __len__(self) -> int:
+        return len(result_keys())
+
+
+METHOD_LABELS: Mapping[str, str] = _Labels(short=False)
 """Label of every result key, for tables and legends."""
-SHORT_LABELS: dict[str, str] = {key: method_label(key, short=True) for key in RESULT_KEYS}
+SHORT_LABELS: Mapping[str, str] = _Labels(short=True)
 """Short label of every result key, for axis ticks."""

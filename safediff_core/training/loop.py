@@ -52,6 +52,7 @@ from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.registry import build_model, default_config
 from safediff_core.paths import relative_to_root
 from safediff_core.task.metrics import MetricsConfig
+from safediff_core.task.regime import Regime
 from safediff_core.task.splits import get_split
 from safediff_core.training.recipes import TrainConfig
 from safediff_core.utils.atomic import atomic_path
@@ -118,27 +119,13 @@ class RolloutScorer:
     run in lockstep on up to :data:`ROLLOUT_BATCH` environments and planned in one model batch, as
     ``evaluate --batch`` does."""
 
-    def __init__(
-        self,
-        episodes: int,
-        seed: int,
-        split: str = "val",
-        execute: int = 1,
-        disturbance: str | None = None,
-        arm_stiffness: float | None = None,
-    ) -> None:
+    def __init__(self, episodes: int, seed: int, split: str = "val", regime: Regime | None = None) -> None:
         from safediff_core.sim.env import DoorOpeningEnv
         from safediff_core.task.scenarios import scenario_set
-        from safediff_core.task.splits import get_split
 
         self.scenarios = scenario_set(split, episodes, seed)
-        self.execute, self.disturbance, self.arm_stiffness = execute, disturbance, arm_stiffness
-        push = None
-        if disturbance is not None:
-            from safediff_core.sim.disturbance import disturbance_of_kind
-
-            push = disturbance_of_kind(disturbance)
-        config = get_split(split).env_config(disturbance=push).with_arm_stiffness(arm_stiffness)
+        self.regime = regime or Regime()
+        config = self.regime.env_config(split)
         self.envs = [DoorOpeningEnv(config) for _ in range(min(episodes, ROLLOUT_BATCH))]
 
     def score(self, model: torch.nn.Module, normalizer) -> dict[str, float]:
@@ -150,7 +137,9 @@ class RolloutScorer:
 
         planner = LearnedPlanner.for_model(model, normalizer)
         planners = [planner] + [planner.replica() for _ in self.envs[1:]]
-        results = run_episodes_lockstep(self.envs, planners, self.scenarios, plan_many=plan_batch, execute=self.execute)
+        results = run_episodes_lockstep(
+            self.envs, planners, self.scenarios, plan_many=plan_batch, execute=self.regime.execute
+        )
         traces = pd.concat([r.trace for r in results], ignore_index=True)
         metrics = compute_metrics(traces)
         return {
@@ -419,7 +408,7 @@ def _set_up(
     )
     out_dir.mkdir(parents=True, exist_ok=True)
     trained_on = data.record()
-    train_record = dataclasses.asdict(train_config)
+    train_record = train_config.record()
     settings = {
         "method": method,
         "model_config": dataclasses.asdict(model_config),
@@ -467,9 +456,7 @@ def _train(
             train_config.rollout_episodes,
             train_config.seed,
             get_split(data.split).validation,
-            train_config.rollout_execute,
-            train_config.rollout_disturbance,
-            train_config.rollout_arm_stiffness,
+            train_config.rollout_regime,
         )
     first_epoch = len(log_rows)
     start = set_up_start - (log_rows[-1]["seconds"] if log_rows else 0.0)
@@ -581,10 +568,8 @@ def _rule(scorer: RolloutScorer | None) -> str:
         return "validation loss"
     rule = MetricsConfig()
     cost = f"AHF + {rule.max_force_n:g} N x fraction of doors left below {rule.success_angle_deg:g} deg"
-    executing = f", {scorer.execute} planned states executed per plan" if scorer.execute > 1 else ""
-    pushed = f", under the {scorer.disturbance} disturbance" if scorer.disturbance is not None else ""
-    arm = f", arm stiffness {scorer.arm_stiffness:g} N/m" if scorer.arm_stiffness is not None else ""
-    return f"lowest rollout cost ({cost}) on {len(scorer.scenarios)} val scenarios{executing}{pushed}{arm}"
+    regime = scorer.regime.describe()
+    return f"lowest rollout cost ({cost}) on {len(scorer.scenarios)} val scenarios" + (f", {regime}" if regime else "")
 
 
 def _save_state(path: Path, model, ema, optimizer, generator, settings, log_rows, best) -> None:

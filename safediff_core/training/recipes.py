@@ -22,21 +22,24 @@ worse for little speed ("CPU-sized SafeDiff" in ``benchmarks/results/design_deci
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from safediff_core.errors import ConfigError
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import default_config, method_spec
-from safediff_core.sim.stiffness import check_arm_stiffness
 from safediff_core.task.methods import get_method
 from safediff_core.task.profiles import get_profile
+from safediff_core.task.regime import Regime
+from safediff_core.utils.fingerprint import fingerprint_dict
 from safediff_core.utils.inputs import check_seed
 
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """Optimisation settings; the defaults are the paper's (see the module docstring for ``cpu``)."""
+    """Optimisation settings. The defaults are the paper's optimiser (AdamW at lr 1e-4, x 0.985 per epoch,
+    batch 256) over fewer epochs than its 500; every profile sets its own recipe
+    (:func:`train_config_for_profile`, the module docstring)."""
 
     epochs: int = 50
     batch_size: int = 256
@@ -54,21 +57,16 @@ class TrainConfig:
     rollout_every: int = 1
     """Roll out every this many epochs (and always after the last one); ``best/`` is chosen among
     the epochs that were rolled out (Diffusion Policy's ``rollout_every``)."""
-    rollout_execute: int = 1
-    """Planned states the rollouts execute per plan: the regime the model will be evaluated in, so that
-    ``best/`` is chosen on the policy that is evaluated."""
-    rollout_disturbance: str | None = None
-    """The rollouts run under this disturbance kind (``sim.disturbance``, at its calibrated size), the
-    regime the model will be evaluated in; ``None``: calm."""
-    rollout_arm_stiffness: float | None = None
-    """The rollouts' arm stiffness mean (N/m, :mod:`safediff_core.sim.stiffness`), the arm the model will
-    be evaluated on; ``None``: the paper's."""
+    rollout_regime: Regime = field(default_factory=Regime)
+    """The conditions the rollouts run in (:class:`~safediff_core.task.regime.Regime`: planned states per
+    plan, disturbance, arm, grasp): the regime the model will be evaluated in, so that ``best/`` is chosen
+    on the policy that is evaluated. The default: the paper's calm task, replanning every tick."""
     seed: int = 0
     threads: int = 2
     """Torch intra-op threads on the CPU."""
 
     def __post_init__(self) -> None:
-        for name in ("epochs", "batch_size", "threads", "rollout_every", "rollout_execute"):
+        for name in ("epochs", "batch_size", "threads", "rollout_every"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"TrainConfig.{name} must be > 0, got {getattr(self, name)}")
         if self.lr_schedule not in ("exponential", "cosine"):
@@ -78,11 +76,26 @@ class TrainConfig:
         if self.warmup_steps < 0 or self.rollout_episodes < 0:
             raise ConfigError("TrainConfig.warmup_steps and rollout_episodes must be >= 0")
         check_seed(self.seed)
-        if self.rollout_disturbance is not None:
-            from safediff_core.sim.disturbance import disturbance_of_kind
+        if not isinstance(self.rollout_regime, Regime):
+            raise ConfigError(f"TrainConfig.rollout_regime must be a Regime, got {type(self.rollout_regime).__name__}")
 
-            disturbance_of_kind(self.rollout_disturbance)  # an unknown kind: one line
-        check_arm_stiffness(self.rollout_arm_stiffness, "TrainConfig.rollout_arm_stiffness")
+    def fingerprint_record(self) -> dict:
+        """The recipe as a run folder's fingerprint digests it: every field, the rollouts' regime as the
+        ``rollout_*`` fields it differs from the calm task in (``rollout_disturbance`` the kind), so a run
+        at the calm defaults keeps the name it had before its rollouts had a regime."""
+        regime = {("disturbance" if k == "disturbance_kind" else k): v for k, v in self.rollout_regime.record().items()}
+        return {**fingerprint_dict(self, exclude=("rollout_regime",)), **{f"rollout_{k}": v for k, v in regime.items()}}
+
+    def record(self) -> dict:
+        """The recipe as a run's settings and every checkpoint's ``config.json`` store it:
+        :meth:`fingerprint_record` with the three rollout fields runs have always stored written out."""
+        regime = self.rollout_regime
+        always = {
+            "rollout_execute": regime.execute,
+            "rollout_disturbance": regime.disturbance,
+            "rollout_arm_stiffness": regime.arm_stiffness,
+        }
+        return {**always, **self.fingerprint_record()}
 
 
 CPU_RECIPE = {"batch_size": 64, "lr": 1e-3, "lr_schedule": "cosine", "warmup_steps": 200}
@@ -100,11 +113,6 @@ every two-epoch run logged at ``quick`` (thirteen: the five shipped with commit 
 ``benchmarks/results/seed_study.md``'s default rows) the rollouts chose that last epoch; the first
 epoch's rollout (15-24 s a training, ``benchmarks/results/training_budget.md``) chose nothing. Longer
 runs (an ``epochs`` override) still choose among every second epoch."""
-
-
-REGIME_FIELDS = {"rollout_execute": 1, "rollout_disturbance": None, "rollout_arm_stiffness": None}
-"""Fields of the rollouts' regime and their defaults: a run at the defaults keeps the folder name it had
-before the fields existed (``training.runs.run_dir_for`` leaves them out of its fingerprint)."""
 
 
 def train_config_for_profile(profile_name: str, proxy: bool = False, dagger: bool = False, **overrides) -> TrainConfig:
@@ -180,18 +188,14 @@ def student_configs(
     return network, DiffusionConfig(sampler="distilled", sample_steps=1, teacher_steps=teacher_diffusion.sample_steps)
 
 
-DISTILLED_METHODS = ("safediff", "safediff_v")
-"""The methods that plan, below ``paper``, with a one-pass student distilled from the network they train
-(SafeDiff V+T and V switch together; the UniDoorManip baseline keeps its authors' DDIM). On 150 unseen
-scenarios paired against the teacher's two DDIM steps, the student loses no more than 3 success
-points and adds no more than 0.3 N of mean harmful force, in 3 ms a plan instead of 8-10
-(``benchmarks/results/samplers_*.md``; ``docs/design.md``, "One-pass planning")."""
-
-
 def distils(profile_name: str, method: str) -> bool:
-    """Whether ``method`` plans at a profile with a distilled student (:data:`DISTILLED_METHODS`, every
-    profile below ``paper``, which keeps the paper's DDIM)."""
-    return method in DISTILLED_METHODS and get_profile(profile_name).name in PROFILE_SAMPLE_STEPS
+    """Whether ``method`` plans at a profile with a distilled student: its record says it distils
+    (``MethodRecord.distils``: SafeDiff V+T and V switch together; the UniDoorManip baseline keeps its
+    authors' DDIM), at every profile below ``paper``, which keeps the paper's DDIM. On 150 unseen scenarios
+    paired against the teacher's two DDIM steps, the student loses no more than 3 success points and adds
+    no more than 0.3 N of mean harmful force, in a third of the plan's time (``benchmarks/results/samplers_*.md``;
+    ``docs/design.md``, "One-pass planning")."""
+    return get_method(method).distils and get_profile(profile_name).name in PROFILE_SAMPLE_STEPS
 
 
 def teacher_recipe(profile_name: str, method: str, config: TrainConfig) -> TrainConfig:

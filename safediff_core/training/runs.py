@@ -17,7 +17,6 @@ from safediff_core.task.profiles import get_profile
 from safediff_core.task.splits import get_split
 from safediff_core.training.loop import TrainingData, train_planner
 from safediff_core.training.recipes import (
-    REGIME_FIELDS,
     TrainConfig,
     diffusion_config_for_profile,
     distils,
@@ -26,6 +25,7 @@ from safediff_core.training.recipes import (
     teacher_recipe,
     train_config_for_profile,
 )
+from safediff_core.utils.fingerprint import fingerprint_dict, versioned
 
 
 def run_is_complete(
@@ -43,7 +43,6 @@ def run_dir_for(
     method: str,
     data: TrainingData | Path,
     seed: int = 0,
-    rollout_execute: int = 1,
     **recipe_overrides,
 ) -> Path:
     """Where the notebooks keep the run of ``method``'s planner: ``artifacts/<profile>/runs/<method>-<fingerprint>``.
@@ -52,18 +51,18 @@ def run_dir_for(
     the training recipe, so notebooks 02 and 03 (and the benchmark) share one run, and a changed
     recipe never resumes an old one. A split that holds fewer episodes than the profile's (the
     preview a fast-path DAgger round trains on) adds its count, so its run is never taken for one
-    trained on the whole split. ``rollout_execute``: the planned states per plan its checkpoint is
-    selected in (``TrainConfig.rollout_execute``); ``recipe_overrides``: other fields of the recipe
-    (``epochs``, ``rollout_disturbance``). Where the profile distils (``recipes.distils``) the planner
+    trained on the whole split. ``recipe_overrides``: fields of the recipe (``epochs``, the regime its
+    checkpoint is selected in, ``rollout_regime``). Where the profile distils (``recipes.distils``) the planner
     is the student, whose fingerprint names its teacher's run (:func:`teacher_run_dir_for`).
     """
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
-    teacher = teacher_run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute, **recipe_overrides)
+    teacher = teacher_run_dir_for(artifacts_dir, profile, method, data, seed, **recipe_overrides)
     if not distils(profile, method):
         return teacher
-    config = _recipe(profile, data, seed, rollout_execute, recipe_overrides)
+    config = _recipe(profile, data, seed, recipe_overrides)
     network, sampler = student_configs(profile, method)
     init = _student_init(data)
+    # The student's sampler whole (a student's name has always digested every field of it).
     key = [method, teacher.name, dataclasses.asdict(network), dataclasses.asdict(sampler), _recipe_key(config)]
     if init is not None:
         key.append(resolve_checkpoint_dir(init).parent.name)
@@ -76,24 +75,19 @@ def teacher_run_dir_for(
     method: str,
     data: TrainingData | Path,
     seed: int = 0,
-    rollout_execute: int = 1,
     **recipe_overrides,
 ) -> Path:
     """The run of the network ``method`` trains on ``data`` (the teacher, where the profile distils;
     the planner itself elsewhere): :func:`run_dir_for`'s fingerprint of the teacher's data, model
     and recipe (:func:`~safediff_core.training.recipes.teacher_recipe`)."""
     data = _teacher_data(data if isinstance(data, TrainingData) else TrainingData(Path(data)), profile, method)
-    config = teacher_recipe(profile, method, _recipe(profile, data, seed, rollout_execute, recipe_overrides))
+    config = teacher_recipe(profile, method, _recipe(profile, data, seed, recipe_overrides))
     model_config = model_config_for_profile(profile, method)
     init = resolve_checkpoint_dir(Path(data.init_from)).parent.name if data.init_from is not None else None
     key = [method, Path(data.dataset_dir).name, dataclasses.asdict(model_config), _recipe_key(config)]
     diffusion = diffusion_config_for_profile(profile, method)
     if diffusion is not None:  # only where it is not the default, so the other profiles' folders keep their names
-        fields = dataclasses.asdict(diffusion)
-        for name, default in SAMPLER_FIELDS.items():  # the DDIM runs keep the names they had before samplers
-            if fields[name] == default:
-                del fields[name]
-        key.append(fields)
+        key.append(fingerprint_dict(diffusion))  # the DDIM runs keep the names they had before samplers
     if data != TrainingData(data.dataset_dir):
         key += [data.split, data.fraction, init]
     if data.add:
@@ -104,26 +98,16 @@ def teacher_run_dir_for(
     return runs_dir(artifacts_dir, profile) / f"{method}-{_digest(key)}"
 
 
-SAMPLER_FIELDS = {"sampler": "ddim", "teacher_steps": 2}
-"""Fields of ``DiffusionConfig`` a DDIM run's fingerprint leaves out at their defaults."""
-
-
-def _recipe(profile: str, data: TrainingData, seed: int, rollout_execute: int, overrides: dict) -> TrainConfig:
-    return train_config_for_profile(
-        profile, proxy=data.proxy, dagger=data.dagger, seed=seed, rollout_execute=rollout_execute, **overrides
-    )
+def _recipe(profile: str, data: TrainingData, seed: int, overrides: dict) -> TrainConfig:
+    return train_config_for_profile(profile, proxy=data.proxy, dagger=data.dagger, seed=seed, **overrides)
 
 
 def _recipe_key(config: TrainConfig) -> dict:
-    recipe = dataclasses.asdict(config)
-    for name, default in REGIME_FIELDS.items():  # at their defaults, runs keep their earlier folder names
-        if recipe[name] == default:
-            del recipe[name]
-    return recipe
+    return config.fingerprint_record()
 
 
 def _digest(key: list) -> str:
-    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:8]
+    return hashlib.sha256(json.dumps(versioned(key), sort_keys=True).encode()).hexdigest()[:8]
 
 
 def teacher_checkpoint(student: Path) -> Path | None:
@@ -164,18 +148,17 @@ def train_for_profile(
     method: str,
     seed: int = 0,
     progress: bool = True,
-    rollout_execute: int = 1,
     **recipe_overrides,
 ) -> Path:
     """Train ``method``'s planner with the profile's recipe unless its run is complete; returns the run
     folder. Where the profile distils, first its teacher (fine-tuned from the initial student's
     teacher when ``data`` fine-tunes), then the student from it (fine-tuned from the initial student).
-    ``rollout_execute``: select the checkpoints on rollouts that execute that many planned states
-    per plan; ``recipe_overrides``: other recipe fields (``epochs``, ``rollout_disturbance``)."""
+    ``recipe_overrides``: recipe fields (``epochs``; ``rollout_regime``, the conditions the checkpoints
+    are selected in)."""
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
-    config = _recipe(profile, data, seed, rollout_execute, recipe_overrides)
+    config = _recipe(profile, data, seed, recipe_overrides)
     teacher_data = _teacher_data(data, profile, method)
-    teacher = teacher_run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute, **recipe_overrides)
+    teacher = teacher_run_dir_for(artifacts_dir, profile, method, data, seed, **recipe_overrides)
     if not run_is_complete(teacher, profile, data.proxy, seed, data.dagger, config.epochs):
         model_config = model_config_for_profile(profile, method)
         diffusion = diffusion_config_for_profile(profile, method)
@@ -183,7 +166,7 @@ def train_for_profile(
         train_planner(teacher_data, teacher, method, model_config, recipe, diffusion, progress=progress)
     if not distils(profile, method):
         return teacher
-    student = run_dir_for(artifacts_dir, profile, method, data, seed, rollout_execute, **recipe_overrides)
+    student = run_dir_for(artifacts_dir, profile, method, data, seed, **recipe_overrides)
     if not run_is_complete(student, profile, data.proxy, seed, data.dagger, config.epochs):
         student_data = dataclasses.replace(data, init_from=_student_init(data), teacher=teacher / "best")
         network, sampler = student_configs(profile, method)

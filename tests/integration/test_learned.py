@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 from safediff_core.data.generate import GenerateConfig, generate
-from safediff_core.task.methods import LEARNED_METHODS
+from safediff_core.sim.disturbance import DEFAULT_KIND
+from safediff_core.task.methods import learned_methods
+from safediff_core.task.regime import Regime
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
@@ -24,7 +26,7 @@ def dataset(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("method", LEARNED_METHODS)
+@pytest.mark.parametrize("method", learned_methods())
 def test_train_then_evaluate_through_the_cli(dataset, tmp_path, method):
     run = tmp_path / method
     result = run_cli(
@@ -237,7 +239,13 @@ def test_force_ablations_show_the_training_forces_and_v_ignores_force(dataset, t
             progress=False,
         )
     donors = read_episode_arrays(dataset / "train", "force_histories", 64)
-    config = dict(method="safediff", split="test_unseen", episodes=1, checkpoint=str(tmp_path / "safediff"), execute=2)
+    config = dict(
+        method="safediff",
+        split="test_unseen",
+        episodes=1,
+        checkpoint=str(tmp_path / "safediff"),
+        regime=Regime(execute=2),
+    )
     mean = make_planner(EvalConfig(**config, force_ablation="mean"))
     measured = np.ones((len(donors[0][0]), 3), dtype=np.float32)
     np.testing.assert_allclose(mean.replacement(measured), np.concatenate(donors).mean(axis=0), rtol=1e-6)
@@ -271,7 +279,7 @@ def test_evaluations_on_one_pool_are_each_what_it_gives_alone(dataset, tmp_path)
     learned = {"method": "safediff", "checkpoint": checkpoint, "batch": 2, "workers": 2}
     configs = {
         "learned": EvalConfig(split="test_unseen", episodes=3, **learned),
-        "pushed": EvalConfig(split="test_seen", episodes=2, disturbance=True, **learned),
+        "pushed": EvalConfig(split="test_seen", episodes=2, regime=Regime(disturbance=DEFAULT_KIND), **learned),
         "geometric": EvalConfig(method="geometric", split="test_unseen", episodes=3, workers=2),
     }
     jobs = {key: (config, tmp_path / "eval" / key) for key, config in configs.items()}

@@ -18,7 +18,7 @@ from safediff_core.models.safediff import SafeDiffConfig
 from safediff_core.models.weight_encoding import SCALE_SUFFIX, decode_state, encode_state
 from safediff_core.shipping import check_deviations, check_pretrained, export_pretrained, shipped_run, source_run_name
 from safediff_core.studies.table2 import RECIPES
-from safediff_core.task.methods import LEARNED_METHODS
+from safediff_core.task.methods import learned_methods
 from safediff_core.training import TrainConfig, train_planner
 
 TINY = SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16)
@@ -123,7 +123,7 @@ def test_an_interrupted_export_leaves_the_shipped_model_as_it_was(run, shipped, 
     assert sorted(p.name for p in shipped.parent.iterdir()) == ["safediff"]  # no staging folder left
 
 
-SHIPPED = (*LEARNED_METHODS, *(r.key for r in RECIPES if r.fraction > 0))
+SHIPPED = (*learned_methods(), *(r.key for r in RECIPES if r.fraction > 0))
 """Every main-simulator planner and every real-proxy training of notebook 06."""
 
 

@@ -18,6 +18,7 @@ from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
 from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS, series_stiffness
 from safediff_core.studies.arm_schedule import best_exponents
+from safediff_core.task.regime import Regime
 from safediff_core.training.recipes import TrainConfig
 
 
@@ -75,9 +76,9 @@ def test_only_the_mean_of_the_arms_stiffness_moves():
 @pytest.mark.parametrize(
     "build",
     [
-        lambda: EvalConfig("oracle", "test_unseen", 4, arm_stiffness=100.0),
-        lambda: GenerateConfig(split="train", out=Path("unused"), arm_stiffness=1e6),
-        lambda: TrainConfig(rollout_arm_stiffness=-3.0),
+        lambda: EvalConfig("oracle", "test_unseen", 4, regime=Regime(arm_stiffness=100.0)),
+        lambda: GenerateConfig(split="train", out=Path("unused"), regime=Regime(arm_stiffness=1e6)),
+        lambda: TrainConfig(rollout_regime=Regime(arm_stiffness=-3.0)),
     ],
 )
 def test_an_arm_stiffness_out_of_range_is_one_line_naming_the_field(build):
@@ -87,9 +88,11 @@ def test_an_arm_stiffness_out_of_range_is_one_line_naming_the_field(build):
 
 def test_settings_at_the_papers_arm_keep_their_records_and_fingerprints():
     assert "arm_stiffness" not in EvalConfig("oracle", "test_unseen", 4).record()
-    assert EvalConfig("oracle", "test_unseen", 4, arm_stiffness=8000.0).record()["arm_stiffness"] == 8000.0
+    assert (
+        EvalConfig("oracle", "test_unseen", 4, regime=Regime(arm_stiffness=8000.0)).record()["arm_stiffness"] == 8000.0
+    )
     calm = GenerateConfig(split="train", out=Path("unused"))
-    stiff = dataclasses.replace(calm, arm_stiffness=8000.0)
+    stiff = dataclasses.replace(calm, regime=Regime(arm_stiffness=8000.0))
     assert calm.expert() == ArcFollowerConfig(horizon=16)
     assert stiff.fingerprint() != calm.fingerprint()
     assert stiff.env_config().randomization.ee_stiffness[0] == 8000.0
@@ -118,7 +121,7 @@ def test_the_fit_opens_every_door_first_then_keeps_the_papers_pace():
 def test_every_reference_plans_with_the_schedule_of_the_evaluated_arm(method):
     from safediff_core.evaluation.planners import make_planner
 
-    stiff = make_planner(EvalConfig(method, "test_unseen", 4, arm_stiffness=8000.0))
+    stiff = make_planner(EvalConfig(method, "test_unseen", 4, regime=Regime(arm_stiffness=8000.0)))
     assert stiff.config == schedule_for_arm_stiffness(ArcFollowerConfig(), 8000.0)
     assert make_planner(EvalConfig(method, "test_unseen", 4)).config == ArcFollowerConfig()
 

@@ -36,9 +36,9 @@ def sample(model, data: dict[str, torch.Tensor]) -> torch.Tensor:
 
 
 def test_every_learned_method_is_registered():
-    from safediff_core.task.methods import LEARNED_METHODS
+    from safediff_core.task.methods import learned_methods
 
-    assert set(METHOD_SPECS) == set(LEARNED_METHODS)
+    assert set(METHOD_SPECS) == set(learned_methods())
 
 
 @pytest.mark.parametrize("method", sorted(TINY_CONFIGS))

@@ -145,11 +145,11 @@ def test_the_success_rule_table_shows_both_readings_and_where_the_peaks_are():
 
 def test_the_q2_reading_asks_whether_the_push_poses_the_question_and_whether_v_t_answers_it():
     from safediff_core.studies.disturbance import q2_reading
-    from safediff_core.task.methods import LEARNED_METHODS, REFERENCE_METHODS
+    from safediff_core.task.methods import learned_methods, reference_methods
 
     def long(ahf: dict[str, float], sur: dict[str, float]) -> pd.DataFrame:
         rows = []
-        for m in (*REFERENCE_METHODS, *LEARNED_METHODS):
+        for m in (*reference_methods(), *learned_methods()):
             for split in ("calm", "disturbed"):
                 rows += [
                     {"method": m, "split": split, "metric": "AHF", "value": ahf.get(m, 6.0)},
@@ -157,7 +157,7 @@ def test_the_q2_reading_asks_whether_the_push_poses_the_question_and_whether_v_t
                 ]
         return pd.DataFrame(rows)
 
-    recovery = {m: pd.DataFrame({"recovery_s": [0.2, np.nan]}) for m in (*REFERENCE_METHODS, *LEARNED_METHODS)}
+    recovery = {m: pd.DataFrame({"recovery_s": [0.2, np.nan]}) for m in (*reference_methods(), *learned_methods())}
     best = q2_reading(long({"safediff": 2.9, "oracle": 9.0}, {"safediff": 90.0, "oracle": 20.0}), recovery)
     assert best.holds and best.posed and best.answered and best.learned_rank[0] == "safediff"
     assert best.never_recovered["safediff"] == 50.0

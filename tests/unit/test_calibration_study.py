@@ -7,6 +7,7 @@ import json
 import matplotlib
 
 from safediff_core.studies.calibration import calibration_markdown, reference_variants, run_axis
+from safediff_core.task.regime import Regime
 
 matplotlib.use("Agg")
 
@@ -44,7 +45,7 @@ def test_a_dagger_round_under_a_push_is_a_dataset_of_its_own_run_under_that_push
 
     run = shipped_run("quick", "safediff")
     calm = onpolicy_config(tmp_path, "smoke", run)
-    lean = onpolicy_config(tmp_path, "smoke", run, disturbance_kind="tool_lean")
+    lean = onpolicy_config(tmp_path, "smoke", run, regime=Regime(disturbance="tool_lean"))
     assert calm.out != lean.out, "the pushed episodes never reuse the calm round's folder"
     assert calm.env_config().disturbance is None
     assert lean.env_config().disturbance == disturbance_of_kind("tool_lean")

@@ -10,6 +10,7 @@ from safediff_core.sim.domains import REAL_PROXY, SIM, domain_shift_table
 from safediff_core.sim.doors import CATALOGUE, PROXY_DOORS, PROXY_SEEN_DOOR_IDS, PROXY_UNSEEN_DOOR_IDS, get_door
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
 from safediff_core.sim.force_sensor import ForceSensor, ForceSensorConfig
+from safediff_core.task.regime import Regime
 from safediff_core.task.splits import SPLITS, get_split
 
 
@@ -125,9 +126,11 @@ def test_evaluation_with_one_shift_runs_the_proxy_doors_in_that_domain():
     from safediff_core.evaluation.config import EvalConfig
     from safediff_core.evaluation.evaluate import make_env_config
 
-    config = make_env_config(EvalConfig(method="oracle", split="proxy_seen", episodes=1, shifts=("force sensor",)))
+    config = make_env_config(
+        EvalConfig(method="oracle", split="proxy_seen", episodes=1, regime=Regime(shifts=("force sensor",)))
+    )
     assert config.door_ids == PROXY_SEEN_DOOR_IDS
     assert config.force_sensor == REAL_PROXY.force_sensor and config.randomization == SIM.randomization
     assert "shifts" not in EvalConfig(method="oracle", split="proxy_seen", episodes=1).record()
     with pytest.raises(ValueError, match="real-proxy splits only"):
-        EvalConfig(method="oracle", split="test_seen", episodes=1, shifts=())
+        EvalConfig(method="oracle", split="test_seen", episodes=1, regime=Regime(shifts=()))

@@ -13,6 +13,7 @@ from safediff_core.evaluation.evaluate import make_env_config
 from safediff_core.policies import OraclePlanner, run_episode
 from safediff_core.sim.doors import get_door
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
+from safediff_core.task.regime import Regime
 
 
 def _reset(shift: float) -> DoorOpeningEnv:
@@ -62,7 +63,7 @@ def test_the_oracle_opens_a_door_held_off_its_handles_centre_softly():
     [
         (lambda: EnvConfig(grasp_shift_m=0.2), "EnvConfig.grasp_shift_m"),
         (lambda: EnvConfig(grasp_shift_m=float("nan")), "EnvConfig.grasp_shift_m"),
-        (lambda: EvalConfig("oracle", "test_unseen", 4, grasp_shift_m=-0.07), "--grasp-shift"),
+        (lambda: EvalConfig("oracle", "test_unseen", 4, regime=Regime(grasp_shift_m=-0.07)), "--grasp-shift"),
     ],
 )
 def test_a_shift_off_the_handle_is_one_line_naming_the_field(build, field):
@@ -75,6 +76,6 @@ def test_an_evaluation_carries_the_shift_and_records_it_only_when_set():
     calm = EvalConfig("oracle", "test_unseen", 4)
     assert "grasp_shift_m" not in calm.record()
     assert make_env_config(calm).grasp_shift_m == 0.0
-    shifted = EvalConfig("oracle", "test_unseen", 4, grasp_shift_m=0.04)
+    shifted = EvalConfig("oracle", "test_unseen", 4, regime=Regime(grasp_shift_m=0.04))
     assert shifted.record()["grasp_shift_m"] == 0.04
     assert make_env_config(shifted).grasp_shift_m == 0.04

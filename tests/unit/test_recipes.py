@@ -132,22 +132,24 @@ def test_full_trains_quicks_recipe_from_three_seeds_on_more_scenarios():
 
 def test_the_rollout_regime_names_its_own_run_folders_and_the_default_keeps_the_old_ones(tmp_path):
     from safediff_core.errors import ConfigError
+    from safediff_core.task.regime import Regime
     from safediff_core.training import TrainConfig
     from safediff_core.training.runs import run_dir_for
 
     data = tmp_path / "dataset-0000"
     default = run_dir_for(tmp_path, "quick", "safediff", data)
-    assert run_dir_for(tmp_path, "quick", "safediff", data, 0, 1, rollout_disturbance=None) == default
+    assert run_dir_for(tmp_path, "quick", "safediff", data, 0, rollout_regime=Regime()) == default
     regimes = {
-        run_dir_for(tmp_path, "quick", "safediff", data, 0, 8),
-        run_dir_for(tmp_path, "quick", "safediff", data, 0, 1, rollout_disturbance="tool_lean"),
-        run_dir_for(tmp_path, "quick", "safediff", data, 0, 1, epochs=4),
+        run_dir_for(tmp_path, "quick", "safediff", data, 0, rollout_regime=Regime(execute=8)),
+        run_dir_for(tmp_path, "quick", "safediff", data, 0, rollout_regime=Regime(disturbance="tool_lean")),
+        run_dir_for(tmp_path, "quick", "safediff", data, 0, rollout_regime=Regime(grasp_shift_m=0.02)),
+        run_dir_for(tmp_path, "quick", "safediff", data, 0, epochs=4),
     }
-    assert len(regimes) == 3 and default not in regimes
+    assert len(regimes) == 4 and default not in regimes
     with pytest.raises(ConfigError, match="unknown disturbance kind"):
-        TrainConfig(rollout_disturbance="gust")
-    with pytest.raises(ConfigError, match="rollout_execute"):
-        TrainConfig(rollout_execute=0)
+        TrainConfig(rollout_regime=Regime(disturbance="gust"))
+    with pytest.raises(ConfigError, match="--execute"):
+        TrainConfig(rollout_regime=Regime(execute=0))
 
 
 def test_safediff_plans_with_a_student_distilled_from_the_network_it_trains():

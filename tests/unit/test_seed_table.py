@@ -92,7 +92,7 @@ def test_a_seed_table_resumes_without_redoing_an_evaluation(tmp_path, monkeypatc
 
 def test_the_committed_full_table_covers_every_method_seed_and_split():
     from safediff_core.studies.seed_table import committed_seed_table
-    from safediff_core.task.methods import LEARNED_METHODS, REFERENCE_METHODS
+    from safediff_core.task.methods import learned_methods, reference_methods
     from safediff_core.task.profiles import get_profile
     from safediff_core.task.splits import TEST_SPLITS
 
@@ -100,8 +100,8 @@ def test_the_committed_full_table_covers_every_method_seed_and_split():
     assert rows is not None, "benchmarks/results/seed_table_full.json is what README and notebook 04 cite"
     keys = {r["key"] for r in rows}
     seeds = get_profile("full").train_seeds
-    expected = {row_key(m, None, s) for m in REFERENCE_METHODS for s in TEST_SPLITS}
-    expected |= {row_key(m, seed, s) for m in LEARNED_METHODS for seed in seeds for s in TEST_SPLITS}
+    expected = {row_key(m, None, s) for m in reference_methods() for s in TEST_SPLITS}
+    expected |= {row_key(m, seed, s) for m in learned_methods() for seed in seeds for s in TEST_SPLITS}
     assert keys == expected
     assert all(r["episodes"] == get_profile("full").eval_episodes and r["failed_episodes"] == 0 for r in rows)
 
