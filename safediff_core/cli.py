@@ -73,6 +73,11 @@ def _build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--episodes-per-shard", type=int, default=16)
     gen.add_argument("--executor", type=Path, default=None, help="onpolicy split: run directory of the executed model")
     gen.add_argument("--executor-rule", default=None, help="onpolicy split: a non-learned executor (proprio)")
+    gen.add_argument(
+        "--demonstrator",
+        default="oracle",
+        help="who labels: oracle (privileged; compensates a push it applies) or reactive (relief read off the force)",
+    )
     Regime.add_arguments(gen, what="the demonstrations' conditions; --execute: an executor's planned states per plan")
     tr = sub.add_parser("train", help="train a learned planner on a generated dataset")
     tr.add_argument("--method", required=True, help=f"one of {', '.join(learned_methods())}")
@@ -290,10 +295,10 @@ def _train(args: argparse.Namespace) -> int:
         model_config = model_config_for_profile(args.profile, args.method)
         diffusion = diffusion_config_for_profile(args.profile, args.method)
     report = train_planner(data, args.out, args.method, model_config, config, diffusion)
-    best = report["best"] or {}
+    best = report.best or {}
     chosen = ", ".join(f"{k} {best[k]:.4g}" for k in ("val_loss", "rollout_SuR", "rollout_AHF") if k in best)
     print(
-        f"{args.method}: {report['epochs']} epochs over {report['windows']} windows in {report['seconds']:.0f} s; "
+        f"{args.method}: {report.epochs} epochs over {report.windows} windows in {report.seconds:.0f} s; "
         f"best epoch {best.get('epoch')} ({chosen}) -> {args.out}/best"
     )
     return 0
@@ -314,6 +319,7 @@ def _generate(args: argparse.Namespace) -> int:
         episodes_per_shard=args.episodes_per_shard,
         executor=args.executor,
         executor_rule=args.executor_rule,
+        demonstrator=args.demonstrator,
         regime=Regime.from_arguments(args),
     )
     ensure_output_folder(args.out)

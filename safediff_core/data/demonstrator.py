@@ -14,6 +14,12 @@ demonstrator knows the push it applies, and its labels compensate it (:func:`pus
 each safe state moves against the push's harmful part by ``P / K``, so the arm's spring cancels what
 the handle would otherwise take. The planner only feels the push through the handle's force.
 
+**The force-reactive demonstrator** (``demonstrator="reactive"``, :data:`DEMONSTRATORS`) labels with
+the oracle's plan plus a relief computed by a fixed law from the observation alone
+(:class:`~safediff_core.policies.reactive.ReliefLaw`: the state and the force window), and never reads
+the push: under a lean its labels move with the force the lean causes, and under its own perturbation
+cycles with the force those cause, so what the label asks for can be read from the inputs.
+
 **On-policy relabelling** (DAgger, Ross et al. 2011): with an ``executor`` (a trained planner) the
 executed target is the executor's first planned state instead of the perturbed oracle's, and the
 label is still the oracle's plan. The oracle's plan is a function of the observation and the true
@@ -23,6 +29,7 @@ cover the states a closed loop of that model visits, which demonstrations alone 
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -31,10 +38,32 @@ from safediff_core.data.schema import Demonstration
 from safediff_core.errors import ConfigError
 from safediff_core.policies import OraclePlanner, PlannerContext
 from safediff_core.policies.planners import ArcFollowerConfig, Planner
+from safediff_core.policies.reactive import ForceReactiveOracle, ReliefLaw
 from safediff_core.sim.arc import Z_AXIS, DoorArc
 from safediff_core.sim.env import DoorOpeningEnv
 from safediff_core.sim.randomization import EpisodeParams
 from safediff_core.sim.transforms import quat_from_axis_angle, quat_multiply
+
+DEMONSTRATORS: dict[str, ReliefLaw | None] = {
+    "oracle": None,
+    "reactive": ReliefLaw(),
+}
+"""The labellers by name (``generate --demonstrator NAME``): ``oracle``, the privileged oracle, whose labels
+under a push on the tool compensate the push it applies (:func:`push_compensated`); ``reactive``, the
+oracle plus the relief :class:`~safediff_core.policies.reactive.ReliefLaw` reads off the observation."""
+
+
+def labeller(name: str, expert: ArcFollowerConfig, arm_stiffness: float | None = None) -> OraclePlanner:
+    """The planner whose plans label a demonstration, for the arm of ``arm_stiffness`` (``None``: the
+    paper's): the relief law's K is that arm's nominal stiffness."""
+    if name not in DEMONSTRATORS:
+        raise ConfigError(f"unknown --demonstrator {name!r}: choose one of {', '.join(DEMONSTRATORS)}")
+    law = DEMONSTRATORS[name]
+    if law is None:
+        return OraclePlanner(expert)
+    if arm_stiffness is not None:
+        law = dataclasses.replace(law, stiffness_n_m=float(arm_stiffness))
+    return ForceReactiveOracle(expert, law)
 
 
 def perturbation_offset(params: EpisodeParams, arc: DoorArc, angle: float, t: float) -> np.ndarray:
@@ -109,6 +138,7 @@ def record_demonstration(
     on_tick: Callable[[DoorOpeningEnv], None] | None = None,
     executor: Planner | None = None,
     execute: int = 1,
+    demonstrator: OraclePlanner | None = None,
 ) -> Demonstration:
     """Run the perturbed expert for one episode and record every tick.
 
@@ -118,14 +148,17 @@ def record_demonstration(
     relabelling, see the module docstring); ``offsets`` then hold how far the executed target was
     from the oracle's. ``execute``: the executor plans every that many ticks and its plan's states
     run one per tick in between, as in a closed loop that executes chunks (the oracle labels every
-    tick all the same).
+    tick all the same). ``demonstrator``: the labelling planner (:func:`labeller`; default the oracle on
+    ``expert``'s schedule); only the plain oracle compensates a push on the tool, reading it.
     """
     if execute < 1 or (executor is None and execute != 1):
         raise ConfigError(f"execute must be >= 1, and > 1 only with an executor; got {execute}")
     if env.config.camera is None:
         raise ConfigError("demonstrations record images: build the environment with a camera")
     obs, _ = env.reset(seed=seed, options={"door_id": door_id})
-    planner = OraclePlanner(expert or ArcFollowerConfig())
+    planner = demonstrator or OraclePlanner(expert or ArcFollowerConfig())
+    compensates = type(planner) is OraclePlanner and env.config.disturbance is not None
+    compensates = compensates and env.config.disturbance.acts_on == "tool"
     planner.reset(PlannerContext.of(env, np.random.default_rng([seed, 0x5AFED1FF])))
     if executor is not None:
         executor.reset(PlannerContext.of(env, np.random.default_rng([seed, 0xE8EC])))
@@ -151,7 +184,7 @@ def record_demonstration(
     while not done:
         angle = env.privileged_door_angle()  # the true hinge angle, recorded for the dataset's metadata
         label = planner.plan(obs)
-        if env.config.disturbance is not None and env.config.disturbance.acts_on == "tool":
+        if compensates:
             label = push_compensated(label, env, env.arc, angle)
         if executor is None:
             t_next = (env.tick + 1) / env.config.control_hz

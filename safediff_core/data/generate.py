@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from safediff_core.data.demonstrator import DEMONSTRATORS
 from safediff_core.data.index import build_index, read_generation, write_dataset_card
 from safediff_core.data.storage import (
     FORMAT_VERSION,
@@ -86,6 +87,9 @@ class GenerateConfig:
     executor_rule: str | None = None
     """Instead of a trained model, execute a non-learned planner (:data:`EXECUTOR_RULES`) while the
     oracle labels: demonstrations whose executed plans carry the error that planner makes."""
+    demonstrator: str = "oracle"
+    """Who labels (``data.demonstrator.DEMONSTRATORS``): ``oracle``, the privileged oracle (compensating a
+    push it applies on the tool), or ``reactive``, the oracle plus a relief read off the observation."""
     regime: Regime = field(default_factory=Regime)
     """The conditions the demonstrations run under (:class:`~safediff_core.task.regime.Regime`): under a
     periodic disturbance (e.g. ``tool_lean``) the labels compensate the push the demonstrator applies
@@ -106,6 +110,8 @@ class GenerateConfig:
             raise ConfigError(
                 f"unknown --executor-rule {self.executor_rule!r}: choose one of {', '.join(EXECUTOR_RULES)}"
             )
+        if self.demonstrator not in DEMONSTRATORS:
+            raise ConfigError(f"unknown --demonstrator {self.demonstrator!r}: choose one of {', '.join(DEMONSTRATORS)}")
         if not isinstance(self.regime, Regime):
             raise ConfigError(f"GenerateConfig.regime must be a Regime, got {type(self.regime).__name__}")
         self.regime.check_split(self.split)
@@ -157,6 +163,8 @@ class GenerateConfig:
             parts += (("executor_rule", self.executor_rule),)
         if self.regime.execute != 1:  # only when set, so the fingerprints of earlier datasets stand
             parts += (("execute", self.regime.execute),)
+        if self.demonstrator != "oracle":  # the labeller and its law
+            parts += (("demonstrator", self.demonstrator, DEMONSTRATORS[self.demonstrator]),)
         return hashlib.sha1(stable_repr(versioned(parts)).encode()).hexdigest()[:16]
 
 
@@ -182,6 +190,9 @@ class ShardTask:
     executor: str | None = None
     executor_rule: str | None = None
     execute: int = 1
+    demonstrator: str = "oracle"
+    arm_stiffness: float | None = None
+    """The regime's arm, whose nominal stiffness a relief law divides by."""
 
 
 @dataclass
@@ -231,9 +242,10 @@ def run_shard(task: ShardTask) -> tuple[int, int]:
 
 
 def _run_shard(task: ShardTask) -> tuple[int, int]:
-    from safediff_core.data.demonstrator import record_demonstration
+    from safediff_core.data.demonstrator import labeller, record_demonstration
     from safediff_core.sim.env import DoorOpeningEnv
 
+    demonstrator = labeller(task.demonstrator, task.expert, task.arm_stiffness)
     executor = None
     if task.executor is not None:
         from safediff_core.policies.learned import LearnedPlanner
@@ -252,6 +264,7 @@ def _run_shard(task: ShardTask) -> tuple[int, int]:
                 expert=task.expert,
                 executor=executor,
                 execute=task.execute,
+                demonstrator=demonstrator,
             )
             demos.append(demo)
             records.append(_episode_record(scenario, demo, task.index))
@@ -277,6 +290,8 @@ def _plan(config: GenerateConfig) -> list[ShardTask]:
             executor=str(config.executor) if config.executor is not None else None,
             executor_rule=config.executor_rule,
             execute=config.regime.execute,
+            demonstrator=config.demonstrator,
+            arm_stiffness=config.regime.arm_stiffness,
         )
         for i, start in enumerate(range(0, len(scenarios), per))
     ]
@@ -396,6 +411,7 @@ def _generation_record(config: GenerateConfig) -> dict:
         }
         | config.regime.record()
         | ({"executor_rule": config.executor_rule} if config.executor_rule is not None else {})
+        | ({"demonstrator": config.demonstrator} if config.demonstrator != "oracle" else {})
     )
 
 
@@ -460,4 +476,6 @@ def generate_command(config: GenerateConfig) -> str:
         command += f" --executor {config.executor}"
     if config.executor_rule is not None:
         command += f" --executor-rule {config.executor_rule}"
+    if config.demonstrator != "oracle":
+        command += f" --demonstrator {config.demonstrator}"
     return command + "".join(f" {option}" for option in config.regime.options())

@@ -139,7 +139,8 @@ class SafeDiffNet(nn.Module):
     def forward(
         self, noisy: torch.Tensor, timestep: torch.Tensor, conditions: Conditions, keep_attention: bool = False
     ) -> torch.Tensor:
-        """noisy (B, L, D), timestep (B,) -> predicted noise (B, L, D)."""
+        """noisy (B, L, D), timestep (B,) -> the network's output (B, L, D): the clean plan with the default
+        ``prediction_type="sample"``, the noise with ``"epsilon"`` (``models.diffusion.DiffusionConfig``)."""
         step = self.step_embedding(timestep)  # (B, E)
         x = noisy.transpose(1, 2)  # (B, D, L)
         skips = []

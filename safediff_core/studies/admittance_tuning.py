@@ -12,7 +12,7 @@ each row saved as it finishes (resumable); :func:`best_gains` picks the pair wit
 from __future__ import annotations
 
 import dataclasses
-import json
+from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
@@ -23,8 +23,7 @@ from safediff_core.sim.env import DoorOpeningEnv
 from safediff_core.studies.table1 import interval_scores, readings_cells
 from safediff_core.task.regime import Regime
 from safediff_core.task.scenarios import scenario_set
-from safediff_core.utils.atomic import write_json_atomic
-from safediff_core.utils.provenance import git_commit
+from safediff_core.utils.results_log import ResultsLog
 
 
 def score_gains(
@@ -56,19 +55,17 @@ def gain_grid(
     progress: bool = True,
 ) -> list[dict]:
     """Every (gain, leak) of the grid on ``split``, one row each, kept in ``results`` (resumable)."""
-    results = Path(results)
-    rows = json.loads(results.read_text()) if results.exists() else []
-    done = {(r["gain"], r["leak"], r["split"], r["kind"], r["size"]) for r in rows}
-    grid = [(g, leak) for g in gains for leak in leaks if (g, leak, split, kind, size) not in done]
+    log = ResultsLog(results, _key)
+    grid = [(g, leak) for g in gains for leak in leaks if (g, leak, split, kind, size) not in log]
     for gain, leak in tqdm(grid, desc=f"admittance gains on {split}", disable=not progress):
-        scores = score_gains(gain, leak, split, episodes, kind, size)
-        rows.append(
-            {"gain": gain, "leak": leak, "split": split, "kind": kind, "size": size, "episodes": episodes}
-            | scores
-            | {"commit": git_commit()}
-        )
-        write_json_atomic(results, rows)
-    return rows
+        with log.entry((gain, leak, split, kind, size)) as row:
+            row |= {"gain": gain, "leak": leak, "split": split, "kind": kind, "size": size, "episodes": episodes}
+            row |= score_gains(gain, leak, split, episodes, kind, size)
+    return log.rows
+
+
+def _key(row: Mapping) -> tuple:
+    return (row["gain"], row["leak"], row["split"], row["kind"], row["size"])
 
 
 def best_gains(rows: list[dict], split: str = "val") -> tuple[float, float]:

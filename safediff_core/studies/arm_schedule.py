@@ -13,8 +13,8 @@ demonstrations keep their pace), summed over the arms. Test scenarios are only f
 
 from __future__ import annotations
 
-import json
 import time
+from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
@@ -27,8 +27,7 @@ from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 from safediff_core.studies.table1 import interval_cell, interval_scores
 from safediff_core.task.regime import Regime
 from safediff_core.task.scenarios import scenario_set
-from safediff_core.utils.atomic import write_json_atomic
-from safediff_core.utils.provenance import git_commit
+from safediff_core.utils.results_log import ResultsLog
 
 MIN_SUR = 99.0
 """The fit's first criterion: the oracle opens at least this share of the doors (%) on every arm."""
@@ -63,18 +62,19 @@ def schedule_grid(
 ) -> list[dict]:
     """Every (arm, (a, b)) on ``split``, one row each, kept in ``results`` (resumable). On the paper's
     arm ``r = 1`` and every pair is today's schedule, so it is scored once, as (0, 0)."""
-    results = Path(results)
-    rows = json.loads(results.read_text()) if results.exists() else []
-    done = {(r["arm"], r["lead_exponent"], r["gain_exponent"], r["split"], r["episodes"]) for r in rows}
+    log = ResultsLog(results, _key)
     cells = [(arm, pair) for arm in arms for pair in ([(0.0, 0.0)] if arm == PAPER_ARM_STIFFNESS else exponents)]
-    cells = [(arm, (a, b)) for arm, (a, b) in cells if (arm, a, b, split, episodes) not in done]
+    cells = [(arm, (a, b)) for arm, (a, b) in cells if (arm, a, b, split, episodes) not in log]
     for arm, (a, b) in tqdm(cells, desc=f"lead schedule on {split}", disable=not progress):
-        start = time.perf_counter()
-        scores = score_schedule(arm, a, b, split, episodes)
-        row = {"arm": arm, "lead_exponent": a, "gain_exponent": b, "split": split, "episodes": episodes}
-        rows.append(row | scores | {"seconds": round(time.perf_counter() - start, 1), "commit": git_commit()})
-        write_json_atomic(results, rows)
-    return rows
+        with log.entry((arm, a, b, split, episodes)) as row:
+            start = time.perf_counter()
+            row |= {"arm": arm, "lead_exponent": a, "gain_exponent": b, "split": split, "episodes": episodes}
+            row |= score_schedule(arm, a, b, split, episodes) | {"seconds": round(time.perf_counter() - start, 1)}
+    return log.rows
+
+
+def _key(row: Mapping) -> tuple:
+    return (row["arm"], row["lead_exponent"], row["gain_exponent"], row["split"], row["episodes"])
 
 
 def best_exponents(rows: list[dict], split: str = "val") -> tuple[float, float]:

@@ -32,7 +32,6 @@ every state.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,8 +45,8 @@ from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.methods import get_method
 from safediff_core.task.regime import CALM, Regime
-from safediff_core.utils.atomic import write_json_atomic
-from safediff_core.utils.provenance import git_commit, machine_description
+from safediff_core.utils.provenance import machine_description
+from safediff_core.utils.results_log import ResultsLog
 
 AXES = ("execute", "lean_n", "arm_stiffness", "grasp_shift_mm")
 """The axes :func:`run_axis` knows how to set on an evaluation: ``execute`` (planned states per plan),
@@ -272,8 +271,10 @@ def _scores(traces: pd.DataFrame, disturbed: bool) -> dict:
     return interval_scores(traces, REPORTED, strict_success=disturbed)
 
 
-def _key(row: dict) -> tuple:
-    return (row["axis"], row["value"], row["variant"], row["train_seed"], row.get("regime", ""))
+def _key(row: Mapping) -> tuple:
+    """What a row measured: the axis point, the planner (method, what its force is replaced by), its
+    training seed and how it was trained; the variant's display name is not parsed back."""
+    return (row["axis"], row["value"], row["method"], row["force_ablation"], row["train_seed"], row["training"])
 
 
 def run_axis(
@@ -285,56 +286,52 @@ def run_axis(
     episodes: int = 40,
     seed: int = 0,
     workers: int = 2,
-    regime: str = "",
+    training: str = "",
     scheduler: str | None = None,
 ) -> list[dict]:
     """Evaluate ``variants_at(value)`` at every value of ``axis`` on ``episodes`` ``test_unseen``
-    scenarios (base ``seed``); rows go to ``results`` after each evaluation. ``regime`` names how the
-    learned variants' checkpoints were trained (so several regimes share one results file).
-    ``scheduler``: each evaluation's scenarios on that Dask cluster's workers (the trainings
-    ``variants_at`` asks for stay on this machine)."""
-    results = Path(results)
-    rows = json.loads(results.read_text()) if results.exists() else []
-    done = {_key(r) for r in rows}
+    scenarios (base ``seed``); rows go to the ``results`` log (``utils.results_log``) after each
+    evaluation. ``training`` names how the learned variants' checkpoints were trained (``shipped``,
+    ``push4``, ...: several trainings share one results file). ``scheduler``: each evaluation's scenarios
+    on that Dask cluster's workers (the trainings ``variants_at`` asks for stay on this machine)."""
+    log = ResultsLog(results, _key)
     for value in tqdm(values, desc=f"calibration/{axis}"):
         for variant in variants_at(value):
             row = {"axis": axis, "value": value, "variant": variant.name, "train_seed": variant.train_seed}
-            row["regime"] = regime if get_method(variant.method).learned else ""
-            if _key(row) in done:
+            row["training"] = training if get_method(variant.method).learned else ""
+            row |= {"method": variant.method, "force_ablation": variant.force_ablation}
+            if _key(row) in log:
                 continue
-            config = _config(axis, value, variant, episodes, seed, workers, scheduler)
-            folder = f"calibration-{axis}{value}-{variant.method}-{variant.force_ablation or 'measured'}"
-            if variant.train_seed is not None:
-                folder += f"-{row['regime'] or 'run'}-s{variant.train_seed}"
-            _, traces = evaluate_once(config, Path(eval_root) / folder, progress=False)
-            scores = _scores(traces, disturbed=not config.regime.calm)
-            rows.append({**row, "method": variant.method, "force_ablation": variant.force_ablation, **scores})
-            rows[-1]["episodes"] = episodes
-            rows[-1]["commit"] = git_commit()
-            write_json_atomic(results, rows)
-            done.add(_key(row))
-    return rows
+            with log.entry(_key(row)) as entry:
+                config = _config(axis, value, variant, episodes, seed, workers, scheduler)
+                folder = f"calibration-{axis}{value}-{variant.method}-{variant.force_ablation or 'measured'}"
+                if variant.train_seed is not None:
+                    folder += f"-{row['training'] or 'run'}-s{variant.train_seed}"
+                _, traces = evaluate_once(config, Path(eval_root) / folder, progress=False)
+                entry |= row | _scores(traces, disturbed=not config.regime.calm) | {"episodes": episodes}
+    return log.rows
+
+
+def _sensitivity_key(row: Mapping) -> tuple:
+    return (row["axis"], row["value"], row["training"], row["train_seed"])
 
 
 def run_sensitivity(
-    results: Path, checkpoint: Path, axis: str, value: int, regime: str, train_seed: int, episodes: int = 4
+    results: Path, checkpoint: Path, axis: str, value: int, training: str, train_seed: int, episodes: int = 4
 ) -> list[dict]:
     """The force sensitivity (``studies.force_use``) of the V+T ``checkpoint`` in the regime of
-    ``value``, appended to ``results`` unless that (axis, value, regime, seed) is there."""
+    ``value``, logged in ``results`` unless that (axis, value, training, seed) is there."""
     from safediff_core.studies.force_use import force_sensitivity
 
-    results = Path(results)
-    rows = json.loads(results.read_text()) if results.exists() else []
-    key = (axis, value, regime, train_seed)
-    if any((r["axis"], r["value"], r["regime"], r["train_seed"]) == key for r in rows):
-        return rows
+    log = ResultsLog(results, _sensitivity_key)
+    row = {"axis": axis, "value": value, "training": training, "train_seed": train_seed}
+    if _sensitivity_key(row) in log:
+        return log.rows
     if axis != "execute":
         raise ValueError(f"the force sensitivity probe plans calm episodes: it has no {axis!r} axis")
-    record = force_sensitivity(checkpoint, episodes=episodes, execute=value)
-    rows.append({"axis": axis, "value": value, "regime": regime, "train_seed": train_seed, **record})
-    rows[-1]["commit"] = git_commit()
-    write_json_atomic(results, rows)
-    return rows
+    with log.entry(_sensitivity_key(row)) as entry:
+        entry |= row | force_sensitivity(checkpoint, episodes=episodes, execute=value)
+    return log.rows
 
 
 def _cell(row: pd.Series) -> str:
@@ -345,8 +342,8 @@ def _cell(row: pd.Series) -> str:
 
 
 def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitivity: list[dict] = ()) -> str:
-    """One table per (axis, regime): a row per variant and training seed, a column per axis value,
-    each cell ``SuR [95 % CI] / AHF [95 % CI]``; then V+T's force sensitivity per regime and value."""
+    """One table per (axis, training): a row per variant and training seed, a column per axis value,
+    each cell ``SuR [95 % CI] / AHF [95 % CI]``; then V+T's force sensitivity per training and value."""
     table = pd.DataFrame(rows)
     lines = [
         "# When does tactile calibration pay?",
@@ -357,9 +354,9 @@ def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitiv
         "peak (reading b) and (a: ) counts every state. Force ablations replace V+T's measured force history by the",
         "training set's mean one (`mean`) or another training episode's at the same tick (`other`).",
     ]
-    for (axis, regime), group in table.groupby(["axis", "regime"], sort=False):
+    for (axis, training), group in table.groupby(["axis", "training"], sort=False):
         values = sorted(group["value"].unique())
-        title = f"## Axis `{axis}`" + (f", learned planners trained as `{regime}`" if regime else ", references")
+        title = f"## Axis `{axis}`" + (f", learned planners trained as `{training}`" if training else ", references")
         lines += ["", title, "", "| variant | training seed | " + " | ".join(f"{axis} = {v}" for v in values) + " |"]
         lines.append("|---|---|" + "---|" * len(values))
         for (variant, train_seed), rows_of in group.groupby(["variant", "train_seed"], sort=False, dropna=False):
@@ -378,7 +375,7 @@ def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitiv
             f"{first['grasp_give_mm_per_n']:.3f} mm/N, undoing a plan error needs "
             f"-{first['series_compliance_mm_per_n']:.3f}.",
             "",
-            "| axis | value | regime | training seed | plans | radial mm/N | vertical mm/N |",
+            "| axis | value | training | training seed | plans | radial mm/N | vertical mm/N |",
             "|---|---|---|---|---|---|---|",
         ]
         for r in sensitivity:
@@ -386,7 +383,7 @@ def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitiv
                 f"{r[a]['median_mm_per_n']:+.3f} [{r[a]['q1']:+.3f}, {r[a]['q3']:+.3f}]" for a in ("radial", "vertical")
             ]
             lines.append(
-                f"| {r['axis']} | {r['value']} | {r['regime']} | {r['train_seed']} | {r['plans']} | "
+                f"| {r['axis']} | {r['value']} | {r['training']} | {r['train_seed']} | {r['plans']} | "
                 + " | ".join(cells)
                 + " |"
             )
@@ -401,20 +398,20 @@ of both of the paper's questions: ``studies.disturbance`` reads the second one w
 
 
 def learner_gaps(rows: list[dict], axis: str, value: int) -> pd.DataFrame:
-    """At one point of ``axis``, one row per (regime, training seed) that has V and V+T: their SuR and
+    """At one point of ``axis``, one row per (training, training seed) that has V and V+T: their SuR and
     AHF, V+T's lead over V, V+T's AHF with each force ablation, and two verdicts: ``leads`` (V+T ahead
     of V by :data:`ANSWER_SUR_POINTS` or :data:`ANSWER_AHF_N`) and ``by force`` (V+T's ablated twins
     give back at least half of its AHF lead: the lead is its force's, not its network's)."""
     flat = pd.DataFrame(rows)
-    flat = flat[(flat["axis"] == axis) & (flat["value"] == value) & (flat["regime"] != "")]
+    flat = flat[(flat["axis"] == axis) & (flat["value"] == value) & (flat["training"] != "")]
     out = []
-    for (regime, seed), group in flat.groupby(["regime", "train_seed"], sort=False):
-        by = group.set_index("variant")
-        if not {"safediff", "safediff_v"} <= set(by.index):
+    for (training, seed), group in flat.groupby(["training", "train_seed"], sort=False):
+        by = group.assign(force=group["force_ablation"].fillna("measured")).set_index(["method", "force"])
+        if not {("safediff", "measured"), ("safediff_v", "measured")} <= set(by.index):
             continue
-        vt, v = by.loc["safediff"], by.loc["safediff_v"]
+        vt, v = by.loc[("safediff", "measured")], by.loc[("safediff_v", "measured")]
         row = {
-            "regime": regime,
+            "training": training,
             "seed": int(seed),
             "V SuR": v["SuR"],
             "V+T SuR": vt["SuR"],
@@ -423,11 +420,7 @@ def learner_gaps(rows: list[dict], axis: str, value: int) -> pd.DataFrame:
             "SuR lead": vt["SuR"] - v["SuR"],
             "AHF lead (N)": v["AHF"] - vt["AHF"],
         }
-        ablated = {
-            a: by.loc[f"safediff (force: {a})", "AHF"]
-            for a in ("mean", "other")
-            if f"safediff (force: {a})" in by.index
-        }
+        ablated = {a: by.loc[("safediff", a), "AHF"] for a in ("mean", "other") if ("safediff", a) in by.index}
         row.update({f"V+T AHF, force {a}": ahf for a, ahf in ablated.items()})
         row["leads"] = row["SuR lead"] >= ANSWER_SUR_POINTS or row["AHF lead (N)"] >= ANSWER_AHF_N
         given_back = min((ahf - vt["AHF"] for ahf in ablated.values()), default=float("nan"))

@@ -45,13 +45,16 @@ def onpolicy_config(
     seed: int = 0,
     round_index: int = 0,
     regime: Regime = CALM,
+    demonstrator: str = "oracle",
 ) -> GenerateConfig:
     """The generation of one round's on-policy episodes, in a folder named by its fingerprint (which
     covers the executing model's weights: another model's episodes are another dataset). ``regime``: the
     closed loop's conditions (the planned states the model runs per plan; under a periodic push the
-    oracle's labels compensate it once begun, ``data.demonstrator.push_compensated``)."""
+    oracle's labels compensate it once begun, ``data.demonstrator.push_compensated``); ``demonstrator``:
+    who relabels (``data.demonstrator.DEMONSTRATORS``), the one the demonstrations were labelled by."""
     fields = {"split": "onpolicy", "seed": seed + round_index * ROUND_SEED_STRIDE, "executor": Path(executor_run)}
-    return fingerprinted_config(artifacts_dir, profile, "dataset-onpolicy", **fields, regime=regime)
+    fields |= {"regime": regime, "demonstrator": demonstrator}
+    return fingerprinted_config(artifacts_dir, profile, "dataset-onpolicy", **fields)
 
 
 def dagger(
@@ -64,16 +67,18 @@ def dagger(
     seed: int = 0,
     progress: bool = True,
     regime: Regime = CALM,
+    demonstrator: str = "oracle",
 ) -> list[dict]:
     """``rounds`` DAgger rounds from ``start_run`` (a behaviour-cloned run of ``method`` on
     ``dataset_dir``'s ``train`` split). Returns one record per round: the executing run, the
     on-policy split folder it produced, and the run trained on the aggregate. Every step is reused
     when its folder is complete, so a notebook re-run costs nothing. ``regime``: the conditions of the
     closed loop (planned states per plan, a periodic push whose labels compensate it), for the relabelled
-    episodes and the checkpoint selection alike."""
+    episodes and the checkpoint selection alike; ``demonstrator``: who relabels those episodes (the
+    demonstrations' own labeller)."""
     records, added, executor = [], (), Path(start_run)
     for r in range(rounds):
-        config = onpolicy_config(artifacts_dir, profile, executor, seed, r, regime)
+        config = onpolicy_config(artifacts_dir, profile, executor, seed, r, regime, demonstrator)
         generate(config, progress=progress)
         added = (*added, config.split_dir)
         data = TrainingData(Path(dataset_dir), init_from=executor, add=added)

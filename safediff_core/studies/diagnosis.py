@@ -58,12 +58,18 @@ def _offsets(states, force_histories, labels, perturbations, episodes) -> Offset
 
 
 def demonstration_offsets(
-    env_config: EnvConfig, episodes: int, seed: int = 0, expert: ArcFollowerConfig | None = None
+    env_config: EnvConfig,
+    episodes: int,
+    seed: int = 0,
+    expert: ArcFollowerConfig | None = None,
+    demonstrator: str = "oracle",
 ) -> Offsets:
     """Record ``episodes`` demonstrations of the ``train`` scenarios in ``env_config`` (in this process;
-    the images are not needed, so a tiny camera keeps it fast) by the oracle with ``expert``'s schedule
-    (default: the paper's arm's) and return their offsets."""
-    from safediff_core.data.demonstrator import record_demonstration
+    the images are not needed, so a tiny camera keeps it fast) by ``demonstrator``
+    (``data.demonstrator.DEMONSTRATORS``) with ``expert``'s schedule (default: the paper's arm's) and
+    return their offsets."""
+    from safediff_core.data.demonstrator import labeller, record_demonstration
+    from safediff_core.policies.planners import ArcFollowerConfig
     from safediff_core.sim.env import CameraConfig, DoorOpeningEnv
     from safediff_core.task.scenarios import scenario_set
 
@@ -71,7 +77,10 @@ def demonstration_offsets(
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("states", "force_histories", "labels", "offsets", "ep")}
     try:
         for scenario in scenario_set("train", episodes, seed):
-            demo = record_demonstration(env, seed=scenario.seed, door_id=scenario.door_id, expert=expert)
+            labels_by = labeller(demonstrator, expert or ArcFollowerConfig())
+            demo = record_demonstration(
+                env, seed=scenario.seed, door_id=scenario.door_id, expert=expert, demonstrator=labels_by
+            )
             for key in ("states", "force_histories", "labels", "offsets"):
                 parts[key].append(getattr(demo, key))
             parts["ep"].append(np.full(demo.length, scenario.index))

@@ -10,7 +10,6 @@ the one chosen. Rows accumulate in a JSON (an interrupted run resumes; an evalua
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from safediff_core.evaluation.config import EvalConfig
@@ -18,8 +17,8 @@ from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.studies.table1 import interval_scores, readings_cells
 from safediff_core.task.methods import get_method, method_label
 from safediff_core.task.regime import Regime
-from safediff_core.utils.atomic import write_json_atomic
-from safediff_core.utils.provenance import git_commit, machine_description
+from safediff_core.utils.provenance import machine_description
+from safediff_core.utils.results_log import ResultsLog
 
 KINDS = ("calm", "target", "door_push", "tool_bump", "tool_lean")
 """``calm`` is no disturbance; the others are ``sim.disturbance.DISTURBANCE_KINDS`` at their calibrated sizes."""
@@ -38,12 +37,10 @@ def run_kinds(
     """Evaluate every (method, kind) on ``episodes`` ``test_unseen`` scenarios (base seed 0); ``methods``
     maps a method to its checkpoint (``None`` for a reference). Rows go to ``results`` after each one.
     ``scheduler``: the scenarios on that Dask cluster's workers instead of ``workers`` local ones."""
-    results = Path(results)
-    rows = json.loads(results.read_text()) if results.exists() else []
-    done = {(r["method"], r["kind"]) for r in rows}
+    log = ResultsLog(results, lambda row: (row["method"], row["kind"]))
     for method, checkpoint in methods.items():
         for kind in kinds:
-            if (method, kind) in done:
+            if (method, kind) in log:
                 continue
             config = EvalConfig(
                 method=method,
@@ -55,18 +52,11 @@ def run_kinds(
                 scheduler=scheduler,
                 batch=20 if get_method(method).learned else 1,
             )
-            _, traces = evaluate_once(config, Path(eval_root) / f"kinds-{method}-{kind}", progress=False)
-            rows.append(
-                {
-                    "method": method,
-                    "kind": kind,
-                    "episodes": episodes,
-                    **interval_scores(traces, REPORTED, strict_success=True),
-                    "commit": git_commit(),
-                }
-            )
-            write_json_atomic(results, rows)
-    return rows
+            with log.entry((method, kind)) as row:
+                _, traces = evaluate_once(config, Path(eval_root) / f"kinds-{method}-{kind}", progress=False)
+                row |= {"method": method, "kind": kind, "episodes": episodes}
+                row |= interval_scores(traces, REPORTED, strict_success=True)
+    return log.rows
 
 
 def kinds_markdown(rows: list[dict], wall_s: float | None = None) -> str:

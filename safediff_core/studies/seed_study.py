@@ -10,7 +10,6 @@ interrupted study resumes with the runs it lacks.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -30,8 +29,8 @@ from safediff_core.training.recipes import (
     model_config_for_profile,
     train_config_for_profile,
 )
-from safediff_core.utils.atomic import atomic_path
-from safediff_core.utils.provenance import git_commit, machine_description
+from safediff_core.utils.provenance import machine_description
+from safediff_core.utils.results_log import ResultsLog
 
 SCORED_METRICS = ("SuR", "AHF", "MHF", "SaR95@5")
 
@@ -151,11 +150,11 @@ def train_and_score(
         **asdict(run),
         "name": run.name,
         "profile": profile,
-        "train_seconds": round(report["seconds"], 1),
-        "steps": report["log"][-1]["steps"],
-        "windows": report["windows"],
-        "selected_epoch": report["best"]["epoch"],
-        "log": report["log"],
+        "train_seconds": round(report.seconds, 1),
+        "steps": report.log[-1]["steps"],
+        "windows": report.windows,
+        "selected_epoch": report.best["epoch"],
+        "log": report.log,
         "scored_on": {"split": split, "episodes": episodes, "seed": scenario_seed},
         "wall_s_this_call": round(train_s, 1),
     }
@@ -168,24 +167,18 @@ def train_and_score(
 
 def run_study(runs: list[StudyRun], results: Path, dataset_dir: Path, runs_dir: Path, **kwargs) -> list[dict]:
     """Train and score every run not yet in ``results`` (a JSON list), saving after each one."""
-    results = Path(results)
-    rows = json.loads(results.read_text()) if results.exists() else []
-    done = {row["name"] for row in rows}
+    log = ResultsLog(results, lambda row: row["name"])
     for run in runs:
-        if run.name in done:
+        if run.name in log:
             continue
-        commit = git_commit()  # before the run: the code it ran, whatever is committed meanwhile
-        row = train_and_score(run, dataset_dir, runs_dir, **kwargs)
-        row.update(commit=commit, machine=machine_description())
-        rows.append(row)
-        with atomic_path(results) as tmp:
-            tmp.write_text(json.dumps(rows, indent=1))
+        with log.entry(run.name) as row:
+            row |= train_and_score(run, dataset_dir, runs_dir, **kwargs) | {"machine": machine_description()}
         print(
             f"{run.name}: best {row['best']['SuR']:.0f}% / {row['best']['AHF']:.2f} N, "
             f"last {row['last']['SuR']:.0f}% / {row['last']['AHF']:.2f} N, {row['train_seconds']:.0f} s",
             flush=True,
         )
-    return rows
+    return log.rows
 
 
 def seed_summary(rows: list[dict], which: str = "best") -> pd.DataFrame:

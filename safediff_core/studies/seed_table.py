@@ -37,9 +37,9 @@ from safediff_core.task.regime import Regime
 from safediff_core.task.splits import TEST_SPLITS, get_split
 from safediff_core.training.recipes import train_config_for_profile
 from safediff_core.training.runs import read_train_log, run_dir_for, run_is_complete, train_for_profile
-from safediff_core.utils.atomic import write_json_atomic
 from safediff_core.utils.executor import DaskExecutor
-from safediff_core.utils.provenance import git_commit, machine_description
+from safediff_core.utils.provenance import machine_description
+from safediff_core.utils.results_log import ResultsLog
 
 
 def seed_table_path(profile: str, results_dir: Path | None = None, disturbance_kind: str | None = None) -> Path:
@@ -150,7 +150,7 @@ def _train_on_worker(_state: None, task: TrainingTask) -> str:
 
 
 def _train_on_cluster(
-    config: SeedTableConfig, artifacts_dir: Path, done: set[str], scheduler: str, progress: bool
+    config: SeedTableConfig, artifacts_dir: Path, done: ResultsLog, scheduler: str, progress: bool
 ) -> set[tuple[str, int]]:
     """Every training the table still lacks, at once on the cluster's workers, each claiming the
     recipe's thread count (so it gives the weights it gives locally); finished runs are reused.
@@ -203,11 +203,8 @@ def run_seed_table(
     sees (a shared filesystem). The rows are the same either way, and a table begun on the cluster is
     finished locally, or the other way round, from what ``results`` and the run folders hold.
     """
-    results, artifacts_dir = Path(results), Path(artifacts_dir)
-    rows = json.loads(results.read_text()) if results.exists() else []
-    results.parent.mkdir(parents=True, exist_ok=True)
-    done = {row["key"] for row in rows}
-    profile = get_profile(config.profile)
+    artifacts_dir = Path(artifacts_dir)
+    done = ResultsLog(results, lambda row: row["key"])
     trained_here = _train_on_cluster(config, artifacts_dir, done, scheduler, progress) if scheduler else set()
     data = None
     for method, seed, ablation in tqdm(config.units(), desc="seed table", disable=not progress):
@@ -226,54 +223,73 @@ def run_seed_table(
             key = row_key(method, seed, split, ablation)
             if key in done:
                 continue
-            commit = git_commit()  # before the work: the code it ran, whatever is committed meanwhile
-            eval_start = time.perf_counter()
-            eval_config = EvalConfig(
-                method,
-                split,
-                config.scenarios,
-                seed=config.scenario_seed,
-                workers=workers or profile.workers,
-                scheduler=scheduler,
-                batch=profile.eval_batch,
-                checkpoint=str(run / "best") if run is not None else None,
-                regime=Regime(disturbance=config.disturbance_kind),
-                force_ablation=ablation,
-            )
-            kind = f"{config.disturbance_kind}-" if config.disturbance_kind else ""
-            out_dir = eval_dir(artifacts_dir, config.profile) / f"seeds-{kind}{key}"
-            metrics, traces = evaluate_once(eval_config, out_dir, progress)
-            row = {
-                "key": key,
-                "method": method,
-                "seed": seed,
-                "split": split,
-                "profile": config.profile,
-                "episodes": config.scenarios,
-                "scenario_seed": config.scenario_seed,
-                "failed_episodes": len(metrics.get("errors", {})),
-                **interval_scores(traces, REPORTED, strict_success=config.disturbance_kind is not None),
-                "eval_seconds": round(time.perf_counter() - eval_start, 1),
-                "commit": commit,
-                "machine": machine_description(),
-                "ran_on": metrics.get("ran_on"),
-            }
-            if config.disturbance_kind:
-                row.update(disturbance_kind=config.disturbance_kind)
-            if ablation:
-                row.update(force_ablation=ablation)
-            if run is not None:
-                log = read_train_log(run)
-                row.update(
-                    run=run.name,
-                    train_seconds=round(float(log["seconds"].iloc[-1]), 1),
-                    trained_in_this_call=not trained_before,
-                    train_wall_s_this_call=_wall_share(train_s, split == config.splits[0]),
+            with done.entry(key) as row:
+                eval_start = time.perf_counter()
+                row |= _evaluated(
+                    config, method, seed, split, ablation, run, artifacts_dir, workers, scheduler, progress
                 )
-            rows.append(row)
-            done.add(key)
-            write_json_atomic(results, rows)
-    return rows
+                row["eval_seconds"] = round(time.perf_counter() - eval_start, 1)
+                if run is not None:
+                    log = read_train_log(run)
+                    row.update(
+                        run=run.name,
+                        train_seconds=round(float(log["seconds"].iloc[-1]), 1),
+                        trained_in_this_call=not trained_before,
+                        train_wall_s_this_call=_wall_share(train_s, split == config.splits[0]),
+                    )
+    return done.rows
+
+
+def _evaluated(
+    config: SeedTableConfig,
+    method: str,
+    seed: int | None,
+    split: str,
+    ablation: str | None,
+    run: Path | None,
+    artifacts_dir: Path,
+    workers: int | None,
+    scheduler: str | None,
+    progress: bool,
+) -> dict:
+    """One evaluation of the table: the row's identity, its scores with intervals, where it ran (the
+    results log stamps the commit, the caller the times and the training's record)."""
+    profile = get_profile(config.profile)
+    key = row_key(method, seed, split, ablation)
+    eval_config = EvalConfig(
+        method,
+        split,
+        config.scenarios,
+        seed=config.scenario_seed,
+        workers=workers or profile.workers,
+        scheduler=scheduler,
+        batch=profile.eval_batch,
+        checkpoint=str(run / "best") if run is not None else None,
+        regime=Regime(disturbance=config.disturbance_kind),
+        force_ablation=ablation,
+    )
+    kind = f"{config.disturbance_kind}-" if config.disturbance_kind else ""
+    metrics, traces = evaluate_once(
+        eval_config, eval_dir(artifacts_dir, config.profile) / f"seeds-{kind}{key}", progress
+    )
+    row = {
+        "key": key,
+        "method": method,
+        "seed": seed,
+        "split": split,
+        "profile": config.profile,
+        "episodes": config.scenarios,
+        "scenario_seed": config.scenario_seed,
+        "failed_episodes": len(metrics.get("errors", {})),
+        **interval_scores(traces, REPORTED, strict_success=config.disturbance_kind is not None),
+        "machine": machine_description(),
+        "ran_on": metrics.get("ran_on"),
+    }
+    if config.disturbance_kind:
+        row.update(disturbance_kind=config.disturbance_kind)
+    if ablation:
+        row.update(force_ablation=ablation)
+    return row
 
 
 def _wall_share(train_s: float | None, first_split: bool) -> float | None:

@@ -1,7 +1,7 @@
 """Training of every learned method: the loop (:mod:`.loop`), the recipes per profile
 (:mod:`.recipes`) and the run folders (:mod:`.runs`). Shipped models are :mod:`safediff_core.shipping`'s."""
 
-from safediff_core.training.loop import TRAIN_STATE_FILE, TrainingData, assemble_batch, train_planner
+from safediff_core.training.loop import TRAIN_STATE_FILE, TrainingData, TrainReport, assemble_batch, train_planner
 from safediff_core.training.recipes import (
     TrainConfig,
     diffusion_config_for_profile,
@@ -23,5 +23,6 @@ __all__ = [
     "student_configs",
     "train_config_for_profile",
     "train_for_profile",
+    "TrainReport",
     "train_planner",
 ]

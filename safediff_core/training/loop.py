@@ -37,6 +37,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import torch
 from tqdm.auto import tqdm
@@ -89,7 +90,7 @@ def add_teacher_plans(model, tensors: dict, seed: int, device: torch.device, bat
 
     The teacher is frozen, so its plans are computed once, not at every epoch: the distillation then
     costs one teacher pass over the data plus the student's own epochs (with a fresh teacher pass per
-    batch, three epochs of a 1.2 M-parameter student took 805 s on 2 cores, most of it the teacher).
+    batch, most of a student's training was its teacher's passes).
     The noise comes from its own generator, so a resumed run recomputes the same targets."""
     n = len(tensors["state"])
     label = tensors["label"]
@@ -162,22 +163,29 @@ def _episode_subset(index, fraction: float):
     return index.head(max(2, int(round(fraction * len(index)))))
 
 
-def _load_init(init_from: Path, method: str, model_config: PlanIOConfig):
+class _Loaded(NamedTuple):
+    """A trained model and the normaliser its weights were learned in."""
+
+    model: torch.nn.Module
+    normalizer: Normalizer
+
+
+def _load_init(init_from: Path, method: str, model_config: PlanIOConfig) -> _Loaded:
     """The model and normaliser fine-tuning starts from; another method or architecture is refused."""
     from safediff_core.models.checkpoint import load_checkpoint
 
     model, normalizer, _ = load_checkpoint(init_from, method, model_config)
-    return model, normalizer
+    return _Loaded(model, normalizer)
 
 
-def _load_teacher(teacher: Path, method: str, diffusion_config: DiffusionConfig | None):
+def _load_teacher(teacher: Path, method: str, diffusion_config: DiffusionConfig | None) -> _Loaded:
     """The DDIM model and normaliser a distilled student learns from; only a ``"distilled"`` run takes one."""
     from safediff_core.models.checkpoint import load_checkpoint
 
     if diffusion_config is None or diffusion_config.sampler != "distilled":
         raise ConfigError("a teacher is for distillation: train with DiffusionConfig(sampler='distilled')")
     model, normalizer, _ = load_checkpoint(teacher, method)
-    return model, normalizer
+    return _Loaded(model, normalizer)
 
 
 def _is_better(row: dict, best: dict | None, by_rollout: bool) -> bool:
@@ -267,14 +275,14 @@ class _Windows:
     what a resumed run must find again."""
 
 
-def _load_windows(data: TrainingData, config: TrainConfig, init: tuple | None) -> _Windows:
+def _load_windows(data: TrainingData, config: TrainConfig, init: _Loaded | None) -> _Windows:
     """Training windows (the split's training episodes plus every added folder) and validation windows,
     split by episode, normalised with the initial checkpoint's normaliser or one fitted here."""
     index = load_index(data.dataset_dir, data.split)
     digests = [content_digest(data.dataset_dir, data.split)]
     episodes = _episode_subset(index, data.fraction)
     train_ids, val_ids = split_episodes(episodes, config.val_fraction, config.seed)
-    train_set = WindowDataset(data.dataset_dir, data.split, train_ids, normalizer=init[1] if init else None)
+    train_set = WindowDataset(data.dataset_dir, data.split, train_ids, normalizer=init.normalizer if init else None)
     normalizer = train_set.normalizer
     train = train_set.tensors()
     for folder in map(Path, data.add):
@@ -316,6 +324,28 @@ def _train_epoch(
     return sum(losses) / len(losses)
 
 
+@dataclass(frozen=True)
+class TrainReport:
+    """What one training did (:func:`train_planner`); its fields also read by key (``report["best"]``)."""
+
+    method: str
+    epochs: int
+    """Epochs of the recipe (a resumed run counts the ones it did before)."""
+    windows: int
+    """Training windows per epoch."""
+    best: dict | None
+    """The log row of the epoch ``best/`` holds (``None`` before an epoch was selectable)."""
+    seconds: float
+    """The training's own time, set-up included, summed over its resumptions."""
+    log: list[dict]
+    """Every epoch's log row (``train_log.csv``)."""
+
+    def __getitem__(self, name: str):
+        if name not in {f.name for f in dataclasses.fields(self)}:
+            raise KeyError(name)
+        return getattr(self, name)
+
+
 def train_planner(
     data: TrainingData | Path,
     out_dir: Path,
@@ -324,7 +354,7 @@ def train_planner(
     train_config: TrainConfig | None = None,
     diffusion_config: DiffusionConfig | None = None,
     progress: bool = True,
-) -> dict:
+) -> TrainReport:
     """Train ``method`` on ``data`` (a :class:`TrainingData`, or a dataset folder whose ``train`` split is
     used whole); checkpoints go to ``out_dir``. The closed-loop rollouts that pick ``best/`` run in the
     training split's validation split (``proxy_val`` for ``proxy_train``).
@@ -380,7 +410,7 @@ def _set_up(
     device = _device()
     init = _load_init(data.init_from, method, model_config) if data.init_from is not None else None
     teacher = _load_teacher(data.teacher, method, diffusion_config) if data.teacher is not None else None
-    if init is not None and teacher is not None and init[1] != teacher[1]:
+    if init is not None and teacher is not None and init.normalizer != teacher.normalizer:
         raise ConfigError(
             f"{data.init_from} and its teacher {data.teacher} normalise differently: a student fine-tuned "
             "against a teacher must share its units (fine-tune the teacher from the student's own teacher)"
@@ -394,11 +424,11 @@ def _set_up(
         )
     model = build_model(method, model_config, diffusion_config).to(device)
     if init is not None:
-        model.load_state_dict(init[0].state_dict())
+        model.load_state_dict(init.model.state_dict())
     ema_model = build_model(method, model_config, diffusion_config).to(device)
     if teacher is not None:
         for student in (model, ema_model):
-            student.attach_teacher(teacher[0].to(device))
+            student.attach_teacher(teacher.model.to(device))
         for offset, split in enumerate((windows.train, windows.val)):
             if split is not None:
                 add_teacher_plans(model, split, train_config.seed + offset, device)
@@ -442,7 +472,7 @@ def _train(
     train_config: TrainConfig,
     diffusion_config: DiffusionConfig | None,
     progress: bool,
-) -> dict:
+) -> TrainReport:
     data = data if isinstance(data, TrainingData) else TrainingData(Path(data))
     set_up_start = time.perf_counter()  # a distillation's teacher plans are part of its time
     run = _set_up(data, out_dir, method, model_config, train_config, diffusion_config)
@@ -481,14 +511,14 @@ def _train(
     finally:
         if scorer is not None:
             scorer.close()
-    return {
-        "method": method,
-        "epochs": train_config.epochs,
-        "windows": len(run.windows.train["state"]),
-        "best": best,
-        "seconds": log_rows[-1]["seconds"] if log_rows else 0.0,
-        "log": log_rows,
-    }
+    return TrainReport(
+        method=method,
+        epochs=train_config.epochs,
+        windows=len(run.windows.train["state"]),
+        best=best,
+        seconds=log_rows[-1]["seconds"] if log_rows else 0.0,
+        log=log_rows,
+    )
 
 
 def _epoch(run: _Run, epoch: int, scorer: RolloutScorer | None) -> dict:

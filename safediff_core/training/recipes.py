@@ -108,11 +108,11 @@ test set's, and a success more or less (12.5 points of SuR) decided it. ``full``
 
 CPU_ROLLOUT_EVERY = 2
 """The main trainings of the CPU recipe roll out every second epoch, so ``quick``'s two-epoch runs
-roll out after their last epoch only. The cosine schedule ends at a learning rate of zero, and in
-every two-epoch run logged at ``quick`` (thirteen: the five shipped with commit 95a3b6d, the eight of
-``benchmarks/results/seed_study.md``'s default rows) the rollouts chose that last epoch; the first
-epoch's rollout (15-24 s a training, ``benchmarks/results/training_budget.md``) chose nothing. Longer
-runs (an ``epochs`` override) still choose among every second epoch."""
+roll out after their last epoch only. The cosine schedule ends at a learning rate of zero, and in every
+two-epoch run logged at ``quick`` (the shipped models' and ``benchmarks/results/seed_study.md``'s
+default rows) the rollouts chose that last epoch, so the first epoch's rollout (its cost:
+``benchmarks/results/training_budget.md``) chose nothing. Longer runs (an ``epochs`` override) still
+choose among every second epoch."""
 
 
 def train_config_for_profile(profile_name: str, proxy: bool = False, dagger: bool = False, **overrides) -> TrainConfig:

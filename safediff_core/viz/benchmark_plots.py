@@ -309,13 +309,13 @@ AXIS_LABELS = {
 """x-axis label of each calibration-study axis."""
 
 
-def plot_calibration_axis(rows: list[dict], axis: str = "execute", regime: str = "shipped") -> plt.Figure:
+def plot_calibration_axis(rows: list[dict], axis: str = "execute", training: str = "shipped") -> plt.Figure:
     """The tactile-calibration study along ``axis`` (:mod:`safediff_core.studies.calibration`): SuR and
     AHF of every variant against the axis value with 95% scenario-bootstrap intervals (the references
-    once, the learned variants of ``regime`` for each training seed), and the V+T - V gap per seed.
+    once, the learned variants trained as ``training`` for each training seed), and the V+T - V gap per seed.
     A force ablation is drawn dashed in its method's colour."""
     flat = pd.DataFrame(rows)
-    flat = flat[(flat["axis"] == axis) & ((flat["regime"] == "") | (flat["regime"] == regime))]
+    flat = flat[(flat["axis"] == axis) & ((flat["training"] == "") | (flat["training"] == training))]
     fig, axes = plt.subplots(1, 3, figsize=(13.5, 3.8))
     colours = method_colours(dict.fromkeys(flat["method"]))
     for (_, seed), group in flat.groupby(["variant", "train_seed"], sort=False, dropna=False):
@@ -331,10 +331,10 @@ def plot_calibration_axis(rows: list[dict], axis: str = "execute", regime: str =
             style = {"marker": "o", "ms": 3, "ls": "--" if ablated else "-", "color": colour}
             ax.plot(group["value"], group[metric], label=label, **style)
             ax.fill_between(group["value"], lows, highs, color=colour, alpha=0.08)
-    learned = flat[flat["regime"] == regime]
+    learned = flat[(flat["training"] == training) & flat["force_ablation"].isna()]
     for seed, group in learned.groupby("train_seed"):
-        vt = group[group["variant"] == "safediff"].set_index("value")
-        v = group[group["variant"] == "safediff_v"].set_index("value")
+        vt = group[group["method"] == "safediff"].set_index("value")
+        v = group[group["method"] == "safediff_v"].set_index("value")
         common = sorted(set(vt.index) & set(v.index))
         if common:
             ahf_gap = v.loc[common, "AHF"] - vt.loc[common, "AHF"]

@@ -54,9 +54,10 @@ def test_a_dagger_round_under_a_push_is_a_dataset_of_its_own_run_under_that_push
 def test_the_learner_gaps_say_whether_v_t_leads_and_whether_by_its_force():
     from safediff_core.studies.calibration import learner_gaps
 
-    def row(variant: str, regime: str, seed: int, sur: float, ahf: float) -> dict:
-        where = {"axis": "lean_n", "value": 25, "variant": variant, "regime": regime, "train_seed": seed}
-        return where | {"SuR": sur, "AHF": ahf}
+    def row(variant: str, training: str, seed: int, sur: float, ahf: float) -> dict:
+        method, _, ablation = variant.partition(" (force: ")
+        where = {"axis": "lean_n", "value": 25, "variant": variant, "training": training, "train_seed": seed}
+        return where | {"method": method, "force_ablation": ablation.rstrip(")") or None, "SuR": sur, "AHF": ahf}
 
     rows = [
         row("oracle", "", None, 25.0, 6.0),
@@ -71,7 +72,7 @@ def test_the_learner_gaps_say_whether_v_t_leads_and_whether_by_its_force():
         row("safediff", "shipped", 0, 12.0, 5.0),  # no V: no pair
     ]
     gaps = learner_gaps(rows, "lean_n", 25).set_index("seed")
-    assert list(gaps.index) == [0, 1] and (gaps["regime"] == "push4").all()
+    assert list(gaps.index) == [0, 1] and (gaps["training"] == "push4").all()
     assert gaps.loc[0, "AHF lead (N)"] == 3.5 and gaps.loc[0, "leads"] and gaps.loc[0, "by force"]
     assert gaps.loc[1, "leads"] and not gaps.loc[1, "by force"]
     assert learner_gaps(rows, "lean_n", 10).empty
