@@ -6,7 +6,10 @@ line before the simulator loads.
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from safediff_core.errors import ConfigError
 from safediff_core.task.methods import get_method
@@ -63,6 +66,17 @@ class EvalConfig:
         record = fingerprint_dict(self, exclude=("regime", "scheduler"))
         record["batch"] = self.lockstep  # what ran, so every caller's results match
         return {**record, "disturbance": not self.regime.calm, **self.regime.record()}
+
+    @classmethod
+    def from_record(cls, record: Mapping[str, Any], **changes: Any) -> EvalConfig:
+        """The configuration a stored ``metrics.json`` names (:meth:`record`'s inverse), with ``changes``
+        (e.g. ``scheduler=``) applied: a stored evaluation can be run again exactly."""
+        own = {f.name for f in dataclasses.fields(cls)} - {"regime"}
+        fields = {k: v for k, v in record.items() if k in own}
+        regime = {k: v for k, v in record.items() if k not in own and k != "disturbance"}
+        if not record.get("disturbance", False) and "disturbance_kind" in regime:
+            raise ConfigError("a record with a disturbance kind must say disturbance: true")
+        return cls(**fields, regime=Regime.from_record(regime), **changes)
 
     @property
     def lockstep(self) -> int:

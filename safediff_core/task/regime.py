@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -122,6 +122,18 @@ class Regime:
         ``metrics.json`` has always used (``disturbance_kind`` for the kind, ``shifts`` as a list)."""
         names = {"disturbance": "disturbance_kind"}
         return {names.get(k, k): list(v) if k == "shifts" else v for k, v in self.changes()}
+
+    @classmethod
+    def from_record(cls, record: Mapping[str, Any]) -> Regime:
+        """The regime :meth:`record` wrote (its keys; other keys are not the regime's and are refused)."""
+        fields = dict(record)
+        kind = fields.pop("disturbance_kind", None)
+        unknown = set(fields) - {f.name for f in dataclasses.fields(cls)} - {"disturbance"}
+        if unknown:
+            raise ConfigError(f"not a regime's record: unknown key(s) {sorted(unknown)}")
+        if "shifts" in fields:
+            fields["shifts"] = tuple(fields["shifts"])
+        return cls(disturbance=kind, **fields)
 
     def describe(self) -> str:
         """A few words a log line or a checkpoint's ``selected_by`` can carry ("" for the calm task)."""

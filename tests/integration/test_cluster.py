@@ -108,7 +108,7 @@ def test_an_evaluation_on_a_cluster_equals_the_local_one_and_names_its_machines(
     row = next(r for r in rows if r["method"] == "shf" and r["seed"] == 1)
     stored = root / "artifacts" / "smoke" / "eval" / f"seeds-{row['key']}"
     local_metrics = json.loads((stored / "metrics.json").read_text())
-    config = EvalConfig(**{k: v for k, v in local_metrics["config"].items()}, scheduler=cluster.scheduler_address)
+    config = EvalConfig.from_record(local_metrics["config"], scheduler=cluster.scheduler_address)
     metrics, traces = evaluate(config, progress=False)
     write_results(tmp_path, metrics, traces)  # as the local run stored its own
     pd.testing.assert_frame_equal(

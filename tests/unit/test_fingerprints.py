@@ -53,6 +53,7 @@ def test_a_stored_evaluation_is_found_by_the_same_record(case):
     disturbed, kind = fields.pop("disturbance", False), fields.pop("disturbance_kind", None)
     regime, rest = _regime(fields, (kind or DEFAULT_KIND) if disturbed else None)
     assert EvalConfig(regime=regime, **rest).record() == pin["record"]
+    assert EvalConfig.from_record(pin["record"]).record() == pin["record"], "a stored record runs again exactly"
 
 
 def _rollout_regime(overrides: dict) -> dict:
