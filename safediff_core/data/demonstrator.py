@@ -53,12 +53,17 @@ under a push on the tool compensate the push it applies (:func:`push_compensated
 oracle plus the relief :class:`~safediff_core.policies.reactive.ReliefLaw` reads off the observation."""
 
 
-def labeller(name: str, expert: ArcFollowerConfig, arm_stiffness: float | None = None) -> OraclePlanner:
+def labeller(
+    name: str, expert: ArcFollowerConfig, arm_stiffness: float | None = None, law: ReliefLaw | None = None
+) -> OraclePlanner:
     """The planner whose plans label a demonstration, for the arm of ``arm_stiffness`` (``None``: the
-    paper's): the relief law's K is that arm's nominal stiffness."""
+    paper's): the relief law's K is that arm's nominal stiffness. ``law``: another relief law than the
+    demonstrator's own (a study comparing laws)."""
     if name not in DEMONSTRATORS:
         raise ConfigError(f"unknown --demonstrator {name!r}: choose one of {', '.join(DEMONSTRATORS)}")
-    law = DEMONSTRATORS[name]
+    if law is not None and DEMONSTRATORS[name] is None:
+        raise ConfigError(f"the {name!r} demonstrator has no relief law to replace")
+    law = law or DEMONSTRATORS[name]
     if law is None:
         return OraclePlanner(expert)
     if arm_stiffness is not None:

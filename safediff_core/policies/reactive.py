@@ -41,10 +41,11 @@ TOOL_VELOCITY = slice(7, 10)
 class ReliefLaw:
     """The relief of the module docstring; its gains are chosen on ``val`` (``studies.reactive_gate``)."""
 
-    gain: float = 1.0
+    gain: float = 0.5
     """Fraction of the window's weighted harmful displacement ``F / K`` relieved."""
-    leak: float = 0.3
-    """Per-reading decay of the window's weights, ``(1 - leak)^k`` for the reading ``k`` ticks old."""
+    leak: float = 0.5
+    """Per-reading decay of the window's weights, ``(1 - leak)^k`` for the reading ``k`` ticks old. The
+    defaults are the gate's choice on ``val`` (``benchmarks/results/reactive_gate.md``)."""
     stiffness_n_m: float = PAPER_ARM_STIFFNESS
     """K: the arm's nominal impedance stiffness (a robot knows its own controller's gain)."""
     max_offset_m: float = 0.04

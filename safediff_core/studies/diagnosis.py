@@ -26,6 +26,7 @@ import pandas as pd
 
 if TYPE_CHECKING:
     from safediff_core.policies.planners import ArcFollowerConfig
+    from safediff_core.policies.reactive import ReliefLaw
     from safediff_core.sim.env import EnvConfig
 
 
@@ -63,11 +64,12 @@ def demonstration_offsets(
     seed: int = 0,
     expert: ArcFollowerConfig | None = None,
     demonstrator: str = "oracle",
+    law: ReliefLaw | None = None,
 ) -> Offsets:
     """Record ``episodes`` demonstrations of the ``train`` scenarios in ``env_config`` (in this process;
     the images are not needed, so a tiny camera keeps it fast) by ``demonstrator``
-    (``data.demonstrator.DEMONSTRATORS``) with ``expert``'s schedule (default: the paper's arm's) and
-    return their offsets."""
+    (``data.demonstrator.DEMONSTRATORS``; ``law``: another relief law for it) with ``expert``'s schedule
+    (default: the paper's arm's) and return their offsets."""
     from safediff_core.data.demonstrator import labeller, record_demonstration
     from safediff_core.policies.planners import ArcFollowerConfig
     from safediff_core.sim.env import CameraConfig, DoorOpeningEnv
@@ -77,7 +79,7 @@ def demonstration_offsets(
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("states", "force_histories", "labels", "offsets", "ep")}
     try:
         for scenario in scenario_set("train", episodes, seed):
-            labels_by = labeller(demonstrator, expert or ArcFollowerConfig())
+            labels_by = labeller(demonstrator, expert or ArcFollowerConfig(), law=law)
             demo = record_demonstration(
                 env, seed=scenario.seed, door_id=scenario.door_id, expert=expert, demonstrator=labels_by
             )

@@ -187,13 +187,17 @@ def mlp_r2(
     return 1.0 - residual / max(float(((y_test - y_test.mean()) ** 2).sum()), 1e-300)
 
 
-def identifiability(demonstrator: str, episodes: int = 96, seed: int = 0, regime: Regime = LEAN) -> dict:
+def identifiability(
+    demonstrator: str, episodes: int = 96, seed: int = 0, regime: Regime = LEAN, law: ReliefLaw | None = None
+) -> dict:
     """Checks (b) and (c) on ``episodes`` demonstrations of the ``train`` scenarios (base ``seed``) by
-    ``demonstrator`` in ``regime``: the held-out R^2 of the MLP and the linear probe with and without the
-    force window, and the label's slope against the newest cross-arc force reading (mm/N)."""
+    ``demonstrator`` (with ``law`` for its relief, if given) in ``regime``: the held-out R^2 of the MLP and
+    the linear probe with and without the force window, and the label's slope against the newest
+    cross-arc force reading (mm/N)."""
     from safediff_core.studies.diagnosis import demonstration_offsets, label_force_slopes, ridge_r2
 
-    data = demonstration_offsets(regime.env_config("train"), episodes, seed, demonstrator=demonstrator)
+    env = regime.env_config("train")
+    data = demonstration_offsets(env, episodes, seed, demonstrator=demonstrator, law=law)
     ids = np.unique(data.episodes)
     held_out = np.random.default_rng(seed).choice(ids, size=len(ids) // 4, replace=False)
     test = np.isin(data.episodes, held_out)
@@ -212,8 +216,9 @@ def identifiability(demonstrator: str, episodes: int = 96, seed: int = 0, regime
 
 def run_gate(episodes: int = 100, probe_episodes: int = 96, seed: int = 0, workers: int = 2) -> dict:
     """The whole gate: (a) for every law of :data:`LAW_GRID`, the choice, then (b) and (c) on the chosen
-    law's demonstrations (which must be ``DEMONSTRATORS["reactive"]``'s: the law the project ships) and on
-    the compensating oracle's, the negative control."""
+    law's demonstrations and on the compensating oracle's, the negative control. ``shipped_is_chosen``
+    says whether ``DEMONSTRATORS["reactive"]`` (what ``generate --demonstrator reactive`` labels with) is
+    the chosen law."""
     from safediff_core.data.demonstrator import DEMONSTRATORS
 
     closed = closed_loops(LAW_GRID, "val", episodes, seed, workers)
@@ -222,11 +227,9 @@ def run_gate(episodes: int = 100, probe_episodes: int = 96, seed: int = 0, worke
     figures |= {"laws": {name: dataclasses.asdict(law) for name, law in LAW_GRID.items()}, "closed_loops": closed}
     probes = []
     if chosen is not None:
-        if DEMONSTRATORS["reactive"] != LAW_GRID[chosen]:
-            raise RuntimeError(
-                f"the gate chose {chosen!r}: make it ReliefLaw's default (DEMONSTRATORS['reactive']) and run again"
-            )
-        probes = [identifiability(name, probe_episodes, seed) for name in ("reactive", "oracle")]
+        figures["shipped_is_chosen"] = DEMONSTRATORS["reactive"] == LAW_GRID[chosen]
+        probes = [identifiability("reactive", probe_episodes, seed, law=LAW_GRID[chosen])]
+        probes.append(identifiability("oracle", probe_episodes, seed))
     return figures | {"probes": probes, "verdicts": gate_verdicts(closed, probes, chosen)}
 
 
