@@ -275,7 +275,14 @@ def gate_markdown(record: dict) -> str:
         "",
         f"Bars: calm SuR >= {bars.calm_sur:g} % and AHF within {bars.calm_ahf_margin_n:g} N of the oracle's; "
         f"lean SuR (b) >= {bars.lean_sur:g} % and {bars.lean_lead_points:g} points ahead of the oracle. "
-        f"Chosen (lowest lean AHF among those that meet them): **{chosen or 'none'}**.",
+        f"Chosen (lowest lean AHF among those that meet them): **{chosen or 'none'}**"
+        + (
+            ""
+            if chosen is None
+            else f"; `generate --demonstrator reactive` labels with it: "
+            f"{'yes' if figures['shipped_is_chosen'] else '**no**'}"
+        )
+        + ".",
         "",
         "## (b, c) Identifiability on the demonstrations under the lean",
         "",
