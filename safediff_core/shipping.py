@@ -205,6 +205,21 @@ def check_pretrained(profile: str, name: str, root: Path | None = None) -> list[
     return check_deviations(json.loads(path.read_text()), measure_check(meta["method"], model.checkpoint))
 
 
+def remeasure_check(profile: str, name: str, root: Path | None = None) -> dict:
+    """Measure the shipped model ``name`` on its check scenarios again and write that as its
+    ``check.json``, with the commit of the code that measured it (``measured_at``). For a change of the
+    simulator that every closed loop sees (the images of ``sim.robot_model.FRAMES_VERSION``): the
+    weights stay the trained ones, and their check records what they do now."""
+    from safediff_core.utils.provenance import git_commit
+
+    model = ShippedModel(profile, name, root)
+    _, _, meta = load_checkpoint(model.checkpoint)
+    commit = git_commit()
+    record = measure_check(meta["method"], model.checkpoint) | {"measured_at": commit}
+    write_json_atomic(model.folder / "check.json", record)
+    return record
+
+
 def export_pretrained(run_dir: Path, name: str, profile: str, seed: int, root: Path | None = None) -> Path:
     """Ship ``run_dir``'s selected checkpoint as ``pretrained/<profile>/<name>/`` (int8 weights, its
     training log, provenance and check). The folder is assembled beside its place and swapped in

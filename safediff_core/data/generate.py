@@ -36,6 +36,7 @@ from safediff_core.data.storage import (
 from safediff_core.errors import ConfigError
 from safediff_core.paths import dataset_dir
 from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
+from safediff_core.sim import robot_model
 from safediff_core.sim.doors import get_door
 from safediff_core.sim.env import EnvConfig
 from safediff_core.task.metrics import MetricsConfig, success_rule
@@ -153,8 +154,9 @@ class GenerateConfig:
 
     def fingerprint(self, executor_digest: str | None = None) -> str:
         """What makes two shards interchangeable: format, environment (the regime's world among it), the
-        demonstrator's settings, label horizon, seeds, sharding, and the executor with its planned states
-        per plan (``utils.fingerprint``: a field added at its default leaves the digest unchanged).
+        demonstrator's settings, label horizon, seeds, sharding, the executor with its planned states
+        per plan, the labeller and what the images are (``sim.robot_model.FRAMES_VERSION``); a field
+        added at its default leaves the digest unchanged (``utils.fingerprint``).
         ``executor_digest``: the executor's :func:`checkpoint_digest`, where the caller has read it once."""
         parts = (FORMAT_VERSION, self.env_config(), self.expert(), self.split, self.seed, self.episodes_per_shard)
         if self.executor is not None:
@@ -165,6 +167,8 @@ class GenerateConfig:
             parts += (("execute", self.regime.execute),)
         if self.demonstrator != "oracle":  # the labeller and its law
             parts += (("demonstrator", self.demonstrator, DEMONSTRATORS[self.demonstrator]),)
+        if robot_model.FRAMES_VERSION > 1:  # the images: datasets of earlier frames are never reused
+            parts += (("frames", robot_model.FRAMES_VERSION),)
         return hashlib.sha1(stable_repr(versioned(parts)).encode()).hexdigest()[:16]
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from safediff_core.errors import ConfigError
+from safediff_core.sim import robot_model
 from safediff_core.task.methods import get_method
 from safediff_core.task.regime import Regime
 from safediff_core.task.splits import get_split
@@ -62,9 +63,12 @@ class EvalConfig:
     def record(self) -> dict:
         """The config as stored in ``metrics.json``, by which a stored result is found again: the fields
         (the regime's flattened, ``disturbance`` whether one ran), the fields added since the first
-        results only where set (``utils.fingerprint``), the lockstep size that ran as ``batch``."""
+        results only where set (``utils.fingerprint``), the lockstep size that ran as ``batch``, and for a
+        learned method what its images are (``sim.robot_model.FRAMES_VERSION``, from version 2 on)."""
         record = fingerprint_dict(self, exclude=("regime", "scheduler"))
         record["batch"] = self.lockstep  # what ran, so every caller's results match
+        if get_method(self.method).learned and robot_model.FRAMES_VERSION > 1:
+            record["frames"] = robot_model.FRAMES_VERSION  # a learned planner's results are its images'
         return {**record, "disturbance": not self.regime.calm, **self.regime.record()}
 
     @classmethod
@@ -73,7 +77,12 @@ class EvalConfig:
         (e.g. ``scheduler=``) applied: a stored evaluation can be run again exactly."""
         own = {f.name for f in dataclasses.fields(cls)} - {"regime"}
         fields = {k: v for k, v in record.items() if k in own}
-        regime = {k: v for k, v in record.items() if k not in own and k != "disturbance"}
+        if record.get("frames", 1) != robot_model.FRAMES_VERSION and get_method(fields["method"]).learned:
+            raise ConfigError(
+                f"the record's images are frames version {record.get('frames', 1)}, this code renders "
+                f"version {robot_model.FRAMES_VERSION}: it cannot be run again as it ran"
+            )
+        regime = {k: v for k, v in record.items() if k not in own and k not in ("disturbance", "frames")}
         if not record.get("disturbance", False) and "disturbance_kind" in regime:
             raise ConfigError("a record with a disturbance kind must say disturbance: true")
         return cls(**fields, regime=Regime.from_record(regime), **changes)

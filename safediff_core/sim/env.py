@@ -37,6 +37,7 @@ from safediff_core.sim.doors import (
     SEEN_DOOR_IDS,
     DoorSpec,
     check_grasp_shift,
+    default_cache_dir,
     get_door,
     write_texture,
     write_urdf,
@@ -45,6 +46,7 @@ from safediff_core.sim.force_sensor import ForceSensor, ForceSensorConfig
 from safediff_core.sim.grasp import grasp_spring
 from safediff_core.sim.impedance import ImpedanceController, ImpedanceGains
 from safediff_core.sim.randomization import EpisodeParams, RandomizationConfig, draw_episode_params
+from safediff_core.sim.robot_model import ROBOT_MESHES, robot_urdf
 from safediff_core.sim.stiffness import GRASP_STIFFNESS, check_arm_stiffness
 from safediff_core.sim.transforms import (
     canonical_hemisphere,
@@ -54,8 +56,8 @@ from safediff_core.sim.transforms import (
     quat_slerp,
     quat_to_matrix,
 )
+from safediff_core.utils.fingerprint import added_field
 
-ROBOT_URDF = "kuka_iiwa/model.urdf"
 ARM_JOINTS = tuple(range(7))
 EE_LINK = 6
 FLANGE_IN_LINK = 0.045
@@ -99,12 +101,17 @@ class CameraConfig:
     light_direction: tuple[float, float, float] = (-1.0, -0.6, 2.0)
     light_colour: tuple[float, float, float] = (1.0, 1.0, 1.0)
     """RGB colour of the light: a warm or cold cast shifts every pixel of the scene (a domain shift)."""
+    robot_meshes: str = added_field("decimated")
+    """How the robot is drawn (``sim.robot_model.ROBOT_MESHES``): a fifth of its triangles, at a fraction
+    of the frame's cost, or pybullet_data's full meshes (the images of ``FRAMES_VERSION`` 1)."""
 
     def __post_init__(self) -> None:
         if not all(0.0 <= c <= 1.0 for c in self.light_colour):
             raise ConfigError(f"CameraConfig.light_colour must lie in [0, 1], got {self.light_colour}")
         if self.width < 8 or self.height < 8:
             raise ConfigError(f"CameraConfig width/height must be >= 8, got {self.width}x{self.height}")
+        if self.robot_meshes not in ROBOT_MESHES:
+            raise ConfigError(f"CameraConfig.robot_meshes must be one of {ROBOT_MESHES}, got {self.robot_meshes!r}")
 
 
 @dataclass(frozen=True)
@@ -391,7 +398,9 @@ class DoorOpeningEnv(gym.Env):
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
         p.setGravity(0, 0, -9.81, physicsClientId=c)
         p.setTimeStep(1.0 / self.config.physics_hz, physicsClientId=c)
-        self._robot = p.loadURDF(ROBOT_URDF, useFixedBase=True, physicsClientId=c)
+        meshes = self.config.camera.robot_meshes if self.config.camera is not None else "full"
+        cache_dir = self._cache_dir if self._cache_dir is not None else default_cache_dir()
+        self._robot = p.loadURDF(robot_urdf(meshes, cache_dir), useFixedBase=True, physicsClientId=c)
         p.setJointMotorControlArray(self._robot, ARM_JOINTS, p.VELOCITY_CONTROL, forces=self._zeros7, physicsClientId=c)
         limits = [p.getJointInfo(self._robot, j, physicsClientId=c)[8:10] for j in ARM_JOINTS]
         self._q_lower = np.array([lo for lo, _ in limits])
