@@ -77,7 +77,7 @@ def shard_digests(split_dir: Path) -> Iterator[tuple[str, str]]:
     for shard in sorted(split_dir.glob("shard_*.zarr")):
         group = zarr.open_group(str(shard), mode="r")
         for name in sorted(group.array_keys()):
-            yield f"{split_dir.name}/{shard.name}/{name}", digest_array(group[name][...])
+            yield f"{split_dir.parent.name}/{split_dir.name}/{shard.name}/{name}", digest_array(group[name][...])
 
 
 def weight_digests(run_dir: Path) -> Iterator[tuple[str, str]]:
