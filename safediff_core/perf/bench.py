@@ -21,6 +21,7 @@ import pybullet as p
 from safediff_core.policies import OraclePlanner, PlannerContext, run_episode
 from safediff_core.policies.rollout import run_episodes_lockstep
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
+from safediff_core.task.methods import learned_methods
 from safediff_core.task.profiles import PROFILES
 from safediff_core.utils.atomic import write_json_atomic, write_text_atomic
 from safediff_core.utils.provenance import git_commit, machine_description
@@ -223,8 +224,6 @@ def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
     ``threads`` threads); the training throughput of SafeDiff's network on ``threads`` threads."""
     import torch
 
-    from safediff_core.task.methods import learned_methods
-
     set_process_threads(threads)
     out: dict[str, float] = {}
     for method in learned_methods():
@@ -365,39 +364,43 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
     return record
 
 
-TABLE_ROWS = (
-    ("env_step_us", "µs", "physics_step_us", "bare physics step (µs)", "env_overhead_ratio", "<= 3 (ratio)"),
-    (
-        "env_step_api_us",
-        "µs",
-        "physics_step_us",
-        "bare physics step (µs)",
-        "env_api_floor_ratio",
-        "ratio with no Python work",
-    ),
-    ("env_step_python_us", "µs", None, None, None, "control-law call, force split, bookkeeping"),
-    ("episode_s", "s", "episode_simulated_s", "simulated seconds", "episode_realtime_factor", "<= 0.2 s for 4.5 s"),
-    ("frame_ms", "ms", None, None, None, ""),
-    ("generate_eps_per_s_2w", "episodes/s", "generate_eps_per_s_1w", "1 worker", "generate_speedup_2w", ""),
-    ("paper_profile_projected_hours", "h", None, None, None, ""),
-    ("plan_ms_p50", "ms", "plan_ms_p50_eager", "eager (ms)", None, "<= 5 ms"),
-    ("plan_ms_p90", "ms", "plan_ms_batch32_per_env", "batch 32, per env (ms)", None, ""),
-    *(
-        (f"plan_ms_p50_{m}", "ms", f"plan_ms_batch32_per_env_{m}", "batch 32, per env (ms)", None, "")
-        for m in ("safediff_v", "unidoormanip", "shf", "haptic_act")
-    ),
-    ("eval_scenarios_per_s", "scenarios/s", "eval_ticks_per_s", "control ticks/s", None, ""),
-    ("eval_scenarios_per_s_batch", "scenarios/s", "eval_scenarios_per_s", "one env at a time", None, ">= 3"),
-    (
-        "eval_plan_seconds_per_scenario",
-        "s",
-        "eval_env_seconds_per_scenario",
-        "environment (s)",
-        None,
-        "batched planning per scenario",
-    ),
-    ("train_samples_per_s", "samples/s", None, None, None, ""),
-)
+def table_rows() -> tuple[tuple, ...]:
+    """The bench table's rows (key, unit, reference key, its label, ratio key, target), with a latency row
+    for every learned method but SafeDiff (whose figures are the plain keys), as the records say now."""
+    return (
+        ("env_step_us", "µs", "physics_step_us", "bare physics step (µs)", "env_overhead_ratio", "<= 3 (ratio)"),
+        (
+            "env_step_api_us",
+            "µs",
+            "physics_step_us",
+            "bare physics step (µs)",
+            "env_api_floor_ratio",
+            "ratio with no Python work",
+        ),
+        ("env_step_python_us", "µs", None, None, None, "control-law call, force split, bookkeeping"),
+        ("episode_s", "s", "episode_simulated_s", "simulated seconds", "episode_realtime_factor", "<= 0.15 s"),
+        ("frame_ms", "ms", None, None, None, "<= 1.5 ms"),
+        ("generate_eps_per_s_2w", "episodes/s", "generate_eps_per_s_1w", "1 worker", "generate_speedup_2w", ""),
+        ("paper_profile_projected_hours", "h", None, None, None, ""),
+        ("plan_ms_p50", "ms", "plan_ms_p50_eager", "eager (ms)", None, "<= 5 ms"),
+        ("plan_ms_p90", "ms", "plan_ms_batch32_per_env", "batch 32, per env (ms)", None, ""),
+        *(
+            (f"plan_ms_p50_{m}", "ms", f"plan_ms_batch32_per_env_{m}", "batch 32, per env (ms)", None, "")
+            for m in learned_methods()
+            if m != "safediff"
+        ),
+        ("eval_scenarios_per_s", "scenarios/s", "eval_ticks_per_s", "control ticks/s", None, ""),
+        ("eval_scenarios_per_s_batch", "scenarios/s", "eval_scenarios_per_s", "one env at a time", None, ">= 3"),
+        (
+            "eval_plan_seconds_per_scenario",
+            "s",
+            "eval_env_seconds_per_scenario",
+            "environment (s)",
+            None,
+            "batched planning per scenario",
+        ),
+        ("train_samples_per_s", "samples/s", None, None, None, ""),
+    )
 
 
 def bench_markdown(record: dict) -> str:
@@ -411,7 +414,7 @@ def bench_markdown(record: dict) -> str:
         "| figure | value | reference (same run) | ratio | target |",
         "|---|---|---|---|---|",
     ]
-    for key, unit, ref, ref_label, ratio, target in TABLE_ROWS:
+    for key, unit, ref, ref_label, ratio, target in table_rows():
         if key not in f:  # ``--quick`` skips the 2-worker generation
             continue
         reference = f"{ref_label}: {f[ref]:.3g}" if ref in f else ""

@@ -217,11 +217,21 @@ def get_method(name: str) -> MethodRecord:
     return METHODS[name]
 
 
+TRAINING_SUFFIXES = ("_real", "_sim_real20", "_sim")
+"""Suffixes of the keys of a method trained on another set (Table 2's recipes, ``studies.table2.RECIPES``:
+real-proxy demonstrations, simulation plus a fifth of them, simulation alone)."""
+
+
 def base_method(key: str) -> str | None:
-    """The method a result key belongs to: itself, or the longest method name it starts with
-    (``safediff_v+dagger`` -> ``safediff_v``, ``haptic_act_sim_real20`` -> ``haptic_act``)."""
-    matches = [m for m in METHODS if key == m or key.startswith(m)]
-    return max(matches, key=len) if matches else None
+    """The method a result key belongs to: itself, or the method it names with one of :data:`VARIANTS`'
+    or :data:`TRAINING_SUFFIXES`' suffixes (``safediff_v+dagger`` -> ``safediff_v``,
+    ``haptic_act_sim_real20`` -> ``haptic_act``); ``None`` for any other key."""
+    if key in METHODS:
+        return key
+    for suffix in (*VARIANTS, *TRAINING_SUFFIXES):
+        if key.endswith(suffix) and key[: -len(suffix)] in METHODS:
+            return key[: -len(suffix)]
+    return None
 
 
 def method_label(key: str, short: bool = False) -> str:

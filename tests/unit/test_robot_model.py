@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pybullet as p
 import pybullet_data
@@ -36,9 +38,9 @@ def test_the_decimated_robot_has_the_full_ones_collision_shapes_and_dynamics_and
         p.disconnect(full_client)
         p.disconnect(decimated_client)
     for mesh in DECIMATED_MESHES.glob("link_*.obj"):
-        original = pybullet_data.getDataPath() + f"/kuka_iiwa/meshes/{mesh.name}"
+        original = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "meshes" / mesh.name
         triangles = [line for line in mesh.read_text().splitlines() if line.startswith("f ")]
-        assert 0 < len(triangles) < 0.25 * sum(line.startswith("f ") for line in open(original))
+        assert 0 < len(triangles) < 0.25 * sum(line.startswith("f ") for line in original.read_text().splitlines())
 
 
 def test_an_episode_with_either_robot_is_the_same_physics_and_almost_the_same_images():

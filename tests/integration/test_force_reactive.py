@@ -1,0 +1,28 @@
+"""The force-reactive study end to end at ``smoke``: its demonstrations, a V+T trained on them, and its
+cells (calm and under the lean, force measured and replaced) logged once and resumed without redoing one."""
+
+from __future__ import annotations
+
+import json
+
+from safediff_core.data.index import read_generation
+from safediff_core.studies.force_reactive import evaluate_runs, reactive_dataset, reactive_runs, study_markdown
+
+
+def test_the_study_trains_on_reactive_labels_and_logs_each_cell_once(tmp_path):
+    data = reactive_dataset(tmp_path, "smoke")
+    record = read_generation(data / "train")
+    assert record["demonstrator"] == "reactive" and record["disturbance_kind"] == "tool_lean"
+    runs = reactive_runs(tmp_path, "smoke", seed=0, methods=("safediff",))
+    results = tmp_path / "study.json"
+    rows = evaluate_runs(results, tmp_path, "smoke", runs, "reactive", "calm", 0, episodes=1, ablations=("mean",))
+    cells = {(r["force_ablation"], r["condition"]) for r in rows}
+    assert cells == {(None, "calm"), (None, "lean"), ("mean", "calm"), ("mean", "lean")}
+    lean = next(r for r in rows if r["condition"] == "lean" and r["force_ablation"] is None)
+    assert "SuR_a" in lean and lean["split"] == "val" and len(lean["commit"]) >= 40
+    stamp = results.stat().st_mtime_ns
+    again = evaluate_runs(results, tmp_path, "smoke", runs, "reactive", "calm", 0, episodes=1, ablations=("mean",))
+    assert again == rows == json.loads(results.read_text())
+    assert results.stat().st_mtime_ns == stamp, "nothing re-evaluated, nothing rewritten"
+    markdown = study_markdown(rows)
+    assert "| SafeDiff (V+T) | mean | 0 |" in markdown and "`val` (base seed 0), reactive labels" in markdown
