@@ -24,13 +24,15 @@ if __name__ == "__main__":
     parser.add_argument("--split", default="val", help="val to choose; test_unseen only for a confirmation")
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--scenario-seed", type=int, default=0, help="base seed of the evaluation scenarios")
+    parser.add_argument("--epochs", type=int, default=None, help="train longer than the recipe")
+    parser.add_argument("--methods", nargs="+", default=["safediff_v", "safediff"])
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "force_reactive.json")
     args = parser.parse_args()
     for seed in args.seeds:
-        runs = reactive_runs(paths.artifacts, "quick", seed, args.selection)
+        runs = reactive_runs(paths.artifacts, "quick", seed, args.selection, tuple(args.methods), args.epochs)
         rows = evaluate_runs(
             args.results, paths.artifacts, "quick", runs, "reactive", args.selection, seed,
-            split=args.split, episodes=args.episodes, scenario_seed=args.scenario_seed,
+            split=args.split, episodes=args.episodes, scenario_seed=args.scenario_seed, epochs=args.epochs,
         )  # fmt: skip
         write_text_atomic(args.results.with_suffix(".md"), study_markdown(rows))
     print(args.results.with_suffix(".md").read_text())

@@ -54,24 +54,27 @@ def reactive_dataset(artifacts_dir: Path, profile: str, regime: Regime = LEAN) -
 
 
 def reactive_runs(
-    artifacts_dir: Path, profile: str, seed: int, selection: str = "calm", methods: tuple[str, ...] = LEARNERS
+    artifacts_dir: Path,
+    profile: str,
+    seed: int,
+    selection: str = "calm",
+    methods: tuple[str, ...] = LEARNERS,
+    epochs: int | None = None,
 ) -> dict[str, Path]:
     """V and V+T trained with ``profile``'s recipe on :func:`reactive_dataset`, ``best/`` chosen on
-    validation rollouts of :data:`SELECTIONS`' ``selection`` (a run already complete is reused)."""
+    validation rollouts of :data:`SELECTIONS`' ``selection``; ``epochs``: longer than the recipe (a run
+    already complete is reused)."""
     from safediff_core.training.runs import train_for_profile
 
     data = reactive_dataset(artifacts_dir, profile)
-    select = SELECTIONS[selection]
-    return {
-        m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, rollout_regime=select)
-        for m in methods
-    }
+    recipe = {"rollout_regime": SELECTIONS[selection], "epochs": epochs}
+    return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
 
 
 def _key(row: Mapping) -> tuple:
     return (
-        row["labels"], row["selection"], row["method"], row["force_ablation"], row["train_seed"],
-        row["condition"], row["split"], row["scenario_seed"],
+        row["labels"], row["selection"], row.get("epochs"), row["method"], row["force_ablation"],
+        row["train_seed"], row["condition"], row["split"], row["scenario_seed"],
     )  # fmt: skip
 
 
@@ -87,10 +90,12 @@ def evaluate_runs(
     episodes: int = 40,
     scenario_seed: int = 0,
     ablations: tuple[str, ...] = ("mean", "other"),
+    epochs: int | None = None,
 ) -> list[dict]:
     """Every run of ``runs`` (method -> run) calm and under the lean on ``episodes`` scenarios of
     ``split`` (base ``scenario_seed``), and each run of a method that reads force with each of
-    ``ablations``; one row each in the ``results`` log, never redone."""
+    ``ablations``; one row each in the ``results`` log, never redone. ``epochs``: the runs trained longer
+    than the recipe (recorded; ``None``: the recipe's)."""
     from safediff_core.task.methods import get_method
 
     log = ResultsLog(results, _key)
@@ -104,6 +109,7 @@ def evaluate_runs(
     for method, run, ablation, condition in tqdm(cells, desc=f"force-reactive study ({labels})", leave=False):
         row = {"labels": labels, "selection": selection, "method": method, "force_ablation": ablation}
         row |= {"train_seed": train_seed, "condition": condition, "split": split, "scenario_seed": scenario_seed}
+        row |= {"epochs": epochs} if epochs is not None else {}
         if _key(row) in log:
             continue
         with log.entry(_key(row)) as entry:
@@ -112,6 +118,7 @@ def evaluate_runs(
                 batch=20, checkpoint=str(Path(run) / "best"), force_ablation=ablation,
             )  # fmt: skip
             name = f"reactive-{labels}-{selection}-{method}-{ablation or 'measured'}-s{train_seed}-{condition}-{split}"
+            name += f"-e{epochs}" if epochs is not None else ""
             _, traces = evaluate_once(config, eval_dir(artifacts_dir, profile) / f"{name}-{scenario_seed}", False)
             scores = interval_scores(traces, REPORTED, strict_success=condition != "calm")
             entry |= row | {"episodes": episodes, "run": Path(run).name} | scores
@@ -134,11 +141,14 @@ def study_markdown(rows: list[dict]) -> str:
         "the commit of its code). Under the lean SuR is reading (b), each push's first tick exempt; (a) counts",
         "every state.",
     ]
-    groups = table.groupby(["split", "scenario_seed", "labels", "selection"], sort=False)
-    for (split, scenario_seed, labels, selection), group in groups:
+    if "epochs" not in table:
+        table["epochs"] = None
+    table["epochs"] = table["epochs"].astype(object).where(table["epochs"].notna(), "recipe's")
+    groups = table.groupby(["split", "scenario_seed", "labels", "selection", "epochs"], sort=False)
+    for (split, scenario_seed, labels, selection, epochs), group in groups:
         lines += [
             "",
-            f"## `{split}` (base seed {scenario_seed}), {labels} labels, `best/` selected {selection}",
+            f"## `{split}` (base seed {scenario_seed}), {labels} labels, `best/` selected {selection}, {epochs} epochs",
             "",
             "| method | force | training seed | calm SuR | calm AHF | lean SuR (b) | lean SuR (a) | lean AHF |",
             "|---|---|---|---|---|---|---|---|",
