@@ -4,7 +4,8 @@ with its force replaced. Resumable: every cell is a row of the results log.
 
     python benchmarks/force_reactive.py --seeds 0 --selection calm --split val --episodes 40
 
-Appends to ``benchmarks/results/force_reactive.json`` and rewrites ``force_reactive.md``.
+Appends to ``benchmarks/results/force_reactive.json`` (and V+T's force sensitivity, with its teacher's, to
+``force_reactive_sensitivity.json``) and rewrites ``force_reactive.md``.
 """
 
 from __future__ import annotations
@@ -13,7 +14,13 @@ import argparse
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
-from safediff_core.studies.force_reactive import SELECTIONS, evaluate_runs, reactive_runs, study_markdown
+from safediff_core.studies.force_reactive import (
+    SELECTIONS,
+    evaluate_runs,
+    log_sensitivity,
+    reactive_runs,
+    study_markdown,
+)
 from safediff_core.utils.atomic import write_text_atomic
 
 if __name__ == "__main__":
@@ -28,11 +35,17 @@ if __name__ == "__main__":
     parser.add_argument("--methods", nargs="+", default=["safediff_v", "safediff"])
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "force_reactive.json")
     args = parser.parse_args()
+    sensitivity = args.results.with_name(args.results.stem + "_sensitivity.json")
     for seed in args.seeds:
         runs = reactive_runs(paths.artifacts, "quick", seed, args.selection, tuple(args.methods), args.epochs)
         rows = evaluate_runs(
             args.results, paths.artifacts, "quick", runs, "reactive", args.selection, seed,
             split=args.split, episodes=args.episodes, scenario_seed=args.scenario_seed, epochs=args.epochs,
         )  # fmt: skip
-        write_text_atomic(args.results.with_suffix(".md"), study_markdown(rows))
+        probes = []
+        if "safediff" in runs:
+            probes = log_sensitivity(
+                sensitivity, runs["safediff"], "reactive", args.selection, seed, epochs=args.epochs
+            )
+        write_text_atomic(args.results.with_suffix(".md"), study_markdown(rows, probes))
     print(args.results.with_suffix(".md").read_text())

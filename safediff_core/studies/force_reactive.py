@@ -125,7 +125,7 @@ def evaluate_runs(
     return log.rows
 
 
-def study_markdown(rows: list[dict]) -> str:
+def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
     """One table per (split, base seed, labels, selection): a row per method, force and training seed,
     calm and lean cells of SuR [CI] / AHF [CI] (under the lean SuR is reading (b), (a) beside it)."""
     import pandas as pd
@@ -143,7 +143,7 @@ def study_markdown(rows: list[dict]) -> str:
     ]
     if "epochs" not in table:
         table["epochs"] = None
-    table["epochs"] = table["epochs"].astype(object).where(table["epochs"].notna(), "recipe's")
+    table["epochs"] = [f"{int(e)}" if e == e and e is not None else "recipe's" for e in table["epochs"]]
     groups = table.groupby(["split", "scenario_seed", "labels", "selection", "epochs"], sort=False)
     for (split, scenario_seed, labels, selection, epochs), group in groups:
         lines += [
@@ -163,6 +163,64 @@ def study_markdown(rows: list[dict]) -> str:
             row += [interval_cell(lean, k, d) if lean is not None else "" for k, d in (("SuR", 0), ("SuR_a", 0))]
             row += [interval_cell(lean, "AHF", 2) if lean is not None else ""]
             lines.append("| " + " | ".join(row) + " |")
-    commits = sorted({r["commit"][:12] for r in rows})
+    if sensitivity:
+        lines += [
+            "",
+            "## Force sensitivity along each planner's own calm closed loop (`studies.force_use`)",
+            "",
+            "mm the first planned state moves per N added to every reading of the force history (median",
+            "[quartiles]); the labels' relief law moves it by the last column for the same shift across the arc.",
+            "",
+            "| planner | selection | epochs | training seed | split | plans | across the arc | vertical | law |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in sensitivity:
+            cells = [r["method"], r["selection"], str(r.get("epochs", "recipe's")), str(r["train_seed"]), r["split"]]
+            cells.append(str(r["plans"]))
+            for axis in ("radial", "vertical"):
+                q = r[axis]
+                cells.append(f"{q['median_mm_per_n']:+.3f} [{q['q1']:+.3f}, {q['q3']:+.3f}]")
+            cells.append(f"{r['law_mm_per_n_constant_shift']:+.3f}")
+            lines.append("| " + " | ".join(cells) + " |")
+    commits = sorted({r["commit"][:12] for r in [*rows, *sensitivity]})
     lines += ["", f"Commits: {', '.join(commits)}."]
     return "\n".join(lines) + "\n"
+
+
+def _sensitivity_key(row: Mapping) -> tuple:
+    return (row["labels"], row["selection"], row.get("epochs"), row["method"], row["train_seed"], row["split"])
+
+
+def log_sensitivity(
+    results: Path,
+    run: Path,
+    labels: str,
+    selection: str,
+    train_seed: int,
+    method: str = "safediff",
+    epochs: int | None = None,
+    split: str = "val",
+    episodes: int = 8,
+) -> list[dict]:
+    """The force sensitivity (``studies.force_use``: mm the first planned state moves per newton added to
+    the force history, across the arc and vertically) of ``run``'s planner along its own calm closed loop
+    on ``episodes`` scenarios of ``split``, and of its DDIM teacher where it is a student; one row each
+    in the ``results`` log, beside the slope the labels' relief law gives a constant shift of force."""
+    from safediff_core.data.demonstrator import DEMONSTRATORS
+    from safediff_core.studies.force_use import force_sensitivity
+    from safediff_core.training.runs import teacher_checkpoint
+
+    log = ResultsLog(results, _sensitivity_key)
+    law = DEMONSTRATORS["reactive"]
+    constant_shift = -1e3 * law.gain * sum((1 - law.leak) ** k for k in range(8)) / law.stiffness_n_m
+    teacher = teacher_checkpoint(Path(run) / "best")
+    planners = {method: Path(run) / "best"} | ({f"{method} (teacher)": teacher} if teacher is not None else {})
+    for name, checkpoint in planners.items():
+        row = {"labels": labels, "selection": selection, "method": name, "train_seed": train_seed, "split": split}
+        row |= {"epochs": epochs} if epochs is not None else {}
+        if _sensitivity_key(row) in log:
+            continue
+        with log.entry(_sensitivity_key(row)) as entry:
+            measured = force_sensitivity(checkpoint, split=split, episodes=episodes)
+            entry |= row | {"run": Path(run).name, "law_mm_per_n_constant_shift": constant_shift} | measured
+    return log.rows

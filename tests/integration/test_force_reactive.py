@@ -6,7 +6,13 @@ from __future__ import annotations
 import json
 
 from safediff_core.data.index import read_generation
-from safediff_core.studies.force_reactive import evaluate_runs, reactive_dataset, reactive_runs, study_markdown
+from safediff_core.studies.force_reactive import (
+    evaluate_runs,
+    log_sensitivity,
+    reactive_dataset,
+    reactive_runs,
+    study_markdown,
+)
 
 
 def test_the_study_trains_on_reactive_labels_and_logs_each_cell_once(tmp_path):
@@ -24,5 +30,9 @@ def test_the_study_trains_on_reactive_labels_and_logs_each_cell_once(tmp_path):
     again = evaluate_runs(results, tmp_path, "smoke", runs, "reactive", "calm", 0, episodes=1, ablations=("mean",))
     assert again == rows == json.loads(results.read_text())
     assert results.stat().st_mtime_ns == stamp, "nothing re-evaluated, nothing rewritten"
-    markdown = study_markdown(rows)
+    probes = log_sensitivity(tmp_path / "sensitivity.json", runs["safediff"], "reactive", "calm", 0, episodes=1)
+    assert [p["method"] for p in probes] == ["safediff", "safediff (teacher)"], "a student and its DDIM teacher"
+    assert probes[0]["law_mm_per_n_constant_shift"] < 0 and probes[0]["plans"] > 0
+    markdown = study_markdown(rows, probes)
     assert "| SafeDiff (V+T) | mean | 0 |" in markdown and "`val` (base seed 0), reactive labels" in markdown
+    assert "| safediff (teacher) | calm |" in markdown
