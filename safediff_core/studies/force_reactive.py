@@ -27,13 +27,11 @@ from tqdm.auto import tqdm
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.paths import eval_dir
-from safediff_core.sim.disturbance import DEFAULT_KIND
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.profiles import get_profile
-from safediff_core.task.regime import CALM, Regime
+from safediff_core.task.regime import CALM, LEAN, Regime
 from safediff_core.utils.results_log import ResultsLog
 
-LEAN = Regime(disturbance=DEFAULT_KIND)
 CONDITIONS: dict[str, Regime] = {"calm": CALM, "lean": LEAN}
 SELECTIONS: dict[str, Regime | None] = {"calm": None, "lean": LEAN}
 """Where the trainings' validation rollouts choose ``best/``: calm (today's recipe) or under the lean."""

@@ -34,12 +34,9 @@ import numpy as np
 import pandas as pd
 
 from safediff_core.policies.reactive import ReliefLaw
-from safediff_core.sim.disturbance import DEFAULT_KIND
 from safediff_core.studies.table1 import interval_cell, interval_scores
-from safediff_core.task.regime import CALM, Regime
+from safediff_core.task.regime import CALM, LEAN, Regime
 
-LEAN = Regime(disturbance=DEFAULT_KIND)
-"""The default disturbance: the 25 N lean on the arm."""
 REPORTED = ("SuR", "AHF", "MHF")
 ORACLE = "oracle (force-blind, privileged)"
 

@@ -229,3 +229,6 @@ _SPELLED: dict[str, tuple[Callable[[Any], str], Callable[[Any], str]]] = {
 
 CALM = Regime()
 """The paper's task: no disturbance, the paper's arm, the handle's centre, replanning every tick."""
+LEAN = Regime(disturbance=DEFAULT_KIND)
+"""The paper's second question as this project poses it: the default disturbance (the 25 N lean on the
+arm at 1.5 Hz), everything else the calm task."""
