@@ -4,48 +4,91 @@ with its force replaced. Resumable: every cell is a row of the results log.
 
     python benchmarks/force_reactive.py --seeds 0 --selection calm --split val --episodes 40
 
+A confirmation on a test split is declared first (written and committed before any of its cells run),
+then run with the same options:
+
+    python benchmarks/force_reactive.py --declare --split test_unseen --scenario-seed S --episodes 150 \\
+        --seeds 0 1 2 --selection lean --epochs 8 --labels reactive oracle
+    python benchmarks/force_reactive.py --split test_unseen --scenario-seed S --episodes 150 \\
+        --seeds 0 1 2 --selection lean --epochs 8 --labels reactive
+
 Appends to ``benchmarks/results/force_reactive.json`` (and V+T's force sensitivity, with its teacher's, to
-``force_reactive_sensitivity.json``) and rewrites ``force_reactive.md``.
+``force_reactive_sensitivity.json``) and rewrites ``force_reactive.md``; the declaration is
+``force_reactive_confirmation.json``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from pathlib import Path
 
+from safediff_core.data.demonstrator import DEMONSTRATORS
+from safediff_core.errors import ConfigError
 from safediff_core.paths import ProjectPaths
 from safediff_core.studies.force_reactive import (
+    LEARNERS,
     SELECTIONS,
+    Confirmation,
     evaluate_runs,
     log_sensitivity,
-    reactive_runs,
     study_markdown,
+    study_runs,
 )
 from safediff_core.utils.atomic import write_text_atomic
+from safediff_core.utils.results_log import read_rows
+
+
+def main(args: argparse.Namespace, paths: ProjectPaths) -> None:
+    sensitivity = args.results.with_name(args.results.stem + "_sensitivity.json")
+    declaration = args.results.with_name(args.results.stem + "_confirmation.json")
+    if args.declare:
+        confirmation = Confirmation(
+            args.split, args.scenario_seed, args.episodes, tuple(args.seeds), tuple(args.labels), args.selection,
+            args.epochs, tuple(args.methods), args.note,
+        )  # fmt: skip
+        record = confirmation.declare(declaration, read_rows(args.results))
+        print(json.dumps(record, indent=2))
+        return
+    confirmation = Confirmation.read(declaration) if args.split != "val" else None
+    for labels in args.labels:
+        for seed in args.seeds:
+            if confirmation is not None:
+                confirmation.check(
+                    args.split, args.scenario_seed, args.episodes, args.selection, args.epochs, labels, seed,
+                    tuple(args.methods),
+                )  # fmt: skip
+            runs = study_runs(paths.artifacts, "quick", seed, args.selection, tuple(args.methods), args.epochs, labels)
+            rows = evaluate_runs(
+                args.results, paths.artifacts, "quick", runs, labels, args.selection, seed, split=args.split,
+                episodes=args.episodes, scenario_seed=args.scenario_seed, epochs=args.epochs,
+            )  # fmt: skip
+            probes = read_rows(sensitivity)
+            if "safediff" in runs:
+                probes = log_sensitivity(
+                    sensitivity, runs["safediff"], labels, args.selection, seed, epochs=args.epochs,
+                    split=args.split, scenario_seed=args.scenario_seed,
+                )  # fmt: skip
+            write_text_atomic(args.results.with_suffix(".md"), study_markdown(rows, probes))
+    print(args.results.with_suffix(".md").read_text())
+
 
 if __name__ == "__main__":
     paths = ProjectPaths.find()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds")
     parser.add_argument("--selection", default="calm", choices=tuple(SELECTIONS), help="where best/ is chosen")
-    parser.add_argument("--split", default="val", help="val to choose; test_unseen only for a confirmation")
+    parser.add_argument("--split", default="val", help="val to choose; a test split only as declared")
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--scenario-seed", type=int, default=0, help="base seed of the evaluation scenarios")
     parser.add_argument("--epochs", type=int, default=None, help="train longer than the recipe")
-    parser.add_argument("--methods", nargs="+", default=["safediff_v", "safediff"])
+    parser.add_argument("--methods", nargs="+", default=list(LEARNERS))
+    parser.add_argument("--labels", nargs="+", default=["reactive"], choices=tuple(DEMONSTRATORS))
+    parser.add_argument("--declare", action="store_true", help="declare the confirmation these options describe")
+    parser.add_argument("--note", default="", help="with --declare: why these settings")
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "force_reactive.json")
-    args = parser.parse_args()
-    sensitivity = args.results.with_name(args.results.stem + "_sensitivity.json")
-    for seed in args.seeds:
-        runs = reactive_runs(paths.artifacts, "quick", seed, args.selection, tuple(args.methods), args.epochs)
-        rows = evaluate_runs(
-            args.results, paths.artifacts, "quick", runs, "reactive", args.selection, seed,
-            split=args.split, episodes=args.episodes, scenario_seed=args.scenario_seed, epochs=args.epochs,
-        )  # fmt: skip
-        probes = []
-        if "safediff" in runs:
-            probes = log_sensitivity(
-                sensitivity, runs["safediff"], "reactive", args.selection, seed, epochs=args.epochs
-            )
-        write_text_atomic(args.results.with_suffix(".md"), study_markdown(rows, probes))
-    print(args.results.with_suffix(".md").read_text())
+    try:
+        main(parser.parse_args(), paths)
+    except ConfigError as err:
+        sys.exit(f"force_reactive: {err}")

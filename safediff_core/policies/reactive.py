@@ -59,6 +59,18 @@ class ReliefLaw:
         if self.stiffness_n_m <= 0 or self.max_offset_m <= 0 or self.min_speed_m_s <= 0:
             raise ConfigError("ReliefLaw's stiffness, max_offset_m and min_speed_m_s must be > 0")
 
+    def window_weights(self, history: int) -> np.ndarray:
+        """The weight of each of ``history`` readings, oldest first: ``(1 - leak)^k`` for the reading
+        ``k`` ticks old (the newest weighs 1)."""
+        return (1.0 - self.leak) ** np.arange(history)[::-1]
+
+    def slope_mm_per_n(self, profile: np.ndarray) -> float:
+        """How far the relief moves (mm, signed along the force) per newton of force added across the arc
+        along ``profile`` (weights per reading, oldest first), below the cap: a learner that learned
+        this law shows this force sensitivity (``studies.force_use``)."""
+        profile = np.asarray(profile, dtype=np.float64)
+        return -1e3 * self.gain / self.stiffness_n_m * float(self.window_weights(len(profile)) @ profile)
+
     def across_arc(self, state: np.ndarray) -> np.ndarray | None:
         """The horizontal unit vector across the arc, from the tool's velocity; ``None`` when too slow."""
         velocity = np.asarray(state[TOOL_VELOCITY], dtype=np.float64).copy()
@@ -75,8 +87,7 @@ class ReliefLaw:
         if normal is None:
             return np.zeros(3)
         forces = np.asarray(force_history, dtype=np.float64)
-        weights = (1.0 - self.leak) ** np.arange(len(forces))[::-1]  # the newest reading weighs 1
-        across = float(weights @ (forces @ normal))
+        across = float(self.window_weights(len(forces)) @ (forces @ normal))
         relief = -(self.gain / self.stiffness_n_m) * across * normal
         norm = float(np.linalg.norm(relief))
         return relief if norm <= self.max_offset_m else relief * (self.max_offset_m / norm)

@@ -9,7 +9,9 @@ another training episode's): if V+T's lead is its force's, its ablated twins fal
 Every cell is one row of a results log (``utils.results_log``; resumable, each row stamped with the
 commit before its work): (labels, selection, method, force, training seed, condition, split, base seed)
 and the scores with 95 % scenario-bootstrap intervals, both readings of the success rule under the lean.
-Selection runs on ``val``; a confirmation on ``test_unseen`` names a base seed no earlier choice has seen.
+Selection runs on ``val``; a confirmation on ``test_unseen`` runs only as :class:`Confirmation` declared
+it, in a committed record written before its first cell: the split, a base seed that no row of the
+study has used, the scenarios, the training seeds, the labels, the selection and the epochs.
 
 **The one choice made on ``val``** (written before it ran): where ``best/`` is chosen, calm (today's
 recipe) or on rollouts under the lean (the regime the second question evaluates in). The selection whose
@@ -19,17 +21,23 @@ are reported. Everything else is today's recipe and budget.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 from tqdm.auto import tqdm
 
+from safediff_core.errors import ConfigError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
 from safediff_core.paths import eval_dir
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.regime import CALM, LEAN, Regime
+from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.provenance import git_commit
 from safediff_core.utils.results_log import ResultsLog
 
 CONDITIONS: dict[str, Regime] = {"calm": CALM, "lean": LEAN}
@@ -39,32 +47,103 @@ REPORTED = ("SuR", "AHF", "MHF")
 LEARNERS = ("safediff_v", "safediff")
 
 
-def reactive_dataset(artifacts_dir: Path, profile: str, regime: Regime = LEAN) -> Path:
-    """The force-reactive demonstrator's training set of ``profile`` in ``regime`` (the calm set's
-    scenarios), in a dataset folder named by its fingerprint, generated if missing."""
+@dataclass(frozen=True)
+class Confirmation:
+    """A confirmation run, declared in a committed record before its first cell (:meth:`declare`), so
+    that what it measures cannot be chosen after seeing it. Every cell it runs must match (:meth:`check`)."""
+
+    split: str
+    scenario_seed: int
+    episodes: int
+    train_seeds: tuple[int, ...]
+    labels: tuple[str, ...]
+    selection: str
+    epochs: int | None
+    methods: tuple[str, ...] = LEARNERS
+    note: str = ""
+    """Why these settings, written with the declaration."""
+
+    def __post_init__(self) -> None:
+        if self.split == "val":
+            raise ConfigError("a confirmation runs on a test split; `val` is where choices are made")
+        if self.selection not in SELECTIONS:
+            raise ConfigError(f"unknown selection {self.selection!r}: choose one of {', '.join(SELECTIONS)}")
+
+    def declare(self, path: Path, results: list[dict]) -> dict:
+        """Write the declaration to ``path`` (with the commit and time), refusing a base seed that a row
+        of ``results`` (the study's log) has used on this split, or a different declaration already there."""
+        seen = {r["scenario_seed"] for r in results if r["split"] == self.split}
+        if self.scenario_seed in seen:
+            raise ConfigError(
+                f"base seed {self.scenario_seed} of {self.split} has been used by the study's rows already "
+                f"({sorted(seen)}): declare one no earlier choice has seen"
+            )
+        if path.exists():
+            if Confirmation.read(path) != self:
+                raise ConfigError(f"{path} declares another confirmation: it stands as committed")
+            return json.loads(path.read_text())
+        declared = datetime.now(UTC).isoformat(timespec="seconds")
+        record = asdict(self) | {"commit": git_commit(), "declared_utc": declared}
+        write_json_atomic(path, record)
+        return record
+
+    @classmethod
+    def read(cls, path: Path) -> Confirmation:
+        """The declaration committed at ``path``; a clear error where there is none."""
+        if not path.exists():
+            raise ConfigError(f"no confirmation is declared at {path}: declare it (and commit it) before the run")
+        record = json.loads(path.read_text())
+        fields = {k: record[k] for k in cls.__dataclass_fields__}
+        for name in ("train_seeds", "labels", "methods"):
+            fields[name] = tuple(fields[name])
+        return cls(**fields)
+
+    def check(self, split: str, scenario_seed: int, episodes: int, selection: str, epochs: int | None,
+              labels: str, train_seed: int, methods: tuple[str, ...]) -> None:  # fmt: skip
+        """Refuse, naming the first difference, a cell this declaration does not cover."""
+        asked = {"split": split, "scenario_seed": scenario_seed, "episodes": episodes, "selection": selection,
+                 "epochs": epochs}  # fmt: skip
+        for name, value in asked.items():
+            if getattr(self, name) != value:
+                raise ConfigError(f"the declared confirmation has {name} {getattr(self, name)!r}, not {value!r}")
+        for name, value, declared in (
+            ("labels", labels, self.labels),
+            ("training seeds", train_seed, self.train_seeds),
+        ):
+            if value not in declared:
+                raise ConfigError(f"the declared confirmation's {name} are {declared}, not {value!r}")
+        if not set(methods) <= set(self.methods):
+            raise ConfigError(f"the declared confirmation's methods are {self.methods}, not {methods}")
+
+
+def labelled_dataset(artifacts_dir: Path, profile: str, demonstrator: str = "reactive", regime: Regime = LEAN) -> Path:
+    """``demonstrator``'s training set of ``profile`` in ``regime`` (the calm set's scenarios, so the
+    demonstrators' sets differ in their labels and what the labels made happen), in a dataset folder
+    named by its fingerprint, generated if missing."""
     from safediff_core.data.generate import fingerprinted_config, generate
 
     config = fingerprinted_config(
-        artifacts_dir, profile, "dataset-reactive", split="train", demonstrator="reactive", regime=regime
+        artifacts_dir, profile, f"dataset-{demonstrator}", split="train", demonstrator=demonstrator, regime=regime
     )
     generate(config, progress=False)
     return config.out
 
 
-def reactive_runs(
+def study_runs(
     artifacts_dir: Path,
     profile: str,
     seed: int,
     selection: str = "calm",
     methods: tuple[str, ...] = LEARNERS,
     epochs: int | None = None,
+    labels: str = "reactive",
 ) -> dict[str, Path]:
-    """V and V+T trained with ``profile``'s recipe on :func:`reactive_dataset`, ``best/`` chosen on
-    validation rollouts of :data:`SELECTIONS`' ``selection``; ``epochs``: longer than the recipe (a run
-    already complete is reused)."""
+    """V and V+T trained with ``profile``'s recipe on :func:`labelled_dataset` of the ``labels``
+    demonstrator, ``best/`` chosen on validation rollouts of :data:`SELECTIONS`' ``selection``;
+    ``epochs``: longer than the recipe (a run already complete is reused)."""
     from safediff_core.training.runs import train_for_profile
 
-    data = reactive_dataset(artifacts_dir, profile)
+    data = labelled_dataset(artifacts_dir, profile, labels)
     recipe = {"rollout_regime": SELECTIONS[selection], "epochs": epochs}
     return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
 
@@ -166,19 +245,28 @@ def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
             "",
             "## Force sensitivity along each planner's own calm closed loop (`studies.force_use`)",
             "",
-            "mm the first planned state moves per N added to every reading of the force history (median",
-            "[quartiles]); the labels' relief law moves it by the last column for the same shift across the arc.",
+            "mm the first planned state moves per N added across the arc to every reading of the force history",
+            "(median [quartiles]), vertically, and across the arc along the lean's own signatures (`lean held`:",
+            "the readings it still acts on, a rise; `lean released`: one tick after it ends, the rise and its",
+            "decay); each `law` column: what the labels' relief law gives the same force.",
             "",
-            "| planner | selection | epochs | training seed | split | plans | across the arc | vertical | law |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "| planner | selection | epochs | training seed | split (base seed) | plans | across the arc | law "
+            "| vertical | lean held | law | lean released | law |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for r in sensitivity:
-            cells = [r["method"], r["selection"], str(r.get("epochs", "recipe's")), str(r["train_seed"]), r["split"]]
-            cells.append(str(r["plans"]))
-            for axis in ("radial", "vertical"):
-                q = r[axis]
-                cells.append(f"{q['median_mm_per_n']:+.3f} [{q['q1']:+.3f}, {q['q3']:+.3f}]")
-            cells.append(f"{r['law_mm_per_n_constant_shift']:+.3f}")
+            cells = [r["method"], r["selection"], str(r.get("epochs", "recipe's")), str(r["train_seed"])]
+            cells += [f"{r['split']} ({r.get('scenario_seed', 0)})", str(r["plans"])]
+            columns = [
+                ("radial", "constant_shift"), ("vertical", None),
+                ("radial_lean_held", "lean_held"), ("radial_lean_released", "lean_released"),
+            ]  # fmt: skip
+            for column, law in columns:
+                q = r.get(column)
+                cells.append(f"{q['median_mm_per_n']:+.3f} [{q['q1']:+.3f}, {q['q3']:+.3f}]" if q else "not probed")
+                if law is not None:
+                    value = r.get(f"law_mm_per_n_{law}")
+                    cells.append(f"{value:+.3f}" if value is not None else "")
             lines.append("| " + " | ".join(cells) + " |")
     commits = sorted({r["commit"][:12] for r in [*rows, *sensitivity]})
     lines += ["", f"Commits: {', '.join(commits)}."]
@@ -186,7 +274,10 @@ def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
 
 
 def _sensitivity_key(row: Mapping) -> tuple:
-    return (row["labels"], row["selection"], row.get("epochs"), row["method"], row["train_seed"], row["split"])
+    return (
+        row["labels"], row["selection"], row.get("epochs"), row["method"], row["train_seed"], row["split"],
+        row.get("scenario_seed", 0),
+    )  # fmt: skip
 
 
 def log_sensitivity(
@@ -199,26 +290,35 @@ def log_sensitivity(
     epochs: int | None = None,
     split: str = "val",
     episodes: int = 8,
+    scenario_seed: int = 0,
 ) -> list[dict]:
     """The force sensitivity (``studies.force_use``: mm the first planned state moves per newton added to
-    the force history, across the arc and vertically) of ``run``'s planner along its own calm closed loop
-    on ``episodes`` scenarios of ``split``, and of its DDIM teacher where it is a student; one row each
-    in the ``results`` log, beside the slope the labels' relief law gives a constant shift of force."""
+    the force history, across the arc and vertically, and across the arc along the lean's own signatures)
+    of ``run``'s planner along its own calm closed loop on ``episodes`` scenarios of ``split`` (base
+    ``scenario_seed``), and of its DDIM teacher where it is a student; one row each in the ``results``
+    log, beside the slope the labels' relief law gives each profile of force."""
+    import numpy as np
+
     from safediff_core.data.demonstrator import DEMONSTRATORS
-    from safediff_core.studies.force_use import force_sensitivity
+    from safediff_core.studies.force_use import force_sensitivity, lean_signatures
     from safediff_core.training.runs import teacher_checkpoint
 
     log = ResultsLog(results, _sensitivity_key)
     law = DEMONSTRATORS["reactive"]
-    constant_shift = -1e3 * law.gain * sum((1 - law.leak) ** k for k in range(8)) / law.stiffness_n_m
+    env = LEAN.env_config(split, render=False)
+    profiles = lean_signatures(env.force_history, env.control_hz, env.disturbance)
+    laws = {"law_mm_per_n_constant_shift": law.slope_mm_per_n(np.ones(env.force_history))}
+    laws |= {f"law_mm_per_n_{name}": law.slope_mm_per_n(weights) for name, weights in profiles.items()}
     teacher = teacher_checkpoint(Path(run) / "best")
     planners = {method: Path(run) / "best"} | ({f"{method} (teacher)": teacher} if teacher is not None else {})
     for name, checkpoint in planners.items():
         row = {"labels": labels, "selection": selection, "method": name, "train_seed": train_seed, "split": split}
-        row |= {"epochs": epochs} if epochs is not None else {}
+        row |= {"scenario_seed": scenario_seed} | ({"epochs": epochs} if epochs is not None else {})
         if _sensitivity_key(row) in log:
             continue
         with log.entry(_sensitivity_key(row)) as entry:
-            measured = force_sensitivity(checkpoint, split=split, episodes=episodes)
-            entry |= row | {"run": Path(run).name, "law_mm_per_n_constant_shift": constant_shift} | measured
+            measured = force_sensitivity(
+                checkpoint, split=split, episodes=episodes, seed=scenario_seed, profiles=profiles
+            )
+            entry |= row | {"run": Path(run).name} | laws | measured
     return log.rows

@@ -14,6 +14,11 @@ Undoing a plan error seen as force needs the whole series compliance of arm and 
 = 1 / K_arm + 1 / K_grasp``, with the opposite sign (a target pressed into the handle reads as force
 towards it; the fix moves away). A planner that ignores its force has ``s`` near 0; one that calibrates
 its plan on it has ``s`` near ``-1 / K_series``.
+
+A constant shift is not what a push looks like. :func:`lean_signatures` gives the profiles a lean on
+the arm leaves in the window (a rise over the readings it is held for, then, once it ends, the newest
+reading back at zero); the probe can add ``dF`` times such a profile across the arc instead, so a
+planner's answer to the lean's own signature is measured beside its answer to a constant shift.
 """
 
 from __future__ import annotations
@@ -27,9 +32,8 @@ import pandas as pd
 
 from safediff_core.policies.learned import LearnedPlanner, plan_batch
 from safediff_core.policies.planners import PlannerContext
+from safediff_core.sim.disturbance import DisturbanceConfig
 from safediff_core.utils.threads import torch_threads
-
-SENSITIVITY_AXES = ("radial", "vertical")
 
 
 @dataclass(frozen=True)
@@ -48,14 +52,31 @@ class ComplianceReferences:
         return 1e3 * (1.0 / self.arm_n_m + 1.0 / self.grasp_n_m)
 
 
+def lean_signatures(history: int, control_hz: int, lean: DisturbanceConfig) -> dict[str, np.ndarray]:
+    """The force-window profiles (``history`` readings, oldest first, peak 1) of a square lean held for
+    ``lean.duration_s``: ``lean_held``, its readings while it still acts (a rise over the newest
+    ``duration_s * control_hz`` readings), and ``lean_released``, one tick after it ends (the same
+    readings one tick older, the newest back at zero: the rise, then the decay)."""
+    held = max(1, min(history - 1, round(lean.duration_s * control_hz)))
+    rise, decay = np.zeros(history), np.zeros(history)
+    rise[history - held :] = 1.0
+    decay[history - held - 1 : history - 1] = 1.0
+    return {"lean_held": rise, "lean_released": decay}
+
+
 class SensitivityProbe(LearnedPlanner):
     """A :class:`LearnedPlanner` that plans as evaluated and records, at every plan, the first state's
-    shift per newton of force added radially and vertically (``sensitivities``: rows in mm/N)."""
+    shift per newton of force added radially and vertically to every reading, and radially along each
+    of ``profiles`` (name -> weights per reading, oldest first; ``sensitivities``: rows in mm/N keyed
+    ``radial``, ``vertical`` and ``radial_<name>``)."""
 
-    def __init__(self, base: LearnedPlanner, delta_n: float = 5.0) -> None:
+    def __init__(
+        self, base: LearnedPlanner, delta_n: float = 5.0, profiles: Mapping[str, np.ndarray] | None = None
+    ) -> None:
         super().__init__(base.model, base.normalizer, base.sample_steps, base.ensemble_decay)
         self.delta_n = delta_n
-        self.sensitivities: list[tuple[float, float]] = []
+        self.profiles = {name: np.asarray(w, dtype=np.float64) for name, w in (profiles or {}).items()}
+        self.sensitivities: list[dict[str, float]] = []
         self._context: PlannerContext | None = None
 
     def reset(self, context: PlannerContext) -> None:
@@ -69,12 +90,16 @@ class SensitivityProbe(LearnedPlanner):
 
     def plan(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         plan = plan_batch([self], [obs])[0]
-        shifts = []
-        for axis in self._axes():
-            pushed = {**obs, "force_history": obs["force_history"] + (self.delta_n * axis).astype(np.float32)}
-            shifted = plan_batch([self], [pushed])[0]
-            shifts.append(1e3 * float((shifted[0, :3] - plan[0, :3]) @ axis) / self.delta_n)
-        self.sensitivities.append((shifts[0], shifts[1]))
+        radial, vertical = self._axes()
+        history = len(obs["force_history"])
+        probes = {"radial": (radial, np.ones(history)), "vertical": (vertical, np.ones(history))}
+        probes |= {f"radial_{name}": (radial, weights) for name, weights in self.profiles.items()}
+        row = {}
+        for name, (axis, weights) in probes.items():
+            added = (self.delta_n * weights[:, None] * axis[None, :]).astype(np.float32)
+            shifted = plan_batch([self], [{**obs, "force_history": obs["force_history"] + added}])[0]
+            row[name] = 1e3 * float((shifted[0, :3] - plan[0, :3]) @ axis) / self.delta_n
+        self.sensitivities.append(row)
         return plan
 
 
@@ -85,10 +110,12 @@ def force_sensitivity(
     seed: int = 0,
     execute: int = 1,
     delta_n: float = 5.0,
+    profiles: Mapping[str, np.ndarray] | None = None,
 ) -> dict:
     """The force sensitivity of ``checkpoint``'s planner along its own closed-loop episodes on
-    ``episodes`` scenarios of ``split``: the median and the quartiles per axis (mm/N), beside the
-    compliance references of the split's environment."""
+    ``episodes`` scenarios of ``split`` (base ``seed``): the median and the quartiles per axis (mm/N),
+    and per profile of ``profiles`` (:class:`SensitivityProbe`), beside the compliance references of the
+    split's environment."""
     from safediff_core.policies import run_episode
     from safediff_core.sim.env import DoorOpeningEnv
     from safediff_core.task.scenarios import scenario_set
@@ -99,19 +126,21 @@ def force_sensitivity(
     base = LearnedPlanner.from_checkpoint(Path(checkpoint))
     env_config = get_split(split).env_config()
     env = DoorOpeningEnv(env_config)
-    probe = SensitivityProbe(base, delta_n)
+    probe = SensitivityProbe(base, delta_n, profiles)
     try:
         with torch_threads(2):
             for scenario in scenario_set(split, episodes, seed):
                 run_episode(env, probe, seed=scenario.seed, door_id=scenario.door_id, execute=execute)
     finally:
         env.close()
-    values = pd.DataFrame(probe.sensitivities, columns=list(SENSITIVITY_AXES))
+    values = pd.DataFrame(probe.sensitivities)
     references = ComplianceReferences(env_config.randomization.ee_stiffness[0], env_config.grasp_stiffness)
     out: dict = {"plans": len(values), "delta_n": delta_n, "execute": execute}
-    for axis in SENSITIVITY_AXES:
-        q1, median, q3 = np.percentile(values[axis], [25, 50, 75])
-        out[axis] = {"median_mm_per_n": float(median), "q1": float(q1), "q3": float(q3)}
+    for column in values.columns:
+        q1, median, q3 = np.percentile(values[column], [25, 50, 75])
+        out[column] = {"median_mm_per_n": float(median), "q1": float(q1), "q3": float(q3)}
+    if probe.profiles:
+        out["profiles"] = {name: weights.tolist() for name, weights in probe.profiles.items()}
     out["grasp_give_mm_per_n"] = references.grasp_mm_per_n
     out["series_compliance_mm_per_n"] = references.series_mm_per_n
     return out

@@ -33,7 +33,7 @@ class ResultsLog:
     def __init__(self, path: Path, key: Callable[[Mapping[str, Any]], Hashable]) -> None:
         self.path = Path(path)
         self.key = key
-        self.rows: list[dict] = _read_rows(self.path)
+        self.rows: list[dict] = read_rows(self.path)
         self._done = {key(row) for row in self.rows}
 
     def __contains__(self, key: Hashable) -> bool:
@@ -61,7 +61,9 @@ class ResultsLog:
         write_json_atomic(self.path, self.rows)
 
 
-def _read_rows(path: Path) -> list[dict]:
+def read_rows(path: Path | str) -> list[dict]:
+    """The rows of a results log (none where the file is missing); one clear error for a file that is not one."""
+    path = Path(path)
     if not path.exists():
         return []
     try:

@@ -8,18 +8,18 @@ import json
 from safediff_core.data.index import read_generation
 from safediff_core.studies.force_reactive import (
     evaluate_runs,
+    labelled_dataset,
     log_sensitivity,
-    reactive_dataset,
-    reactive_runs,
     study_markdown,
+    study_runs,
 )
 
 
 def test_the_study_trains_on_reactive_labels_and_logs_each_cell_once(tmp_path):
-    data = reactive_dataset(tmp_path, "smoke")
+    data = labelled_dataset(tmp_path, "smoke")
     record = read_generation(data / "train")
     assert record["demonstrator"] == "reactive" and record["disturbance_kind"] == "tool_lean"
-    runs = reactive_runs(tmp_path, "smoke", seed=0, methods=("safediff",))
+    runs = study_runs(tmp_path, "smoke", seed=0, methods=("safediff",))
     results = tmp_path / "study.json"
     rows = evaluate_runs(results, tmp_path, "smoke", runs, "reactive", "calm", 0, episodes=1, ablations=("mean",))
     cells = {(r["force_ablation"], r["condition"]) for r in rows}
@@ -32,7 +32,9 @@ def test_the_study_trains_on_reactive_labels_and_logs_each_cell_once(tmp_path):
     assert results.stat().st_mtime_ns == stamp, "nothing re-evaluated, nothing rewritten"
     probes = log_sensitivity(tmp_path / "sensitivity.json", runs["safediff"], "reactive", "calm", 0, episodes=1)
     assert [p["method"] for p in probes] == ["safediff", "safediff (teacher)"], "a student and its DDIM teacher"
-    assert probes[0]["law_mm_per_n_constant_shift"] < 0 and probes[0]["plans"] > 0
+    assert probes[0]["law_mm_per_n_constant_shift"] < probes[0]["law_mm_per_n_lean_held"] < 0
+    assert probes[0]["plans"] > 0 and {"radial_lean_held", "radial_lean_released"} <= set(probes[0])
+    assert probes[0]["profiles"]["lean_released"][-1] == 0.0, "one tick after the lean: the newest reading is 0"
     markdown = study_markdown(rows, probes)
     assert "| SafeDiff (V+T) | mean | 0 |" in markdown and "`val` (base seed 0), reactive labels" in markdown
     assert "| safediff (teacher) | calm |" in markdown

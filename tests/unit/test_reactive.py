@@ -49,6 +49,24 @@ def test_the_relief_is_capped_and_zero_while_the_tool_is_at_rest():
         ReliefLaw(leak=1.0)
 
 
+def test_the_laws_slope_along_a_profile_is_its_relief_per_newton_of_that_profile():
+    from safediff_core.sim.disturbance import DisturbanceConfig
+    from safediff_core.studies.force_use import lean_signatures
+
+    law = ReliefLaw(gain=0.5, leak=0.5, stiffness_n_m=3000.0)
+    signatures = lean_signatures(8, 10, DisturbanceConfig())  # the 25 N lean, held 0.3 s, at 10 Hz
+    np.testing.assert_array_equal(signatures["lean_held"], [0, 0, 0, 0, 0, 1, 1, 1])
+    np.testing.assert_array_equal(signatures["lean_released"], [0, 0, 0, 0, 1, 1, 1, 0])
+    for profile in (np.ones(8), *signatures.values()):
+        window = np.zeros((8, 3))
+        window[:, 1] = 2.0 * profile  # 2 N across the arc along the profile
+        relief_mm = 1e3 * law.relief(_state([0.1, 0.0, 0.0]), window)[1]
+        assert law.slope_mm_per_n(profile) == pytest.approx(relief_mm / 2.0)
+    slopes = [law.slope_mm_per_n(p) for p in (np.ones(8), signatures["lean_held"], signatures["lean_released"])]
+    assert slopes[0] < slopes[1] < slopes[2] < 0, "fewer and older readings ask for less relief"
+    assert slopes[1] == pytest.approx(-1e3 * 0.5 / 3000.0 * 1.75)
+
+
 def test_every_stored_label_is_the_oracles_plan_plus_the_law_of_its_stored_observation():
     regime = Regime(disturbance=DEFAULT_KIND)
     env = DoorOpeningEnv(dataclasses.replace(regime.env_config("train"), camera=CameraConfig(width=8, height=8)))
