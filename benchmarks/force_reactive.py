@@ -14,7 +14,7 @@ then run with the same options:
 
 Appends to ``benchmarks/results/force_reactive.json`` (and V+T's force sensitivity, with its teacher's, to
 ``force_reactive_sensitivity.json``) and rewrites ``force_reactive.md``; the declaration is
-``force_reactive_confirmation.json``.
+``force_reactive_confirmation.json`` (the first question's, ``--question q1``: ``force_reactive_q1_confirmation.json``).
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from safediff_core.errors import ConfigError
 from safediff_core.paths import ProjectPaths
 from safediff_core.studies.force_reactive import (
     LEARNERS,
+    QUESTIONS,
     SELECTIONS,
     Confirmation,
     evaluate_runs,
@@ -42,7 +43,8 @@ from safediff_core.utils.results_log import read_rows
 
 def main(args: argparse.Namespace, paths: ProjectPaths) -> None:
     sensitivity = args.results.with_name(args.results.stem + "_sensitivity.json")
-    declaration = args.results.with_name(args.results.stem + "_confirmation.json")
+    question = "" if args.question == "q2" else f"_{args.question}"
+    declaration = args.results.with_name(f"{args.results.stem}{question}_confirmation.json")
     if args.declare:
         confirmation = Confirmation(
             args.split, args.scenario_seed, args.episodes, tuple(args.seeds), tuple(args.labels), args.selection,
@@ -63,6 +65,7 @@ def main(args: argparse.Namespace, paths: ProjectPaths) -> None:
             rows = evaluate_runs(
                 args.results, paths.artifacts, "quick", runs, labels, args.selection, seed, split=args.split,
                 episodes=args.episodes, scenario_seed=args.scenario_seed, epochs=args.epochs,
+                conditions=QUESTIONS[args.question],
             )  # fmt: skip
             probes = read_rows(sensitivity)
             if "safediff" in runs:
@@ -85,6 +88,9 @@ if __name__ == "__main__":
     parser.add_argument("--epochs", type=int, default=None, help="train longer than the recipe")
     parser.add_argument("--methods", nargs="+", default=list(LEARNERS))
     parser.add_argument("--labels", nargs="+", default=["reactive"], choices=tuple(DEMONSTRATORS))
+    parser.add_argument(
+        "--question", default="q2", choices=tuple(QUESTIONS), help="q2: calm and the lean; q1: calm, own plan errors"
+    )
     parser.add_argument("--declare", action="store_true", help="declare the confirmation these options describe")
     parser.add_argument("--note", default="", help="with --declare: why these settings")
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "force_reactive.json")

@@ -12,7 +12,8 @@ then uses what it measures:
    tangent) says which way the target presses against the handle's constraint; the planner shifts
    its targets against it, ``offset <- (1 - leak) * offset - gain * F_harmful / K`` per call (an
    integral admittance: at ``gain`` = 1 one call would cancel a static error at stiffness ``K``;
-   we use less for stability through the 10 Hz loop and the sensor's 10-tick history).
+   we use less for stability: the 10 Hz loop answers a force one tick after it is read). It reads
+   only the newest reading of the force history; the integral is its memory.
 
 It needs no training. The force reading is the force the robot applies to the handle (a target
 1 cm above the handle reads about +30 N in z), so the relief moves against it.

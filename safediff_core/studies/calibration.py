@@ -45,7 +45,7 @@ from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.methods import get_method
 from safediff_core.task.regime import CALM, Regime
-from safediff_core.utils.provenance import machine_description
+from safediff_core.utils.provenance import last_change, machine_description
 from safediff_core.utils.results_log import ResultsLog
 
 AXES = ("execute", "lean_n", "arm_stiffness", "grasp_shift_mm")
@@ -341,6 +341,13 @@ def _cell(row: pd.Series) -> str:
     return sur + f" / {row['AHF']:.2f} [{row['AHF_ci'][0]:.2f}, {row['AHF_ci'][1]:.2f}]"
 
 
+def _shipped_models(commits: pd.Series) -> str:
+    """Which ``pretrained/`` the rows ran with: the commit that last changed it before each row's (the
+    shipped models are replaced at a regeneration, so one label can name two sets)."""
+    versions = sorted({v for c in commits.unique() if (v := last_change(c, "pretrained")) is not None})
+    return f" (the models in `pretrained/` as of {', '.join(versions)})" if versions else ""
+
+
 def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitivity: list[dict] = ()) -> str:
     """One table per (axis, training): a row per variant and training seed, a column per axis value,
     each cell ``SuR [95 % CI] / AHF [95 % CI]``; then V+T's force sensitivity per training and value."""
@@ -357,6 +364,8 @@ def calibration_markdown(rows: list[dict], wall_s: float | None = None, sensitiv
     for (axis, training), group in table.groupby(["axis", "training"], sort=False):
         values = sorted(group["value"].unique())
         title = f"## Axis `{axis}`" + (f", learned planners trained as `{training}`" if training else ", references")
+        if training == "shipped":
+            title += _shipped_models(group["commit"])
         lines += ["", title, "", "| variant | training seed | " + " | ".join(f"{axis} = {v}" for v in values) + " |"]
         lines.append("|---|---|" + "---|" * len(values))
         for (variant, train_seed), rows_of in group.groupby(["variant", "train_seed"], sort=False, dropna=False):

@@ -41,6 +41,20 @@ from safediff_core.utils.provenance import git_commit
 from safediff_core.utils.results_log import ResultsLog
 
 CONDITIONS: dict[str, Regime] = {"calm": CALM, "lean": LEAN}
+"""The second question's conditions: does the relief the labels teach answer a push on the arm?"""
+Q1_CONDITIONS: dict[str, Regime] = {
+    "execute4": Regime(execute=4),
+    "execute8": Regime(execute=8),
+    "grasp-40": Regime(grasp_shift_m=-0.04),
+    "grasp+40": Regime(grasp_shift_m=0.04),
+}
+"""The first question's, calm (written before any was measured): does the relief teach a planner to
+correct its own plan errors? Executing 4 or 8 planned states before the next plan lets the plan's error
+grow along the chunk, and the impedance turns it into force; a grasp 40 mm along the handle, either way,
+puts the tool on an arc whose radius is 40 mm off the handle's, which the 64 px camera barely shows and
+the force across the arc does. None of them is in the training set (one state per plan, the handle's
+centre), so a planner that corrects them does it from the force, as the relief law would."""
+QUESTIONS: dict[str, dict[str, Regime]] = {"q2": CONDITIONS, "q1": Q1_CONDITIONS}
 SELECTIONS: dict[str, Regime | None] = {"calm": None, "lean": LEAN}
 """Where the trainings' validation rollouts choose ``best/``: calm (today's recipe) or under the lean."""
 REPORTED = ("SuR", "AHF", "MHF")
@@ -168,11 +182,13 @@ def evaluate_runs(
     scenario_seed: int = 0,
     ablations: tuple[str, ...] = ("mean", "other"),
     epochs: int | None = None,
+    conditions: Mapping[str, Regime] = CONDITIONS,
 ) -> list[dict]:
-    """Every run of ``runs`` (method -> run) calm and under the lean on ``episodes`` scenarios of
+    """Every run of ``runs`` (method -> run) in each of ``conditions`` on ``episodes`` scenarios of
     ``split`` (base ``scenario_seed``), and each run of a method that reads force with each of
     ``ablations``; one row each in the ``results`` log, never redone. ``epochs``: the runs trained longer
-    than the recipe (recorded; ``None``: the recipe's)."""
+    than the recipe (recorded; ``None``: the recipe's). ``conditions``: name -> regime, the second
+    question's (:data:`CONDITIONS`) or the first's (:data:`Q1_CONDITIONS`)."""
     from safediff_core.task.methods import get_method
 
     log = ResultsLog(results, _key)
@@ -181,7 +197,7 @@ def evaluate_runs(
         (method, run, ablation, condition)
         for method, run in runs.items()
         for ablation in (None, *(ablations if get_method(method).reads_force else ()))
-        for condition in CONDITIONS
+        for condition in conditions
     ]
     for method, run, ablation, condition in tqdm(cells, desc=f"force-reactive study ({labels})", leave=False):
         row = {"labels": labels, "selection": selection, "method": method, "force_ablation": ablation}
@@ -191,20 +207,22 @@ def evaluate_runs(
             continue
         with log.entry(_key(row)) as entry:
             config = EvalConfig(
-                method, split, episodes, seed=scenario_seed, regime=CONDITIONS[condition], workers=workers,
+                method, split, episodes, seed=scenario_seed, regime=conditions[condition], workers=workers,
                 batch=20, checkpoint=str(Path(run) / "best"), force_ablation=ablation,
             )  # fmt: skip
             name = f"reactive-{labels}-{selection}-{method}-{ablation or 'measured'}-s{train_seed}-{condition}-{split}"
             name += f"-e{epochs}" if epochs is not None else ""
             _, traces = evaluate_once(config, eval_dir(artifacts_dir, profile) / f"{name}-{scenario_seed}", False)
-            scores = interval_scores(traces, REPORTED, strict_success=condition != "calm")
+            disturbed = conditions[condition].disturbance is not None
+            scores = interval_scores(traces, REPORTED, strict_success=disturbed)
             entry |= row | {"episodes": episodes, "run": Path(run).name} | scores
     return log.rows
 
 
 def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
-    """One table per (split, base seed, labels, selection): a row per method, force and training seed,
-    calm and lean cells of SuR [CI] / AHF [CI] (under the lean SuR is reading (b), (a) beside it)."""
+    """One table per (question, split, base seed, labels, selection, epochs): a row per method, force
+    and training seed; for the second question calm and lean cells of SuR [CI] / AHF [CI] (under the
+    lean SuR is reading (b), (a) beside it), for the first a SuR [CI] / AHF [CI] cell per condition."""
     import pandas as pd
 
     from safediff_core.studies.table1 import interval_cell
@@ -216,29 +234,44 @@ def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
         "",
         "Rows of `benchmarks/results/force_reactive.json` (`studies.force_reactive`, one per cell, each with",
         "the commit of its code). Under the lean SuR is reading (b), each push's first tick exempt; (a) counts",
-        "every state.",
+        "every state. The first question's conditions are calm: `executeK` executes K planned states per plan,",
+        "`grasp±40` holds the handle 40 mm off its centre.",
     ]
     if "epochs" not in table:
         table["epochs"] = None
     table["epochs"] = [f"{int(e)}" if e == e and e is not None else "recipe's" for e in table["epochs"]]
-    groups = table.groupby(["split", "scenario_seed", "labels", "selection", "epochs"], sort=False)
-    for (split, scenario_seed, labels, selection, epochs), group in groups:
-        lines += [
-            "",
-            f"## `{split}` (base seed {scenario_seed}), {labels} labels, `best/` selected {selection}, {epochs} epochs",
-            "",
-            "| method | force | training seed | calm SuR | calm AHF | lean SuR (b) | lean SuR (a) | lean AHF |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        keys = ["method", "force_ablation", "train_seed"]
+    table["question"] = ["q1" if c in Q1_CONDITIONS else "q2" for c in table["condition"]]
+    keys = ["method", "force_ablation", "train_seed"]
+    groups = table.groupby(["question", "split", "scenario_seed", "labels", "selection", "epochs"], sort=False)
+    for (question, split, scenario_seed, labels, selection, epochs), group in groups:
+        heading = (
+            f"`{split}` (base seed {scenario_seed}), {labels} labels, `best/` selected {selection}, {epochs} epochs"
+        )
+        present = [c for c in Q1_CONDITIONS if c in set(group["condition"])]
+        if question == "q1":
+            lines += ["", f"## The first question, calm: {heading}", ""]
+            lines += ["| method | force | training seed | " + " | ".join(present) + " |"]
+            lines.append("|---|---|---|" + "---|" * len(present))
+        else:
+            lines += ["", f"## {heading}", ""]
+            lines.append(
+                "| method | force | training seed | calm SuR | calm AHF | lean SuR (b) | lean SuR (a) | lean AHF |"
+            )
+            lines.append("|---|---|---|---|---|---|---|---|")
         for (method, ablation, seed), cells in group.groupby(keys, sort=False, dropna=False):
             by = cells.set_index("condition")
-            calm = by.loc["calm"] if "calm" in by.index else None
-            lean = by.loc["lean"] if "lean" in by.index else None
             row = [method_label(method), ablation if isinstance(ablation, str) else "measured", str(int(seed))]
-            row += [interval_cell(calm, k, d) if calm is not None else "" for k, d in (("SuR", 0), ("AHF", 2))]
-            row += [interval_cell(lean, k, d) if lean is not None else "" for k, d in (("SuR", 0), ("SuR_a", 0))]
-            row += [interval_cell(lean, "AHF", 2) if lean is not None else ""]
+            if question == "q1":
+                row += [
+                    f"{interval_cell(by.loc[c], 'SuR', 0)} / {interval_cell(by.loc[c], 'AHF', 2)}"
+                    if c in by.index else "" for c in present
+                ]  # fmt: skip
+            else:
+                calm = by.loc["calm"] if "calm" in by.index else None
+                lean = by.loc["lean"] if "lean" in by.index else None
+                row += [interval_cell(calm, k, d) if calm is not None else "" for k, d in (("SuR", 0), ("AHF", 2))]
+                row += [interval_cell(lean, k, d) if lean is not None else "" for k, d in (("SuR", 0), ("SuR_a", 0))]
+                row += [interval_cell(lean, "AHF", 2) if lean is not None else ""]
             lines.append("| " + " | ".join(row) + " |")
     if sensitivity:
         lines += [

@@ -35,6 +35,24 @@ def git_commit(repo: Path | None = None) -> str:
     return commit + ("-dirty" if dirty else "")
 
 
+def last_change(commit: str, path: str, repo: Path | None = None) -> str | None:
+    """The short hash of the last commit at or before ``commit`` that changed ``path`` (``None`` where
+    git or the history cannot tell): which version of a committed folder, the shipped models say, a
+    row stamped with ``commit`` ran with."""
+    cwd = repo or Path(__file__).resolve().parents[1]
+    try:
+        out = subprocess.run(
+            ["git", "log", "-1", "--format=%h", commit.removesuffix("-dirty"), "--", f":(top){path}"],
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return out or None
+
+
 VECTOR_EXTENSIONS = ("avx512f", "avx2", "asimd")
 """CPU flags, widest first, of the vector units torch's CPU kernels choose between."""
 

@@ -7,6 +7,7 @@ import json
 
 from safediff_core.data.index import read_generation
 from safediff_core.studies.force_reactive import (
+    Q1_CONDITIONS,
     evaluate_runs,
     labelled_dataset,
     log_sensitivity,
@@ -35,6 +36,13 @@ def test_the_study_trains_on_reactive_labels_and_logs_each_cell_once(tmp_path):
     assert probes[0]["law_mm_per_n_constant_shift"] < probes[0]["law_mm_per_n_lean_held"] < 0
     assert probes[0]["plans"] > 0 and {"radial_lean_held", "radial_lean_released"} <= set(probes[0])
     assert probes[0]["profiles"]["lean_released"][-1] == 0.0, "one tick after the lean: the newest reading is 0"
+    first = {name: Q1_CONDITIONS[name] for name in ("execute8", "grasp-40")}
+    rows = evaluate_runs(
+        results, tmp_path, "smoke", runs, "reactive", "calm", 0, episodes=1, ablations=(), conditions=first
+    )
+    assert {r["condition"] for r in rows} == {"calm", "lean", "execute8", "grasp-40"}
+    assert all("SuR_a" not in r for r in rows if r["condition"] in first), "calm: one reading of success"
     markdown = study_markdown(rows, probes)
+    assert "## The first question, calm: `val` (base seed 0)" in markdown and "| execute8 | grasp-40 |" in markdown
     assert "| SafeDiff (V+T) | mean | 0 |" in markdown and "`val` (base seed 0), reactive labels" in markdown
     assert "| safediff (teacher) | calm |" in markdown
