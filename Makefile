@@ -44,7 +44,7 @@ student-notebooks: bootstrap
 
 SUBMISSIONS ?= notebooks
 grade: bootstrap
-	$(PY) -m safediff_core grade $(SUBMISSIONS) --out grades.json
+	$(PY) -m safediff_core grade $(SUBMISSIONS) --jobs 2 --out grades
 
 # The course site (build/book/index.html): the notebooks make reproduce executed, else each executed
 # at smoke here; the committed figures; the syllabus as its front page.

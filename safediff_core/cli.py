@@ -134,9 +134,20 @@ def _build_parser() -> argparse.ArgumentParser:
     gr = sub.add_parser(
         "grade", help="grade students' notebooks: a table of points per file and exercise, and a JSON report"
     )
-    gr.add_argument("submissions", nargs="+", type=Path, help="student notebooks, or folders of them (searched below)")
-    gr.add_argument("--out", type=Path, default=None, help="JSON report (Gradescope's results per file)")
+    gr.add_argument(
+        "submissions", nargs="+", type=Path, help="a class folder (a folder per student), or notebooks and folders"
+    )
+    gr.add_argument(
+        "--out", type=Path, default=None, help="folder: grades.csv, totals.csv, gradescope/<student>.json, report.json"
+    )
     gr.add_argument("--timeout", type=float, default=None, help="seconds one exercise cell may run (default 120)")
+    gr.add_argument("--jobs", type=int, default=1, help="exercises graded at a time, each in its own process")
+    gr.add_argument(
+        "--student-pattern", default=None, help="regex with a (?P<student>...) group matched on each file's path"
+    )
+    gr.add_argument(
+        "--notebooks", nargs="+", metavar="NN", help="the notebooks every student hands in (default: all seen)"
+    )
     bk = sub.add_parser(
         "book", parents=[rooted], help="build the course site: the executed notebooks and the figures as HTML"
     )
@@ -150,31 +161,23 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _grade(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
+    from safediff_core.exercises.roster import find_submissions, grade_class
+    from safediff_core.exercises.submissions import TIMEOUT_S
 
-    from safediff_core.exercises.submissions import TIMEOUT_S, grade_submission, grade_table, write_report
-
-    files = []
-    for path in args.submissions:
-        if path.is_dir():
-            files += sorted(p for p in path.rglob("*.ipynb") if ".ipynb_checkpoints" not in p.parts)
-        elif path.is_file():
-            files.append(path)
-        else:
-            raise ConfigError(f"{path}: no such notebook or folder")
-    if not files:
-        raise ConfigError(f"no notebooks under {', '.join(map(str, args.submissions))}")
+    submissions, not_graded = find_submissions(args.submissions, args.student_pattern, args.notebooks)
     if args.out is not None:
-        ensure_output_file(args.out)
+        ensure_output_folder(args.out)
     timeout = args.timeout if args.timeout is not None else TIMEOUT_S
-    grades = [grade_submission(f, timeout_s=timeout) for f in tqdm(files, desc="grading", unit="file", leave=False)]
-    print(grade_table(grades).to_string(float_format=lambda v: f"{v:g}"))
-    for g in grades:
-        for result in g.results:
-            if result.earned < result.points:
-                print(f"{g.file}: {result}")
+    grades = grade_class(submissions, not_graded, jobs=args.jobs, timeout_s=timeout)
+    print(grades.table().to_string(float_format=lambda v: f"{v:g}"))
+    for student in grades.students:
+        for row in student.rows:
+            if row.result.earned < row.result.points:
+                print(f"{student.student} ({row.file}): {row.result}")
+    for file, reason in grades.not_graded:
+        print(f"not graded: {file}: {reason}")
     if args.out is not None:
-        print(f"-> {write_report(grades, args.out)}")
+        print(f"-> {grades.write(args.out)}")
     return 0
 
 

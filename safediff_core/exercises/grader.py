@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 from safediff_core.errors import ConfigError
 from safediff_core.exercises import checks
-from safediff_core.exercises.guard import ReferenceCalled, guarded
+from safediff_core.exercises.guard import ReferenceCalled, copied_references, guarded
 
 
 @dataclass(frozen=True)
@@ -165,16 +165,34 @@ class GradeResult:
         return "\n".join(lines)
 
 
+def zero(key: str, message: str) -> GradeResult:
+    """No points for exercise ``key``, and why."""
+    return GradeResult(key, 0.0, EXERCISES[key].points, message)
+
+
+def copied_message(names: list[str]) -> str:
+    """What a student whose function carries a reference's code is told."""
+    listed = ", ".join(sorted({name.split(":")[-1] for name in names}))
+    return f"Your code carries the package's own {listed} (its code copied): write the computation yourself."
+
+
 def grade(key: str, function: Callable, verbose: bool = True) -> GradeResult:
     """Grade ``function`` against exercise ``key``; prints the result unless ``verbose`` is false.
 
     Each check earns its own points (partial credit). A stub that still raises ``NotImplementedError``
     earns nothing and says so; a function that calls the exercise's reference (the package's own
-    implementation, disabled while it runs) earns nothing, whatever it returned, and is told why.
+    implementation, disabled while it runs) or carries its code earns nothing, whatever it returned,
+    and is told why.
     """
     if key not in EXERCISES:
         raise ConfigError(f"no exercise {key!r}: choose one of {', '.join(EXERCISES)}")
     exercise = EXERCISES[key]
+    copies = copied_references([function], exercise.references)
+    if copies:
+        result = GradeResult(key, 0.0, exercise.points, copied_message(copies))
+        if verbose:
+            print(result)
+        return result
     run, called = CheckRun(), []
     exercise.check(guarded(function, exercise.references, called), run)
     earned = sum(c.earned for c in run.cases)

@@ -3,10 +3,12 @@ are scored check by check (:func:`~safediff_core.exercises.grader.grade`).
 
 Only the exercise cell runs, not the notebook: an exercise is a function written from the maths above
 it, so its cell imports what it needs (a test holds every instructor cell to that), and grading a
-class takes seconds, not the minutes to hours a whole notebook takes at ``quick``. The cell runs
-without its ``grade(...)`` call, in a child process with a time limit, so a student's endless loop or
-crash costs that exercise only. The report is one row per student file and exercise, partial credit
-per check, and Gradescope's results format per file (``score``, ``tests`` with ``max_score``).
+class takes minutes, not the hours whole notebooks take at ``quick``. The cell runs without its
+``grade(...)`` call, with the exercise's references disabled for the whole cell, in a child process
+with a time limit whose grade only the grader can report (:mod:`~safediff_core.exercises.sandbox`), so
+a student's endless loop, crash or forged output costs that exercise only. A file that is not a
+notebook scores zero on its exercises, with the reason, and the rest of the class is graded
+(:mod:`~safediff_core.exercises.roster` makes the class: students, missing notebooks, totals).
 """
 
 from __future__ import annotations
@@ -14,14 +16,11 @@ from __future__ import annotations
 import ast
 import json
 import re
-import subprocess
-import sys
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from safediff_core.errors import ConfigError
-from safediff_core.exercises.grader import EXERCISES, CaseResult, GradeResult, grade
-from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.exercises.grader import EXERCISES, GradeResult, copied_message, grade, zero
+from safediff_core.exercises.guard import copied_references, references_disabled
 
 GRADE_CALL = re.compile(r"""\bgrade\(\s*["'](\d\d\.\w+)["']""")
 """A cell's ``grade("NN.name", ...)`` call names its exercise."""
@@ -42,11 +41,21 @@ def exercise_cells(notebook: dict) -> dict[str, str]:
     return found
 
 
+COURSE_NUMBER = re.compile(r"(?:^|[^0-9])(\d\d)_[A-Za-z]")
+"""A course notebook's number in a file name: ``00_overview.ipynb``, or after a prefix, ``ada_00_overview.ipynb``."""
+
+
+def course_number(name: str) -> str | None:
+    """The two-digit course number of the file name ``name``, or ``None``."""
+    match = COURSE_NUMBER.search(name)
+    return match.group(1) if match else None
+
+
 def expected_exercises(path: Path, cells: dict[str, str]) -> list[str]:
-    """The exercises a file is graded on: those of the course notebook its name starts with (``00_...``),
-    and any other whose cell it holds."""
-    number = path.name[:2]
-    keys = [key for key in EXERCISES if key.startswith(number + ".") and path.name[2:3] == "_"]
+    """The exercises a file is graded on: those of the course notebook its name is numbered by
+    (:func:`course_number`), and any other whose cell it holds."""
+    number = course_number(Path(path).name)
+    keys = [key for key in EXERCISES if number is not None and key.startswith(number + ".")]
     keys += [key for key in cells if key not in keys]
     if not keys:
         raise ConfigError(f"{path}: no exercise cell and no course notebook number (NN_...) in its name")
@@ -68,127 +77,54 @@ def without_grade_calls(source: str) -> str:
 
 
 def grade_cell(key: str, source: str) -> GradeResult:
-    """Run an exercise cell's code (without its ``grade`` call) and grade the function it defines."""
+    """Run an exercise cell's code (without its ``grade`` call, the exercise's references disabled for
+    the whole cell) and grade the function it defines; a cell whose functions carry a reference's code
+    scores 0."""
     exercise = EXERCISES[key]
     try:
         code = without_grade_calls(source)
     except SyntaxError as err:
-        return _zero(key, f"The cell does not parse: {err.msg} (line {err.lineno}).")
+        return zero(key, f"The cell does not parse: {err.msg} (line {err.lineno}).")
     namespace: dict = {"__name__": "__exercise__"}
     try:
-        exec(compile(code, f"<{key} cell>", "exec"), namespace)  # noqa: S102 - grading runs the student's code
+        with references_disabled(exercise.references):
+            exec(compile(code, f"<{key} cell>", "exec"), namespace)  # noqa: S102 - grading runs the student's code
     except Exception as err:  # noqa: BLE001 - name whatever the student's cell raised
-        return _zero(key, f"The cell raised {type(err).__name__} before grading: {err}")
+        return zero(key, f"The cell raised {type(err).__name__} before grading: {err}")
     function = namespace.get(exercise.function)
     if not callable(function):
-        return _zero(key, f"The cell defines no function named {exercise.function}.")
+        return zero(key, f"The cell defines no function named {exercise.function}.")
+    copies = copied_references(namespace.values(), exercise.references)
+    if copies:
+        return zero(key, copied_message(copies))
     return grade(key, function, verbose=False)
 
 
-def _zero(key: str, message: str) -> GradeResult:
-    return GradeResult(key, 0.0, EXERCISES[key].points, message)
+def read_notebook(path: Path) -> dict:
+    """The notebook at ``path`` as JSON; a :class:`ConfigError` naming the file when it is not one."""
+    try:
+        notebook = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ConfigError(f"{path}: not a readable notebook ({err})") from err
+    if not isinstance(notebook, dict) or not isinstance(notebook.get("cells", []), list):
+        raise ConfigError(f"{path}: not a notebook (no list of cells)")
+    return notebook
 
 
-@dataclass(frozen=True)
-class SubmissionGrade:
-    """One student file: each exercise's result."""
-
-    file: str
-    results: tuple[GradeResult, ...]
-
-    @property
-    def score(self) -> float:
-        return sum(r.earned for r in self.results)
-
-    @property
-    def max_score(self) -> int:
-        return sum(r.points for r in self.results)
-
-    def gradescope(self) -> dict:
-        """Gradescope's autograder results (``score``, one test per check with ``max_score``), plus our
-        file and per-exercise rows."""
-        tests = []
-        for result in self.results:
-            cases = result.cases or (CaseResult("the exercise", 0.0, result.points, result.message),)
-            for case in cases:
-                earned = 0.0 if result.earned == 0 else case.earned  # a reference call voids every check
-                output = result.message if result.earned == 0 and result.message else case.message
-                tests.append(
-                    {"name": f"{result.key}: {case.what}", "score": earned, "max_score": case.points, "output": output}
-                )
-        return {
-            "file": self.file,
-            "score": self.score,
-            "max_score": self.max_score,
-            "exercises": [
-                {"key": r.key, "score": r.earned, "max_score": r.points, "message": r.message} for r in self.results
-            ],
-            "tests": tests,
-        }
-
-
-def grade_submission(path: Path, isolate: bool = True, timeout_s: float = TIMEOUT_S) -> SubmissionGrade:
-    """Grade one student's notebook: every exercise it is graded on, a missing cell scoring 0.
-
-    ``isolate``: each exercise in a child process with ``timeout_s`` (the command line); ``False`` runs
-    them here (the tests, on trusted cells)."""
+def submission_tasks(path: Path) -> list[tuple[str, str, str | GradeResult]]:
+    """What grading one student file takes: per exercise it is graded on, its status (``graded``, or
+    ``unreadable`` when the file is not a notebook) and the cell's source to run, or the result already
+    known (a missing cell, an unreadable file: zero and why)."""
     path = Path(path)
     try:
-        notebook = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as err:
-        raise ConfigError(f"{path}: not a readable notebook ({err})") from err
-    cells = exercise_cells(notebook)
-    results = []
+        cells = exercise_cells(read_notebook(path))
+    except ConfigError as err:
+        return [
+            (key, "unreadable", zero(key, f"The file is not a readable notebook: {err}"))
+            for key in expected_exercises(path, {})
+        ]
+    tasks: list[tuple[str, str, str | GradeResult]] = []
     for key in expected_exercises(path, cells):
-        if key not in cells:
-            results.append(_zero(key, f"No cell calls grade({key!r}, ...): the exercise cell is missing."))
-        elif isolate:
-            results.append(_grade_in_child(key, cells[key], timeout_s))
-        else:
-            results.append(grade_cell(key, cells[key]))
-    return SubmissionGrade(str(path), tuple(results))
-
-
-def _grade_in_child(key: str, source: str, timeout_s: float) -> GradeResult:
-    try:
-        done = subprocess.run(
-            [sys.executable, "-m", "safediff_core.exercises.submissions"],
-            input=json.dumps({"key": key, "source": source}),
-            capture_output=True,
-            text=True,
-            timeout=timeout_s,
-            check=False,
-        )
-    except subprocess.TimeoutExpired:
-        return _zero(key, f"The cell ran past {timeout_s:g} s (an endless loop?).")
-    lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
-    if done.returncode != 0 or not lines:
-        tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
-        return _zero(key, f"The cell's process ended with status {done.returncode}: {tail}")
-    row = json.loads(lines[-1])
-    cases = tuple(CaseResult(**case) for case in row.pop("cases"))
-    return GradeResult(**row, cases=cases)
-
-
-def grade_table(grades: list[SubmissionGrade]):
-    """Points per file (rows) and exercise (columns), with each file's total."""
-    import pandas as pd
-
-    rows = {g.file: {r.key: r.earned for r in g.results} | {"total": g.score, "of": g.max_score} for g in grades}
-    return pd.DataFrame.from_dict(rows, orient="index")
-
-
-def write_report(grades: list[SubmissionGrade], out: Path) -> Path:
-    """The class's results as JSON, one entry per student file (:meth:`SubmissionGrade.gradescope`)."""
-    return write_json_atomic(Path(out), [g.gradescope() for g in grades])
-
-
-def _main() -> None:
-    """Child process: read ``{"key", "source"}`` on stdin, print the result as one JSON line."""
-    request = json.loads(sys.stdin.read())
-    result = grade_cell(request["key"], request["source"])
-    print(json.dumps(asdict(result)))
-
-
-if __name__ == "__main__":
-    _main()
+        missing = zero(key, f"No cell calls grade({key!r}, ...): the exercise cell is missing.")
+        tasks.append((key, "graded", cells.get(key, missing)))
+    return tasks

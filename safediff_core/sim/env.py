@@ -256,6 +256,31 @@ class RewardConfig:
         return float(paid - self.harmful_weight * harmful_peak_n)
 
 
+QUAT_NORM_RANGE = (0.5, 2.0)
+"""Norms of an action's quaternion that :func:`checked_action` accepts (and the step normalises): a
+planner's orientation drifts off unit length by far less; a norm outside is no orientation at all."""
+
+
+def checked_action(action) -> np.ndarray:
+    """``action`` as a float64 pose (7,), or one :class:`ConfigError` naming what is wrong with it: its
+    shape, its non-finite entries, or a quaternion whose norm is outside :data:`QUAT_NORM_RANGE`."""
+    action = np.asarray(action, dtype=float)
+    if action.shape != (7,):
+        raise ConfigError(f"action must be a 7-D pose (position 3 + quaternion xyzw 4), got shape {action.shape}")
+    bad = np.flatnonzero(~np.isfinite(action))
+    if bad.size:
+        values = ", ".join(f"[{i}] = {action[i]}" for i in bad)
+        raise ConfigError(f"action has non-finite values ({values}): a pose must be finite")
+    norm = float(np.linalg.norm(action[3:]))
+    low, high = QUAT_NORM_RANGE
+    if not low <= norm <= high:
+        raise ConfigError(
+            f"action's quaternion {action[3:].tolist()} has norm {norm:.3g}: an orientation is a unit quaternion "
+            f"(norms in [{low}, {high}] are normalised)"
+        )
+    return action
+
+
 class DoorOpeningEnv(gym.Env):
     """Pull a door open with an impedance-controlled iiwa14 that already holds the handle.
 
@@ -271,7 +296,9 @@ class DoorOpeningEnv(gym.Env):
     | ``image``    | (H, W, 3) uint8, only when a camera is configured               |
 
     The action space is float32 (what RL libraries expect); the arithmetic inside is float64, and a
-    planner's float64 pose is used as it is. The observation holds only what a robot measures: the
+    planner's float64 pose is used as it is. The quaternion is normalised when its norm lies in
+    :data:`QUAT_NORM_RANGE` and refused otherwise, like a non-finite or misshapen action
+    (:func:`checked_action`: one line naming the values). The observation holds only what a robot measures: the
     true hinge angle is privileged and reaches the oracle and the demonstrator through
     :meth:`privileged_door_angle` (``policies.PlannerContext.of``), as the true arc does. The measured
     force is the true one unless ``config.force_sensor`` adds sensor errors. The paper's metrics are
@@ -684,9 +711,7 @@ class DoorOpeningEnv(gym.Env):
         """Track ``action`` (target tool pose at the end of the tick) for one 0.1 s control tick."""
         if self._failure is not None or self.arc is None:
             raise RuntimeError("step() called on a finished episode: call reset() first")
-        action = np.asarray(action, dtype=float)
-        if action.shape != (7,) or not np.all(np.isfinite(action)):
-            raise ConfigError(f"action must be a finite 7-D pose (pos 3 + quat xyzw 4), got shape {action.shape}")
+        action = checked_action(action)
         target_quat = action[3:] / np.linalg.norm(action[3:])
         c = self._client
         robot, door = self._robot, self._door

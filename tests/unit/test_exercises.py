@@ -13,8 +13,9 @@ import pytest
 
 from safediff_core.errors import ConfigError
 from safediff_core.exercises import EXERCISES, grade
+from safediff_core.exercises.roster import grade_submission
 from safediff_core.exercises.student_version import stale_student_notebooks
-from safediff_core.exercises.submissions import exercise_cells, grade_cell, grade_submission
+from safediff_core.exercises.submissions import exercise_cells, grade_cell
 from safediff_core.utils.notebook_runner import notebook_paths
 
 
@@ -136,19 +137,20 @@ def test_grade_on_a_class_folder_gives_zero_full_and_partial_marks_and_a_gradesc
     ):
         (tmp_path / name).mkdir()
         (tmp_path / name / student.name).write_text(text)
-    out = tmp_path / "report.json"
+    out = tmp_path / "grades"
     done = subprocess.run(
-        [sys.executable, "-m", "safediff_core", "grade", str(tmp_path), "--out", str(out)],
+        [sys.executable, "-m", "safediff_core", "grade", str(tmp_path), "--jobs", "2", "--out", str(out)],
         capture_output=True,
         text=True,
         check=False,
     )
     assert done.returncode == 0, done.stderr
-    report = {row["file"].split("/")[-2]: row for row in json.loads(out.read_text())}
+    report = {row["student"]: row for row in json.loads((out / "report.json").read_text())["students"]}
     assert {name: row["score"] for name, row in report.items()} == {"stub": 0, "answer": 2, "partial": 0.5}
     assert all(row["max_score"] == 2 and len(row["tests"]) == 4 for row in report.values())
     assert sum(t["score"] for t in report["partial"]["tests"]) == 0.5, "one check passes: the force along the arc"
     assert "Not attempted" in report["stub"]["tests"][0]["output"]
+    assert json.loads((out / "gradescope" / "partial.json").read_text()) == report["partial"]
     assert "partial" in done.stdout and "0.5" in done.stdout
 
 
@@ -171,7 +173,7 @@ def test_a_missing_cell_an_endless_loop_and_a_cell_that_does_not_parse_score_zer
     }
     for name, (content, expected) in cases.items():
         (tmp_path / name).write_text(json.dumps(content))
-        result = grade_submission(tmp_path / name, timeout_s=5).results[0]
+        result = grade_submission(tmp_path / name, timeout_s=5)[0]
         assert result.earned == 0 and expected in result.message, (name, result)
     (tmp_path / "essay.ipynb").write_text(json.dumps(notebook("x = 1")))
     with pytest.raises(ConfigError, match="no exercise cell"):

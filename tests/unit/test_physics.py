@@ -83,12 +83,18 @@ def test_physics_blow_up_ends_episode_flagged(env):
         env.step(wild)
 
 
-def test_invalid_action_is_refused(env):
-    env.reset(seed=0, options={"params": nominal_params()})
+def test_invalid_action_is_refused_naming_what_is_wrong(env):
+    obs, _ = env.reset(seed=0, options={"params": nominal_params()})
     with pytest.raises(ValueError, match="7-D"):
         env.step(np.zeros(6))
-    with pytest.raises(ValueError, match="finite"):
-        env.step(np.full(7, np.nan))
+    with pytest.raises(ValueError, match=r"non-finite values \(\[0\] = nan, \[6\] = inf\)"):
+        env.step(np.array([np.nan, 0.5, 1.0, 0.0, 0.0, 0.0, np.inf]))
+    pose = obs["state"][:7].astype(float)
+    for quat, norm in (([0.0, 0.0, 0.0, 0.0], "norm 0:"), ([0.0, 0.0, 0.0, 3.0], "norm 3:")):
+        with pytest.raises(ValueError, match=f"quaternion .* has {norm} an orientation is a unit quaternion"):
+            env.step(np.concatenate([pose[:3], quat]))
+    scaled = np.concatenate([pose[:3], 1.5 * pose[3:]])  # a planner's drift off unit length: normalised
+    env.step(scaled)
 
 
 def test_oracle_plan_is_a_function_of_the_observation(env):
