@@ -109,15 +109,26 @@ def _front_page(syllabus: Path, notebooks: tuple[Path, ...]) -> str:
     return syllabus.read_text().rstrip() + "\n\n" + "\n".join(toctree) + "\n"
 
 
+def _read_notebook(path: Path) -> dict:
+    """The notebook at ``path``; a :class:`BookError` naming it when it is not one (a damaged copy)."""
+    try:
+        notebook = json.loads(Path(path).read_text())
+        if not isinstance(notebook, dict) or not all(
+            isinstance(c, dict) and "cell_type" in c for c in notebook["cells"]
+        ):
+            raise TypeError("its cells are not notebook cells")
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as err:
+        raise BookError(f"{path} is not a notebook the site can show ({err}): run it again or restore it") from None
+    return notebook
+
+
 def write_source_tree(sources: BookSources, folder: Path) -> None:
     """The Sphinx project of one build: conf.py, the front page, the site's notebook copies, the figures."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "conf.py").write_text(CONF_PY)
     (folder / "index.md").write_text(_front_page(sources.syllabus, sources.notebooks))
     for path in sources.notebooks:
-        (folder / path.name).write_text(
-            json.dumps(site_notebook(json.loads(path.read_text()), sources.figures), indent=1)
-        )
+        (folder / path.name).write_text(json.dumps(site_notebook(_read_notebook(path), sources.figures), indent=1))
     shutil.copytree(sources.figures, folder / "figures", ignore=shutil.ignore_patterns("*.json", "*.csv", "*.md"))
     (folder / "figures.md").write_text(_figures_page(sources.figures))
 

@@ -11,3 +11,7 @@ class SafeDiffError(Exception):
 
 class ConfigError(SafeDiffError, ValueError):
     """An invalid setting or name (a ``ValueError`` too, as Python's convention for bad arguments)."""
+
+
+class ClusterLost(SafeDiffError):
+    """The Dask scheduler a sweep ran on went away before the sweep finished; what finished is written."""

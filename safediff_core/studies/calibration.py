@@ -300,7 +300,7 @@ def run_axis(
             row = {"axis": axis, "value": value, "variant": variant.name, "train_seed": variant.train_seed}
             row["training"] = training if get_method(variant.method).learned else ""
             row |= {"method": variant.method, "force_ablation": variant.force_ablation}
-            if _key(row) in log:
+            if log.done(_key(row), episodes=episodes, scenario_seed=seed):
                 continue
             with log.entry(_key(row)) as entry:
                 config = _config(axis, value, variant, episodes, seed, workers, scheduler)
@@ -308,7 +308,8 @@ def run_axis(
                 if variant.train_seed is not None:
                     folder += f"-{row['training'] or 'run'}-s{variant.train_seed}"
                 _, traces = evaluate_once(config, Path(eval_root) / folder, progress=False)
-                entry |= row | _scores(traces, disturbed=not config.regime.calm) | {"episodes": episodes}
+                entry |= row | _scores(traces, disturbed=not config.regime.calm)
+                entry |= {"episodes": episodes, "scenario_seed": seed}
     return log.rows
 
 

@@ -203,7 +203,7 @@ def evaluate_runs(
         row = {"labels": labels, "selection": selection, "method": method, "force_ablation": ablation}
         row |= {"train_seed": train_seed, "condition": condition, "split": split, "scenario_seed": scenario_seed}
         row |= {"epochs": epochs} if epochs is not None else {}
-        if _key(row) in log:
+        if log.done(_key(row), episodes=episodes):
             continue
         with log.entry(_key(row)) as entry:
             config = EvalConfig(

@@ -22,6 +22,7 @@ weights).
 from __future__ import annotations
 
 import hashlib
+import logging
 import pickle
 import threading
 from collections.abc import Callable, Sequence
@@ -29,7 +30,7 @@ from dataclasses import dataclass, field
 from functools import partial
 from typing import Any, Protocol
 
-from safediff_core.errors import ConfigError
+from safediff_core.errors import ClusterLost, ConfigError
 from safediff_core.utils.inputs import parse_scheduler, reach_scheduler
 from safediff_core.utils.parallel import TaskOutcome, map_resilient
 from safediff_core.utils.provenance import machine_description
@@ -151,6 +152,7 @@ class DaskExecutor:
             raise ConfigError(f"{option} needs Dask, which is not installed: {CLUSTER_EXTRA}") from err
         self.address = parse_scheduler(address, option).url
         self.client = Client(self.address, timeout="10s")
+        self._lost = False
 
     def __enter__(self) -> DaskExecutor:
         return self
@@ -159,7 +161,16 @@ class DaskExecutor:
         self.close()
 
     def close(self) -> None:
-        self.client.close()
+        if self._lost:  # the client's reconnection, cancelled by this close, would log its traceback
+            quiet = logging.getLogger("distributed.client")
+            level = quiet.level
+            quiet.setLevel(logging.CRITICAL)
+            try:
+                self.client.close()
+            finally:
+                quiet.setLevel(level)
+        else:
+            self.client.close()
 
     def _resources(self, threads: int) -> dict[str, int] | None:
         """The resources a task of ``threads`` threads claims: none on workers that declare none (a
@@ -191,6 +202,7 @@ class DaskExecutor:
         on_done: Callable[[TaskOutcome], None] | None = None,
     ) -> list[TaskOutcome]:
         from distributed import as_completed
+        from distributed.client import FutureCancelledError
         from distributed.scheduler import KilledWorker
 
         if not items:
@@ -206,6 +218,13 @@ class DaskExecutor:
                 outcome = TaskOutcome(i, future.result())
             except KilledWorker as err:  # Dask reran it on other workers and they died too
                 outcome = TaskOutcome(i, crashed=f"every worker that ran this task died ({err})")
+            except FutureCancelledError as err:  # the client lost the scheduler: every future is cancelled
+                self._lost = True
+                raise ClusterLost(
+                    f"the scheduler {self.address} went away with {len(items) - len(outcomes)} of {len(items)} "
+                    f"tasks unfinished ({getattr(err, 'reason', None) or err}); nothing written is lost: run the "
+                    "same command again, on a cluster or without --scheduler, and it resumes from what was written"
+                ) from None
             outcomes[i] = outcome
             if on_done is not None:
                 on_done(outcome)

@@ -42,6 +42,24 @@ class ResultsLog:
     def __len__(self) -> int:
         return len(self.rows)
 
+    def done(self, key: Hashable, **settings: Any) -> bool:
+        """Whether ``key`` is logged, measured with ``settings`` (what a rerun may change without changing
+        what the cell is: its scenario count, their base seed). A cell logged with other settings is
+        refused in one line naming them, rather than reused as if it answered the new question; a row
+        that predates a setting reads as that setting's value."""
+        if key not in self._done:
+            return False
+        row = next(r for r in self.rows if self.key(r) == key)
+        changed = {name: row[name] for name, value in settings.items() if name in row and row[name] != value}
+        if changed:
+            asked = ", ".join(f"{name} {settings[name]!r}" for name in changed)
+            logged = ", ".join(f"{name} {value!r}" for name, value in changed.items())
+            raise ConfigError(
+                f"{self.path} holds {key!r} measured with {logged}, not {asked}: choose another results "
+                "file, or remove that row to measure it again"
+            )
+        return True
+
     @contextmanager
     def entry(self, key: Hashable) -> Iterator[dict]:
         """A new row for ``key``: the block fills the yielded dict; when it ends without an error the row

@@ -4,6 +4,7 @@ scheduler is named."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -178,3 +179,43 @@ def test_a_training_that_no_worker_can_hold_is_refused_in_one_line(cluster):
 
     with DaskExecutor(cluster.scheduler_address) as executor, pytest.raises(ConfigError, match="--resources threads=4"):
         executor.map(lambda _state, x: x, [1], threads=4)
+
+
+def _free_port() -> int:
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        return server.getsockname()[1]
+
+
+def test_a_scheduler_that_goes_away_mid_run_ends_the_command_in_one_line_and_a_rerun_finishes(tmp_path):
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    dask = Path(sys.executable).with_name("dask")
+    started = {"start_new_session": True, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    scheduler = subprocess.Popen(
+        [dask, "scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1]], **started
+    )
+    worker = subprocess.Popen([dask, "worker", address, "--nworkers", "1", "--nthreads", "1"], **started)
+    try:
+        with distributed.Client(address, timeout="30s") as client:
+            client.wait_for_workers(1, timeout=60)
+        out = tmp_path / "eval"
+        command = [sys.executable, "-m", "safediff_core", "evaluate", "--method", "oracle", "--split", "test_unseen"]
+        command += ["--episodes", "60", "--out", str(out)]
+        run = subprocess.Popen([*command, "--scheduler", address], stderr=subprocess.PIPE, text=True)
+        with distributed.Client(address, timeout="30s") as client:
+            deadline = time.monotonic() + 120
+            while not any(client.processing().values()) and time.monotonic() < deadline:
+                time.sleep(0.05)
+        os.killpg(scheduler.pid, signal.SIGKILL)  # the scheduler goes away with tasks in flight
+        _, stderr = run.communicate(timeout=120)
+        assert run.returncode == 2, stderr
+        assert stderr.count("error: the scheduler") == 1 and "went away" in stderr, stderr
+        assert "Traceback" not in stderr, "one line, no traceback (neither ours nor Dask's reconnection)"
+        assert not (out / "metrics.json").exists()
+        again = subprocess.run(command, capture_output=True, text=True, check=False, timeout=300)
+        assert again.returncode == 0, again.stderr
+        assert json.loads((out / "metrics.json").read_text())["episodes"] == 60
+    finally:
+        for process in (worker, scheduler):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGKILL)
+            process.wait()

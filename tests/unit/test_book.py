@@ -71,6 +71,12 @@ def test_the_site_builds_with_the_syllabus_as_front_page_and_a_broken_figure_sto
     with pytest.raises(BookError, match="none.png"):
         build_book(BookSources(notebooks, figures, syllabus), tmp_path / "site")
     assert index.exists(), "a failed build leaves the last site in place"
+    for damage in ('{"cells": [', '{"cells": [1, 2]}'):
+        broken = tmp_path / "00_overview.ipynb"
+        broken.write_text(damage)
+        with pytest.raises(BookError, match="00_overview.ipynb is not a notebook the site can show"):
+            build_book(BookSources((broken, notebooks[1]), figures, paths.notebooks / "README.md"), tmp_path / "site")
+        assert (index.parent / "08_results.html").exists(), "the last site stays"
 
 
 def test_a_figures_alt_text_is_kept_in_the_png_and_its_provenance_and_the_site_reads_it(tmp_path):

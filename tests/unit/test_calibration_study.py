@@ -5,7 +5,9 @@ from __future__ import annotations
 import json
 
 import matplotlib
+import pytest
 
+from safediff_core.errors import ConfigError
 from safediff_core.studies.calibration import calibration_markdown, reference_variants, run_axis
 from safediff_core.task.regime import Regime
 
@@ -76,3 +78,15 @@ def test_the_learner_gaps_say_whether_v_t_leads_and_whether_by_its_force():
     assert gaps.loc[0, "AHF lead (N)"] == 3.5 and gaps.loc[0, "leads"] and gaps.loc[0, "by force"]
     assert gaps.loc[1, "leads"] and not gaps.loc[1, "by force"]
     assert learner_gaps(rows, "lean_n", 10).empty
+
+
+def test_a_resumed_axis_asked_for_other_scenarios_is_refused_and_keeps_its_rows(tmp_path):
+    variants = lambda _value: reference_variants(("oracle",))  # noqa: E731
+    results = tmp_path / "study.json"
+    rows = run_axis("execute", (1,), variants, results, tmp_path / "eval", episodes=2, workers=1)
+    written = results.read_text()
+    with pytest.raises(ConfigError, match="measured with episodes 2, not episodes 3"):
+        run_axis("execute", (1,), variants, results, tmp_path / "eval", episodes=3, workers=1)
+    with pytest.raises(ConfigError, match="measured with scenario_seed 0, not scenario_seed 5"):
+        run_axis("execute", (1,), variants, results, tmp_path / "eval", episodes=2, seed=5, workers=1)
+    assert results.read_text() == written and rows[0]["scenario_seed"] == 0

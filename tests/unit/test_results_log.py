@@ -56,3 +56,14 @@ def test_a_file_that_is_no_results_log_is_one_line_before_any_work(tmp_path, tex
     with pytest.raises(ConfigError, match=message):
         ResultsLog(path, _key)
     assert path.read_text() == text
+
+
+def test_a_cell_logged_with_other_settings_is_refused_not_reused(tmp_path, monkeypatch):
+    monkeypatch.setattr(results_log, "git_commit", lambda: "c")
+    log = ResultsLog(tmp_path / "study.json", _key)
+    with log.entry(("a", 0)) as row:
+        row |= {"cell": "a", "seed": 0, "episodes": 40}
+    assert log.done(("a", 0), episodes=40) and not log.done(("b", 0), episodes=150)
+    assert log.done(("a", 0), scenario_seed=7), "a row that predates a setting reads as that setting"
+    with pytest.raises(ConfigError, match=r"holds \('a', 0\) measured with episodes 40, not episodes 150"):
+        ResultsLog(tmp_path / "study.json", _key).done(("a", 0), episodes=150)
