@@ -15,6 +15,7 @@ then run with the same options:
 Appends to ``benchmarks/results/force_reactive.json`` (and V+T's force sensitivity, with its teacher's, to
 ``force_reactive_sensitivity.json``) and rewrites ``force_reactive.md``; the declaration is
 ``force_reactive_confirmation.json`` (the first question's, ``--question q1``: ``force_reactive_q1_confirmation.json``).
+``--references`` evaluates the non-learned planners on the same scenarios (nothing is trained or chosen).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from safediff_core.studies.force_reactive import (
     QUESTIONS,
     SELECTIONS,
     Confirmation,
+    evaluate_references,
     evaluate_runs,
     log_sensitivity,
     study_markdown,
@@ -52,6 +54,15 @@ def main(args: argparse.Namespace, paths: ProjectPaths) -> None:
         )  # fmt: skip
         record = confirmation.declare(declaration, read_rows(args.results))
         print(json.dumps(record, indent=2))
+        return
+    if args.references:  # the non-learned planners on the same scenarios: nothing trained, nothing chosen
+        evaluate_references(
+            args.results, paths.artifacts, "quick", args.split, args.episodes, args.scenario_seed,
+            QUESTIONS[args.question],
+        )  # fmt: skip
+        write_text_atomic(
+            args.results.with_suffix(".md"), study_markdown(read_rows(args.results), read_rows(sensitivity))
+        )
         return
     confirmation = Confirmation.read(declaration) if args.split != "val" else None
     for labels in args.labels:
@@ -92,6 +103,7 @@ if __name__ == "__main__":
         "--question", default="q2", choices=tuple(QUESTIONS), help="q2: calm and the lean; q1: calm, own plan errors"
     )
     parser.add_argument("--declare", action="store_true", help="declare the confirmation these options describe")
+    parser.add_argument("--references", action="store_true", help="evaluate the non-learned references only")
     parser.add_argument("--note", default="", help="with --declare: why these settings")
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "force_reactive.json")
     try:

@@ -219,6 +219,43 @@ def evaluate_runs(
     return log.rows
 
 
+REFERENCES = ("oracle", "admittance", "proprio")
+"""The non-learned planners evaluated on the same scenarios: the force-blind oracle (privileged: the
+true arc), the admittance planner (the fair ceiling of a planner that feels force and sees no push),
+and the proprioceptive rule."""
+
+
+def evaluate_references(
+    results: Path,
+    artifacts_dir: Path,
+    profile: str,
+    split: str,
+    episodes: int,
+    scenario_seed: int,
+    conditions: Mapping[str, Regime] = CONDITIONS,
+    methods: tuple[str, ...] = REFERENCES,
+) -> list[dict]:
+    """Each of ``methods`` in each of ``conditions`` on the study's scenarios; rows of the results log
+    with ``labels`` ``references`` (no training: selection ``none``, no training seed)."""
+    log = ResultsLog(results, _key)
+    workers = get_profile(profile).workers
+    for method in methods:
+        for condition in conditions:
+            row = {"labels": "references", "selection": "none", "method": method, "force_ablation": None}
+            row |= {"train_seed": None, "condition": condition, "split": split, "scenario_seed": scenario_seed}
+            if log.done(_key(row), episodes=episodes):
+                continue
+            with log.entry(_key(row)) as entry:
+                config = EvalConfig(
+                    method, split, episodes, seed=scenario_seed, regime=conditions[condition], workers=workers, batch=20
+                )
+                name = f"reactive-references-{method}-{condition}-{split}-{scenario_seed}"
+                _, traces = evaluate_once(config, eval_dir(artifacts_dir, profile) / name, False)
+                disturbed = conditions[condition].disturbance is not None
+                entry |= row | {"episodes": episodes} | interval_scores(traces, REPORTED, strict_success=disturbed)
+    return log.rows
+
+
 def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
     """One table per (question, split, base seed, labels, selection, epochs): a row per method, force
     and training seed; for the second question calm and lean cells of SuR [CI] / AHF [CI] (under the
@@ -226,7 +263,7 @@ def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
     import pandas as pd
 
     from safediff_core.studies.table1 import interval_cell
-    from safediff_core.task.methods import method_label
+    from safediff_core.task.methods import METHODS, method_label
 
     table = pd.DataFrame(rows)
     lines = [
@@ -247,6 +284,8 @@ def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
         heading = (
             f"`{split}` (base seed {scenario_seed}), {labels} labels, `best/` selected {selection}, {epochs} epochs"
         )
+        if labels == "references":
+            heading = f"`{split}` (base seed {scenario_seed}), the references on the same scenarios"
         present = [c for c in Q1_CONDITIONS if c in set(group["condition"])]
         if question == "q1":
             lines += ["", f"## The first question, calm: {heading}", ""]
@@ -260,7 +299,12 @@ def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
             lines.append("|---|---|---|---|---|---|---|---|")
         for (method, ablation, seed), cells in group.groupby(keys, sort=False, dropna=False):
             by = cells.set_index("condition")
-            row = [method_label(method), ablation if isinstance(ablation, str) else "measured", str(int(seed))]
+            label = method_label(method) + (" (privileged)" if method in METHODS and METHODS[method].privileged else "")
+            row = [
+                label,
+                ablation if isinstance(ablation, str) else "measured",
+                "" if seed is None or seed != seed else str(int(seed)),
+            ]
             if question == "q1":
                 row += [
                     f"{interval_cell(by.loc[c], 'SuR', 0)} / {interval_cell(by.loc[c], 'AHF', 2)}"
@@ -304,6 +348,94 @@ def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
     commits = sorted({r["commit"][:12] for r in [*rows, *sensitivity]})
     lines += ["", f"Commits: {', '.join(commits)}."]
     return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class Targets:
+    """The bars the confirmation is read against, fixed before it ran (the principal issue's)."""
+
+    lean_sur: float = 45.0
+    """V+T's SuR (reading b) under the lean: the force-blind oracle's 29.3 % of the seed table plus 15."""
+    lead_points: float = 20.0
+    """V+T ahead of V under the lean, in every training seed."""
+    twin_points: float = 5.0
+    twin_n: float = 1.0
+    """Each force-ablated twin back within this of V (SuR points, AHF N) under the lean."""
+    slope_mm_per_n: float = 0.1
+    slope_fraction: float = 0.5
+    """V+T's first planned state against the force across the arc: at least this far, and at least this
+    fraction of the labels' own slope, under the constant shift and the lean's signature alike."""
+
+
+def confirmation_verdicts(
+    rows: list[dict],
+    sensitivity: list[dict],
+    confirmation: Confirmation,
+    label_slope: float,
+    targets: Targets = Targets(),
+) -> list[dict]:
+    """Each target of :class:`Targets` read off the confirmation's rows (its split, base seed, selection
+    and epochs; the ``reactive`` labels): one dict per claim with ``claim``, ``holds`` (``None`` while
+    a training seed's cells are missing) and ``evidence``. ``label_slope``: the labels' slope against
+    the newest cross-arc reading (mm/N, the gate's)."""
+    mine = [
+        r for r in rows
+        if r["split"] == confirmation.split and r["scenario_seed"] == confirmation.scenario_seed
+        and r["labels"] == "reactive" and r["selection"] == confirmation.selection
+        and r.get("epochs") == confirmation.epochs and r["condition"] == "lean"
+    ]  # fmt: skip
+    cell = {(r["method"], r["force_ablation"], r["train_seed"]): r for r in mine}
+    seeds = [s for s in confirmation.train_seeds if ("safediff", None, s) in cell and ("safediff_v", None, s) in cell]
+    complete = len(seeds) == len(confirmation.train_seeds)
+    verdicts = []
+
+    def claim(text: str, values: list[bool], evidence: str) -> None:
+        holds = all(values) if complete or not all(values) else None
+        verdicts.append({"claim": text, "holds": holds, "evidence": evidence})
+
+    vt = {s: cell["safediff", None, s] for s in seeds}
+    v = {s: cell["safediff_v", None, s] for s in seeds}
+    claim(
+        f"V+T reaches SuR >= {targets.lean_sur:g} % (b) under the lean in every training seed",
+        [vt[s]["SuR"] >= targets.lean_sur for s in seeds],
+        ", ".join(f"seed {s}: {vt[s]['SuR']:.1f} %" for s in seeds),
+    )
+    claim(
+        f"V+T is ahead of V by >= {targets.lead_points:g} points under the lean in every seed",
+        [vt[s]["SuR"] - v[s]["SuR"] >= targets.lead_points for s in seeds],
+        ", ".join(f"seed {s}: {vt[s]['SuR']:.1f} against {v[s]['SuR']:.1f}" for s in seeds),
+    )
+    twins = [(s, a, cell["safediff", a, s]) for s in seeds for a in ("mean", "other") if ("safediff", a, s) in cell]
+    claim(
+        f"each force-ablated twin falls back to within {targets.twin_points:g} points and {targets.twin_n:g} N of V",
+        [abs(t["SuR"] - v[s]["SuR"]) <= targets.twin_points and abs(t["AHF"] - v[s]["AHF"]) <= targets.twin_n
+         for s, _, t in twins],
+        ", ".join(f"seed {s} {a}: {t['SuR']:.1f} % / {t['AHF']:.2f} N (V {v[s]['SuR']:.1f} % / {v[s]['AHF']:.2f} N)"
+                  for s, a, t in twins),
+    )  # fmt: skip
+    probes = [
+        r for r in sensitivity
+        if r["method"] == "safediff" and r["split"] == confirmation.split
+        and r.get("scenario_seed") == confirmation.scenario_seed and r.get("epochs") == confirmation.epochs
+        and r["labels"] == "reactive" and r["selection"] == confirmation.selection
+    ]  # fmt: skip
+    bar = -max(targets.slope_mm_per_n, targets.slope_fraction * abs(label_slope))
+    slopes = [
+        (r["train_seed"], k, r[k]["median_mm_per_n"]) for r in probes for k in ("radial", "radial_lean_held") if k in r
+    ]
+    claim(
+        f"V+T's plan moves against the force across the arc by >= {targets.slope_mm_per_n:g} mm/N and half the "
+        f"labels' {label_slope:+.3f} ({bar:+.3f}), under the constant shift and the lean held",
+        [value <= bar for _, _, value in slopes] if slopes else [False],
+        ", ".join(f"seed {s} {k.replace('radial_', '').replace('radial', 'constant')}: {x:+.3f}" for s, k, x in slopes),
+    )
+    return verdicts
+
+
+def verdicts_markdown(verdicts: list[dict]) -> str:
+    """The verdicts as a list a reader scans: met, not met, or open (cells still to run)."""
+    mark = {True: "**met**", False: "**not met**", None: "open (cells still to run)"}
+    return "\n".join(f"- {v['claim']}: {mark[v['holds']]}. {v['evidence']}." for v in verdicts) + "\n"
 
 
 def _sensitivity_key(row: Mapping) -> tuple:

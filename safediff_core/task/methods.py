@@ -52,6 +52,9 @@ class MethodRecord:
     """Its network takes the force history (learned methods only): a force ablation
     (``policies.force_ablation``) can replace that history, and the studies' force-ablated twins are
     built for it. A method that never reads force has nothing to ablate."""
+    privileged: bool = False
+    """It plans from what no robot measures (the true arc, the push the simulator applies): a ceiling,
+    not a competitor, and marked so in every table."""
     distils: bool = False
     """Below the ``paper`` profile it plans with a one-pass student distilled from the network it trains
     (``training.recipes.distils``); learned diffusion methods only."""
@@ -66,6 +69,8 @@ class MethodRecord:
     """Where the method's rows stand in the paper's tables (0 first), so ours print in its order."""
 
     def __post_init__(self) -> None:
+        if self.privileged and self.learned:
+            raise ConfigError(f"method {self.name!r}: a learned method plans from its observation alone")
         if (self.smoke_network or self.reads_force or self.distils) and not self.learned:
             raise ConfigError(f"method {self.name!r}: only a learned method has a network (smoke, force, student)")
         for split, scores in self.paper_table1.items():
@@ -81,7 +86,7 @@ _SMOKE_UNET = {**_SMOKE_IMAGE, "dims": (8, 16), "step_embed_dim": 16}
 _SMOKE_TRANSFORMER = {**_SMOKE_IMAGE, "model_dim": 16, "heads": 2}
 
 _RECORDS = (
-    MethodRecord("oracle", "oracle (true arc)", "oracle", False, "#333333"),
+    MethodRecord("oracle", "oracle (true arc)", "oracle", False, "#333333", privileged=True),
     MethodRecord("geometric", "geometric (3 cm hinge error)", "geometric", False, "#9a9a9a"),
     MethodRecord("admittance", "admittance (adaptive, 3 cm start)", "admittance", False, "#8c564b"),
     MethodRecord("proprio", "proprioceptive rule (state only)", "proprio rule", False, "#c7a27c"),

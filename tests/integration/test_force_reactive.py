@@ -8,6 +8,7 @@ import json
 from safediff_core.data.index import read_generation
 from safediff_core.studies.force_reactive import (
     Q1_CONDITIONS,
+    evaluate_references,
     evaluate_runs,
     labelled_dataset,
     log_sensitivity,
@@ -42,7 +43,15 @@ def test_the_study_trains_on_reactive_labels_and_logs_each_cell_once(tmp_path):
     )
     assert {r["condition"] for r in rows} == {"calm", "lean", "execute8", "grasp-40"}
     assert all("SuR_a" not in r for r in rows if r["condition"] in first), "calm: one reading of success"
+    rows = evaluate_references(results, tmp_path, "smoke", "val", 1, 0, methods=("oracle",))
+    assert [(r["method"], r["condition"], r["train_seed"]) for r in rows[-2:]] == [
+        ("oracle", "calm", None), ("oracle", "lean", None)
+    ]  # fmt: skip
     markdown = study_markdown(rows, probes)
+    assert (
+        "the references on the same scenarios" in markdown
+        and "| oracle (true arc) (privileged) | measured |  |" in markdown
+    )
     assert "## The first question, calm: `val` (base seed 0)" in markdown and "| execute8 | grasp-40 |" in markdown
     assert "| SafeDiff (V+T) | mean | 0 |" in markdown and "`val` (base seed 0), reactive labels" in markdown
     assert "| safediff (teacher) | calm |" in markdown

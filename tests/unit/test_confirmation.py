@@ -56,3 +56,39 @@ def test_every_cell_must_match_the_declaration():
         declared.check(**cell, train_seed=3, methods=("safediff",))
     with pytest.raises(ConfigError, match="methods are"):
         declared.check(**cell, train_seed=0, methods=("see_hear_feel",))
+
+
+def _lean(method, seed, sur, ahf, ablation=None):
+    return {
+        "split": "test_unseen", "scenario_seed": 7, "labels": "reactive", "selection": "lean", "epochs": 8,
+        "condition": "lean", "method": method, "force_ablation": ablation, "train_seed": seed, "SuR": sur, "AHF": ahf,
+    }  # fmt: skip
+
+
+def _probe(seed, constant, held):
+    return {
+        "method": "safediff", "split": "test_unseen", "scenario_seed": 7, "epochs": 8, "labels": "reactive",
+        "selection": "lean", "train_seed": seed, "radial": {"median_mm_per_n": constant},
+        "radial_lean_held": {"median_mm_per_n": held},
+    }  # fmt: skip
+
+
+def test_the_verdicts_read_each_target_off_the_rows_and_stay_open_until_every_seed_ran():
+    from safediff_core.studies.force_reactive import confirmation_verdicts
+
+    declared = _confirmation(train_seeds=(0, 1))
+    rows = [_lean("safediff", 0, 75.0, 6.4), _lean("safediff_v", 0, 6.0, 8.4), _lean("safediff", 0, 9.0, 8.9, "mean")]
+    probes = [_probe(0, -0.20, -0.19)]
+    first = [v["holds"] for v in confirmation_verdicts(rows, probes, declared, -0.24)]
+    assert first == [None, None, None, None], "one seed of two: a bar met so far is still open"
+    failing = confirmation_verdicts([*rows[:2], _lean("safediff", 0, 30.0, 8.9, "mean")], probes, declared, -0.24)
+    assert [v["holds"] for v in failing] == [None, None, False, None], "a bar failed by one seed fails already"
+    rows += [
+        _lean("safediff", 1, 40.0, 7.0),
+        _lean("safediff_v", 1, 10.0, 8.0),
+        _lean("safediff", 1, 30.0, 8.0, "mean"),
+    ]
+    probes += [_probe(1, -0.11, -0.13)]
+    verdicts = confirmation_verdicts(rows, probes, declared, -0.24)
+    assert [v["holds"] for v in verdicts] == [False, True, False, False]
+    assert "seed 1: 40.0 %" in verdicts[0]["evidence"] and "(-0.120)" in verdicts[3]["claim"]
