@@ -354,3 +354,55 @@ def plot_calibration_axis(rows: list[dict], axis: str = "execute", training: str
     axes[2].legend(fontsize=6)
     fig.tight_layout()
     return fig
+
+
+def plot_force_reactive(rows: list[dict], split: str, scenario_seed: int) -> plt.Figure:
+    """The force-reactive study on ``split`` at base seed ``scenario_seed``
+    (:mod:`safediff_core.studies.force_reactive`): calm AHF, SuR under the lean (reading b) and AHF under
+    it, for each planner (by labels: the learned ones trained on each demonstrator's labels, V+T also
+    with its force replaced; the references), a bar at the mean over training seeds and a dot per seed."""
+    from safediff_core.task.methods import METHODS
+
+    table = pd.DataFrame([r for r in rows if r["split"] == split and r["scenario_seed"] == scenario_seed])
+    table = table[table["condition"].isin(("calm", "lean"))]
+    table["force_ablation"] = table["force_ablation"].fillna("measured")
+
+    def name(row) -> str:
+        label = SHORT_LABELS.get(row["method"], row["method"])
+        label += "" if row["force_ablation"] == "measured" else f"\n({row['force_ablation']} force)"
+        label += " †" if row["method"] in METHODS and METHODS[row["method"]].privileged else ""
+        return label if row["labels"] == "references" else f"{label}\n[{row['labels']}]"
+
+    table["planner"] = table.apply(name, axis=1)
+    planners = list(dict.fromkeys(table["planner"]))
+    colours = method_colours(dict.fromkeys(table["method"]))
+    panels = (
+        ("calm", "AHF", "calm AHF (N)"),
+        ("lean", "SuR", "lean SuR, reading (b) (%)"),
+        ("lean", "AHF", "lean AHF (N)"),
+    )
+    fig, axes = plt.subplots(1, 3, figsize=(4.6 * 3, 3.8))
+    for ax, (condition, metric, title) in zip(axes, panels, strict=True):
+        cells = table[table["condition"] == condition]
+        for i, planner in enumerate(planners):
+            mine = cells[cells["planner"] == planner]
+            if mine.empty:
+                continue
+            colour = colours[mine["method"].iloc[0]]
+            hatch = None if mine["force_ablation"].iloc[0] == "measured" else "//"
+            ax.bar(i, mine[metric].mean(), color=colour, alpha=0.55, hatch=hatch, edgecolor=colour)
+            ax.plot([i] * len(mine), mine[metric], "o", color=colour, ms=4)
+            mean = mine[metric].mean()
+            text = f"{mean:.1f}" if metric == "SuR" else f"{mean:.2f}"
+            ax.annotate(
+                text, (i, mine[metric].max()), textcoords="offset points", xytext=(0, 3), ha="center", fontsize=7
+            )
+        ax.set_xticks(range(len(planners)), planners, fontsize=7, rotation=60, ha="right")
+        ax.set_title(title, fontsize=9)
+    fig.suptitle(
+        f"The force-reactive study on {split} (base seed {scenario_seed}): bars are the mean over training seeds, "
+        "dots the seeds; † privileged",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
