@@ -100,7 +100,8 @@ class GenerateConfig:
 
     def __post_init__(self) -> None:
         get_profile(self.profile)
-        get_split(self.split)
+        if get_split(self.split).role == "stress":
+            raise ConfigError(f"--split {self.split} is for evaluation only: no demonstration is generated from it")
         executed = self.executor is not None or self.executor_rule is not None
         if (self.split == "onpolicy") != executed or (self.executor is not None and self.executor_rule is not None):
             raise ConfigError(

@@ -246,15 +246,61 @@ def _build_proxy_doors() -> tuple[DoorSpec, ...]:
 PROXY_DOORS: tuple[DoorSpec, ...] = _build_proxy_doors()
 PROXY_SEEN_DOOR_IDS: tuple[int, ...] = tuple(s.door_id for s in PROXY_DOORS if s.seen)
 PROXY_UNSEEN_DOOR_IDS: tuple[int, ...] = tuple(s.door_id for s in PROXY_DOORS if not s.seen)
-_ALL_DOORS: tuple[DoorSpec, ...] = CATALOGUE + PROXY_DOORS
+
+
+_STRESS_COLOURS = [
+    (0.90, 0.45, 0.65),  # pink
+    (0.92, 0.85, 0.20),  # yellow
+    (0.10, 0.12, 0.30),  # navy
+    (0.55, 0.80, 0.20),  # lime
+    (0.70, 0.65, 0.90),  # lavender
+]
+
+
+def _build_stress_doors() -> tuple[DoorSpec, ...]:
+    """The out-of-catalogue stress doors (the ``stress`` split: evaluation only), defined before any
+    model was measured on them. Each lies outside the catalogue in one geometric way and in its colour:
+
+    * 4 narrower than any catalogue door (0.33-0.36 m against the catalogue's 0.38) and 4 wider
+      (0.70-0.73 against 0.68): a radius vision has to extrapolate further than ``test_unseen`` asks;
+    * 4 of catalogue widths with the handle lower or higher on the panel (40 or 60 % of its height,
+      the catalogue's 45-55 %) and nearer the free edge or farther from it (insets 2.5 or 12.5 cm, the
+      catalogue's 4-11): a grasp point the camera sees elsewhere than it ever did;
+    * panel colours of neither family (pink, yellow, navy, lime, lavender; the seen woods, whites and
+      greys and the unseen saturated colours are both avoided, and the real-proxy doors' too).
+
+    Everything else is drawn as the catalogue draws it (height, thickness, hinge side, handle type and
+    depth, handle colour, texture, mass). All lie within the arm's reach: the oracle opens at least
+    95 % of their scenarios (``tests/unit/test_doors.py``)."""
+    rng = np.random.default_rng(20250060)
+    first = PROXY_DOORS[-1].door_id + 1
+    widths = [0.33, 0.34, 0.35, 0.36, 0.70, 0.71, 0.72, 0.73, 0.48, 0.52, 0.56, 0.60]
+    placements = [None] * 8 + [(0.40, 0.025), (0.60, 0.125), (0.40, 0.125), (0.60, 0.025)]
+    doors = []
+    for i, (width, placement) in enumerate(zip(widths, placements, strict=True)):
+        spec = dataclasses.replace(
+            _make_spec(first + i, False, width, rng), panel_rgb=_STRESS_COLOURS[i % len(_STRESS_COLOURS)]
+        )
+        if placement is not None:
+            fraction, inset = placement
+            spec = dataclasses.replace(spec, handle_height=round(fraction * spec.height, 4), handle_inset=inset)
+        doors.append(spec)
+    return tuple(doors)
+
+
+STRESS_DOORS: tuple[DoorSpec, ...] = _build_stress_doors()
+STRESS_DOOR_IDS: tuple[int, ...] = tuple(s.door_id for s in STRESS_DOORS)
+_ALL_DOORS: tuple[DoorSpec, ...] = CATALOGUE + PROXY_DOORS + STRESS_DOORS
 
 
 def get_door(door_id: int) -> DoorSpec:
-    """Door lookup (the 57 catalogue doors, then the 3 real-proxy doors) with an error naming the range."""
+    """Door lookup (the 57 catalogue doors, the 3 real-proxy doors, the 12 stress doors) with an error
+    naming the ranges."""
     if not isinstance(door_id, (int, np.integer)) or not 0 <= door_id < len(_ALL_DOORS):
         raise ConfigError(
-            f"unknown door id {door_id!r}: valid ids are 0..{len(CATALOGUE) - 1} (catalogue) "
-            f"and {PROXY_DOORS[0].door_id}..{PROXY_DOORS[-1].door_id} (real-proxy)"
+            f"unknown door id {door_id!r}: valid ids are 0..{len(CATALOGUE) - 1} (catalogue)"
+            f", {PROXY_DOORS[0].door_id}..{PROXY_DOORS[-1].door_id} (real-proxy) and "
+            f"{STRESS_DOOR_IDS[0]}..{STRESS_DOOR_IDS[-1]} (the stress doors)"
         )
     return _ALL_DOORS[int(door_id)]
 

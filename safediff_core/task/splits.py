@@ -16,6 +16,10 @@ reads this table.
 | ``proxy_val``  | real-proxy seen         | real_proxy | val   | drawn              |
 | ``proxy_seen`` | real-proxy seen         | real_proxy | test  | cycled             |
 | ``proxy_unseen``| real-proxy unseen (2)  | real_proxy | test  | cycled             |
+| ``stress``     | stress (12)             | sim        | stress| cycled             |
+
+``stress`` holds the doors outside the catalogue's ranges (``sim.doors.STRESS_DOORS``): it is for
+evaluation only, never generated, trained, distilled or selected on (``generate`` refuses it).
 """
 
 from __future__ import annotations
@@ -24,14 +28,20 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 from safediff_core.errors import ConfigError
-from safediff_core.sim.doors import PROXY_SEEN_DOOR_IDS, PROXY_UNSEEN_DOOR_IDS, SEEN_DOOR_IDS, UNSEEN_DOOR_IDS
+from safediff_core.sim.doors import (
+    PROXY_SEEN_DOOR_IDS,
+    PROXY_UNSEEN_DOOR_IDS,
+    SEEN_DOOR_IDS,
+    STRESS_DOOR_IDS,
+    UNSEEN_DOOR_IDS,
+)
 from safediff_core.task.profiles import Profile
 
 if TYPE_CHECKING:  # the simulator loads only when an environment is built, so the table stays light
     from safediff_core.sim.domains import Domain
     from safediff_core.sim.env import DisturbanceConfig, EnvConfig
 
-Role = Literal["train", "val", "test", "extra"]
+Role = Literal["train", "val", "test", "extra", "stress"]
 
 
 @dataclass(frozen=True)
@@ -47,7 +57,8 @@ class Split:
     role: Role
     """``train``: demonstrations to train on; ``val``: closed-loop scenarios that pick a training's
     checkpoint (never a test scenario); ``test``: evaluation; ``extra``: data that may join a training
-    split's windows (``train --add``)."""
+    split's windows (``train --add``); ``stress``: evaluation only, of doors outside the catalogue's
+    ranges (no demonstration is ever generated from it)."""
     draw_doors: bool
     """``True``: each scenario draws its door uniformly from its seed (the paper's "door type uniform over
     assets"); ``False``: scenarios cycle through the doors in order (balanced test coverage)."""
@@ -116,6 +127,15 @@ SPLITS: dict[str, Split] = {
             False,
             "proxy_trials",
             summary="real-proxy trials on its unseen doors",
+        ),
+        Split(
+            "stress",
+            STRESS_DOOR_IDS,
+            "sim",
+            "stress",
+            False,
+            None,
+            summary="doors outside the catalogue (evaluation only)",
         ),
     )
 }
