@@ -163,6 +163,9 @@ class Q2Reading:
     holds: bool
     """The paper's comparative claim: V+T has the lowest disturbed AHF among the learned methods and
     opens the door at least as often as any of them."""
+    disturbed_sur_a: dict[str, float] | None = None
+    """SuR under reading (a) (every state counts), per method, where the table holds it: the question is
+    posed under (b); whether the admittance planner's lead clears the bar under (a) too is said beside it."""
 
     def markdown(self) -> str:
         """The reading as a paragraph, every number from the fields above."""
@@ -183,6 +186,7 @@ class Q2Reading:
                 else f"**V+T does not answer it** (the bar: {ANSWER_SUR_POINTS:.0f} SuR points or "
                 f"{ANSWER_AHF_N:.0f} N AHF ahead of V)."
             ),
+            self._strict_sentence(),
             f"V+T ranks {rank.index('safediff') + 1} of {len(rank)} learned methods by disturbed AHF "
             f"(best: {METHOD_LABELS[rank[0]]}, {ahf[rank[0]]:.2f} N); pushes never recovered from before the "
             f"next: V+T {never['safediff']:.0f}%, V {never['safediff_v']:.0f}%, admittance {never['admittance']:.0f}%.",
@@ -191,7 +195,17 @@ class Q2Reading:
             else "**The paper's Q2 claim (V+T lowest harmful force and still opening the door) does not hold at "
             "this profile**; the rows above are the evidence.",
         ]
-        return " ".join(lines)
+        return " ".join(line for line in lines if line)
+
+    def _strict_sentence(self) -> str:
+        if self.disturbed_sur_a is None:
+            return ""
+        lead = self.disturbed_sur_a["admittance"] - self.disturbed_sur_a["oracle"]
+        verdict = "clearing" if lead >= POSED_SUR_POINTS else "below"
+        return (
+            f"Under reading (a), every state counted, the admittance planner leads the oracle by {lead:.0f} SuR "
+            f"points, {verdict} the {POSED_SUR_POINTS:.0f}-point bar."
+        )
 
 
 def q2_reading(long: pd.DataFrame, recovery: dict[str, pd.DataFrame]) -> Q2Reading:
@@ -217,4 +231,9 @@ def q2_reading(long: pd.DataFrame, recovery: dict[str, pd.DataFrame]) -> Q2Readi
         posed=leads("admittance", "oracle", POSED_SUR_POINTS, POSED_AHF_N),
         answered=leads("safediff", "safediff_v", ANSWER_SUR_POINTS, ANSWER_AHF_N),
         holds=holds,
+        disturbed_sur_a=(
+            {m: float(value[m, "disturbed", STRICT_SUR]) for m in methods}
+            if (methods[0], "disturbed", STRICT_SUR) in value.index
+            else None
+        ),
     )

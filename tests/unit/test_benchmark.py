@@ -168,6 +168,13 @@ def test_the_q2_reading_asks_whether_the_push_poses_the_question_and_whether_v_t
     assert not q2_reading(long({"safediff": 3.0}, {"safediff": 70.0}), recovery).holds  # opens the door less
     assert not q2_reading(long({"safediff": 7.0}, {"safediff": 90.0}), recovery).holds  # more force
     assert "does not hold" in q2_reading(long({"safediff": 7.0}, {}), recovery).markdown()
+    assert "reading (a)" not in best.markdown(), "no reading (a) in the table: nothing said of it"
+    from safediff_core.studies.disturbance import STRICT_SUR
+
+    strict = long({}, {"admittance": 100.0, "oracle": 29.0})
+    strict_a = long({}, {"admittance": 39.0, "oracle": 29.0}).query("metric == 'SuR'").assign(metric=STRICT_SUR)
+    reading = q2_reading(pd.concat([strict, strict_a], ignore_index=True), recovery)
+    assert reading.posed and "leads the oracle by 10 SuR points, below the 15-point bar" in reading.markdown()
 
 
 def test_two_machines_tables_side_by_side_name_the_rows_that_moved():

@@ -43,7 +43,9 @@ def test_radius_is_not_a_function_of_width_alone():
 
 
 def test_unknown_door_id():
-    with pytest.raises(ValueError, match=r"valid ids are 0..56 \(catalogue\), 57..59 \(real-proxy\) and 60..71 \(the stress doors\)"):
+    with pytest.raises(
+        ValueError, match=r"valid ids are 0..56 \(catalogue\), 57..59 \(real-proxy\) and 60..71 \(the stress doors\)"
+    ):
         get_door(72)
 
 
