@@ -15,7 +15,9 @@ then run with the same options:
 Appends to ``benchmarks/results/force_reactive.json`` (and V+T's force sensitivity, with its teacher's, to
 ``force_reactive_sensitivity.json``) and rewrites ``force_reactive.md``; the declaration is
 ``force_reactive_confirmation.json`` (the first question's, ``--question q1``: ``force_reactive_q1_confirmation.json``).
-``--references`` evaluates the non-learned planners on the same scenarios (nothing is trained or chosen).
+``--references`` evaluates the non-learned planners on the same scenarios (nothing is trained or chosen);
+``--lean-ticks`` reads the lean rows' saved traces into ``force_reactive_lean_ticks.json``: the harmful
+force on each push's first tick, on the rest of the push and between pushes.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from pathlib import Path
 
 from safediff_core.data.demonstrator import DEMONSTRATORS
 from safediff_core.errors import ConfigError
-from safediff_core.paths import ProjectPaths
+from safediff_core.paths import ProjectPaths, eval_dir
 from safediff_core.studies.force_reactive import (
     LEARNERS,
     QUESTIONS,
@@ -35,6 +37,7 @@ from safediff_core.studies.force_reactive import (
     Confirmation,
     evaluate_references,
     evaluate_runs,
+    lean_tick_forces,
     log_sensitivity,
     study_markdown,
     study_runs,
@@ -45,6 +48,16 @@ from safediff_core.utils.results_log import read_rows
 
 def main(args: argparse.Namespace, paths: ProjectPaths) -> None:
     sensitivity = args.results.with_name(args.results.stem + "_sensitivity.json")
+    lean_ticks = args.results.with_name(args.results.stem + "_lean_ticks.json")
+
+    def markdown() -> None:
+        text = study_markdown(read_rows(args.results), read_rows(sensitivity), read_rows(lean_ticks))
+        write_text_atomic(args.results.with_suffix(".md"), text)
+
+    if args.lean_ticks:  # a reading of the saved traces: nothing is evaluated again
+        lean_tick_forces(lean_ticks, read_rows(args.results), eval_dir(paths.artifacts, "quick"))
+        markdown()
+        return
     question = "" if args.question == "q2" else f"_{args.question}"
     declaration = args.results.with_name(f"{args.results.stem}{question}_confirmation.json")
     if args.declare:
@@ -60,9 +73,7 @@ def main(args: argparse.Namespace, paths: ProjectPaths) -> None:
             args.results, paths.artifacts, "quick", args.split, args.episodes, args.scenario_seed,
             QUESTIONS[args.question],
         )  # fmt: skip
-        write_text_atomic(
-            args.results.with_suffix(".md"), study_markdown(read_rows(args.results), read_rows(sensitivity))
-        )
+        markdown()
         return
     confirmation = Confirmation.read(declaration) if args.split != "val" else None
     for labels in args.labels:
@@ -73,18 +84,17 @@ def main(args: argparse.Namespace, paths: ProjectPaths) -> None:
                     tuple(args.methods),
                 )  # fmt: skip
             runs = study_runs(paths.artifacts, "quick", seed, args.selection, tuple(args.methods), args.epochs, labels)
-            rows = evaluate_runs(
+            evaluate_runs(
                 args.results, paths.artifacts, "quick", runs, labels, args.selection, seed, split=args.split,
                 episodes=args.episodes, scenario_seed=args.scenario_seed, epochs=args.epochs,
                 conditions=QUESTIONS[args.question],
             )  # fmt: skip
-            probes = read_rows(sensitivity)
             if "safediff" in runs:
-                probes = log_sensitivity(
+                log_sensitivity(
                     sensitivity, runs["safediff"], labels, args.selection, seed, epochs=args.epochs,
                     split=args.split, scenario_seed=args.scenario_seed,
                 )  # fmt: skip
-            write_text_atomic(args.results.with_suffix(".md"), study_markdown(rows, probes))
+            markdown()
     print(args.results.with_suffix(".md").read_text())
 
 
@@ -104,6 +114,7 @@ if __name__ == "__main__":
     )
     parser.add_argument("--declare", action="store_true", help="declare the confirmation these options describe")
     parser.add_argument("--references", action="store_true", help="evaluate the non-learned references only")
+    parser.add_argument("--lean-ticks", action="store_true", help="read the lean rows' saved traces: force per tick")
     parser.add_argument("--note", default="", help="with --declare: why these settings")
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "force_reactive.json")
     try:

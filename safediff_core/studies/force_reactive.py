@@ -162,11 +162,24 @@ def study_runs(
     return {m: train_for_profile(data, artifacts_dir, profile, m, seed=seed, progress=False, **recipe) for m in methods}
 
 
+_KEY_FIELDS = (
+    "labels", "selection", "epochs", "method", "force_ablation", "train_seed", "condition", "split", "scenario_seed"
+)  # fmt: skip
+
+
 def _key(row: Mapping) -> tuple:
-    return (
-        row["labels"], row["selection"], row.get("epochs"), row["method"], row["force_ablation"],
-        row["train_seed"], row["condition"], row["split"], row["scenario_seed"],
-    )  # fmt: skip
+    return tuple(row.get(name) for name in _KEY_FIELDS)
+
+
+def eval_folder_name(row: Mapping) -> str:
+    """The evaluation folder of a row (under the profile's ``eval`` folder), from its key: where its
+    ``traces.parquet`` stays for later readings (:func:`lean_tick_forces`)."""
+    if row["labels"] == "references":
+        return f"reactive-references-{row['method']}-{row['condition']}-{row['split']}-{row['scenario_seed']}"
+    name = f"reactive-{row['labels']}-{row['selection']}-{row['method']}-{row['force_ablation'] or 'measured'}"
+    name += f"-s{row['train_seed']}-{row['condition']}-{row['split']}"
+    name += f"-e{row['epochs']}" if row.get("epochs") is not None else ""
+    return f"{name}-{row['scenario_seed']}"
 
 
 def evaluate_runs(
@@ -210,12 +223,38 @@ def evaluate_runs(
                 method, split, episodes, seed=scenario_seed, regime=conditions[condition], workers=workers,
                 batch=20, checkpoint=str(Path(run) / "best"), force_ablation=ablation,
             )  # fmt: skip
-            name = f"reactive-{labels}-{selection}-{method}-{ablation or 'measured'}-s{train_seed}-{condition}-{split}"
-            name += f"-e{epochs}" if epochs is not None else ""
-            _, traces = evaluate_once(config, eval_dir(artifacts_dir, profile) / f"{name}-{scenario_seed}", False)
+            folder = eval_dir(artifacts_dir, profile) / eval_folder_name(row)
+            _, traces = evaluate_once(config, folder, False)
             disturbed = conditions[condition].disturbance is not None
             scores = interval_scores(traces, REPORTED, strict_success=disturbed)
             entry |= row | {"episodes": episodes, "run": Path(run).name} | scores
+    return log.rows
+
+
+def lean_tick_forces(results: Path, rows: list[dict], eval_root: Path) -> list[dict]:
+    """The mean harmful force on the states a lean acts on, split by the success rule's exemption: the
+    first policy tick of each push (exempt under reading b, felt before a 10 Hz planner can answer) and
+    the rest (what a planner that reads force can relieve), from each lean row's saved traces (its
+    evaluation folder under ``eval_root``). One row each in the ``results`` log, keyed as the study's,
+    stamped with the commit that read them; rows whose traces are gone are skipped."""
+    import pandas as pd
+
+    log = ResultsLog(results, _key)
+    for row in rows:
+        traces = Path(eval_root) / eval_folder_name(row) / "traces.parquet"
+        if row["condition"] != "lean" or _key(row) in log or not traces.exists():
+            continue
+        with log.entry(_key(row)) as entry:
+            trace = pd.read_parquet(traces, columns=["harmful_force", "disturbed", "peak_exempt"])
+            leaned = trace[trace["disturbed"]]
+            exempt = leaned["peak_exempt"].astype(bool)
+            entry |= {k: row[k] for k in _KEY_FIELDS if k in row} | {"episodes": row["episodes"]}
+            entry |= {
+                "lean_states": int(len(leaned)),
+                "AHF_lean_answerable": float(leaned.loc[~exempt, "harmful_force"].mean()),
+                "AHF_lean_first_tick": float(leaned.loc[exempt, "harmful_force"].mean()),
+                "AHF_calm_states": float(trace.loc[~trace["disturbed"], "harmful_force"].mean()),
+            }
     return log.rows
 
 
@@ -249,14 +288,13 @@ def evaluate_references(
                 config = EvalConfig(
                     method, split, episodes, seed=scenario_seed, regime=conditions[condition], workers=workers, batch=20
                 )
-                name = f"reactive-references-{method}-{condition}-{split}-{scenario_seed}"
-                _, traces = evaluate_once(config, eval_dir(artifacts_dir, profile) / name, False)
+                _, traces = evaluate_once(config, eval_dir(artifacts_dir, profile) / eval_folder_name(row), False)
                 disturbed = conditions[condition].disturbance is not None
                 entry |= row | {"episodes": episodes} | interval_scores(traces, REPORTED, strict_success=disturbed)
     return log.rows
 
 
-def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
+def study_markdown(rows: list[dict], sensitivity: list[dict] = (), lean_ticks: list[dict] = ()) -> str:
     """One table per (question, split, base seed, labels, selection, epochs): a row per method, force
     and training seed; for the second question calm and lean cells of SuR [CI] / AHF [CI] (under the
     lean SuR is reading (b), (a) beside it), for the first a SuR [CI] / AHF [CI] cell per condition."""
@@ -345,7 +383,27 @@ def study_markdown(rows: list[dict], sensitivity: list[dict] = ()) -> str:
                     value = r.get(f"law_mm_per_n_{law}")
                     cells.append(f"{value:+.3f}" if value is not None else "")
             lines.append("| " + " | ".join(cells) + " |")
-    commits = sorted({r["commit"][:12] for r in [*rows, *sensitivity]})
+    if lean_ticks:
+        lines += [
+            "",
+            "## Harmful force on the states the lean acts on (`lean_tick_forces`, from each row's traces)",
+            "",
+            "Mean harmful force (N) on each push's first policy tick (exempt under reading b: felt before a",
+            "10 Hz planner can answer), on the rest of the push (what a planner reading force can relieve), and",
+            "between pushes.",
+            "",
+            "| split (base seed) | labels | method | force | training seed | lean states | first tick "
+            "| rest of the push "
+            "| between pushes |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in lean_ticks:
+            seed = "" if r.get("train_seed") is None else str(r["train_seed"])
+            cells = [f"{r['split']} ({r['scenario_seed']})", r["labels"], method_label(r["method"])]
+            cells += [r["force_ablation"] or "measured", seed, str(r["lean_states"])]
+            cells += [f"{r[k]:.2f}" for k in ("AHF_lean_first_tick", "AHF_lean_answerable", "AHF_calm_states")]
+            lines.append("| " + " | ".join(cells) + " |")
+    commits = sorted({r["commit"][:12] for r in [*rows, *sensitivity, *lean_ticks]})
     lines += ["", f"Commits: {', '.join(commits)}."]
     return "\n".join(lines) + "\n"
 

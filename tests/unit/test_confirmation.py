@@ -92,3 +92,26 @@ def test_the_verdicts_read_each_target_off_the_rows_and_stay_open_until_every_se
     verdicts = confirmation_verdicts(rows, probes, declared, -0.24)
     assert [v["holds"] for v in verdicts] == [False, True, False, False]
     assert "seed 1: 40.0 %" in verdicts[0]["evidence"] and "(-0.120)" in verdicts[3]["claim"]
+
+
+def test_the_lean_tick_forces_split_each_push_into_its_first_tick_and_the_rest(tmp_path):
+    import pandas as pd
+
+    from safediff_core.studies.force_reactive import eval_folder_name, lean_tick_forces
+
+    row = _lean("safediff", 0, 75.0, 6.4) | {"episodes": 1}
+    calm = row | {"condition": "calm"}
+    folder = tmp_path / "eval" / eval_folder_name(row)
+    folder.mkdir(parents=True)
+    trace = pd.DataFrame(
+        {
+            "harmful_force": [1.0, 20.0, 6.0, 4.0, 3.0],
+            "disturbed": [False, True, True, True, False],
+            "peak_exempt": [False, True, False, False, False],
+        }
+    )
+    trace.to_parquet(folder / "traces.parquet")
+    out = lean_tick_forces(tmp_path / "ticks.json", [row, calm], tmp_path / "eval")
+    assert len(out) == 1, "calm rows have no lean ticks"
+    assert (out[0]["AHF_lean_first_tick"], out[0]["AHF_lean_answerable"], out[0]["AHF_calm_states"]) == (20.0, 5.0, 2.0)
+    assert out[0]["lean_states"] == 3 and lean_tick_forces(tmp_path / "ticks.json", [row], tmp_path / "eval") == out
