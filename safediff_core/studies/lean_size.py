@@ -67,7 +67,8 @@ def lean_size_markdown(rows: list[dict], default_n: float = DisturbanceConfig().
         "tick from the peak, (a) counts every state; the criterion (written before the run): the default stays",
         f"if the admittance planner leads the force-blind oracle by >= {POSED_SUR_POINTS:g} points under (b).",
         "",
-        "| split (base seed) | lean (N) | oracle SuR (b) / (a) / AHF | admittance SuR (b) / (a) / AHF | lead (b) | lead (a) |",
+        "| split (base seed) | lean (N) | oracle SuR (b) / (a) / AHF | admittance SuR (b) / (a) / AHF "
+        "| lead (b) | lead (a) |",
         "|---|---|---|---|---|---|",
     ]
     verdicts = []
