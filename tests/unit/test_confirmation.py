@@ -115,3 +115,16 @@ def test_the_lean_tick_forces_split_each_push_into_its_first_tick_and_the_rest(t
     assert len(out) == 1, "calm rows have no lean ticks"
     assert (out[0]["AHF_lean_first_tick"], out[0]["AHF_lean_answerable"], out[0]["AHF_calm_states"]) == (20.0, 5.0, 2.0)
     assert out[0]["lean_states"] == 3 and lean_tick_forces(tmp_path / "ticks.json", [row], tmp_path / "eval") == out
+
+
+def test_the_lean_size_reading_keeps_the_default_only_where_it_poses_the_question():
+    from safediff_core.studies.lean_size import lean_size_markdown
+
+    def row(method, size, sur, sur_a):
+        return {"method": method, "lean_n": size, "split": "val", "scenario_seed": 0, "SuR": sur, "SuR_a": sur_a,
+                "AHF": 5.0}  # fmt: skip
+
+    posed = lean_size_markdown([row("oracle", 25.0, 25, 22), row("admittance", 25.0, 100, 38)])
+    assert "leads by 75 points under (b), 16 under (a): the default **poses the question** and stays." in posed
+    flat = lean_size_markdown([row("oracle", 25.0, 90, 90), row("admittance", 25.0, 100, 100)])
+    assert "**does not pose the question**" in flat and "| val (0) | 25 |" in flat
