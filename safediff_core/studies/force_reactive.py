@@ -104,6 +104,7 @@ class Confirmation:
     @classmethod
     def read(cls, path: Path) -> Confirmation:
         """The declaration committed at ``path``; a clear error where there is none."""
+        path = Path(path)
         if not path.exists():
             raise ConfigError(f"no confirmation is declared at {path}: declare it (and commit it) before the run")
         record = json.loads(path.read_text())
@@ -488,6 +489,43 @@ def confirmation_verdicts(
         ", ".join(f"seed {s} {k.replace('radial_', '').replace('radial', 'constant')}: {x:+.3f}" for s, k, x in slopes),
     )
     return verdicts
+
+
+def first_question_summary(rows: list[dict], confirmation: Confirmation, labels: str = "reactive"):
+    """The first question's cells of ``confirmation`` (its split and base seed, ``labels``' trainings) as
+    a table: per condition and planner (method, force), the training seeds run and the mean SuR and AHF
+    over them, and per condition V's AHF minus V+T's (positive: V+T lower) and SuR gap; empty where no
+    cell has run."""
+    import pandas as pd
+
+    mine = pd.DataFrame(
+        [
+            r
+            for r in rows
+            if r["condition"] in Q1_CONDITIONS
+            and r["split"] == confirmation.split
+            and r["scenario_seed"] == confirmation.scenario_seed
+            and r["labels"] == labels
+            and r["selection"] == confirmation.selection
+            and r.get("epochs") == confirmation.epochs
+        ]  # fmt: skip
+    )
+    if mine.empty:
+        return mine
+    mine["force"] = mine["force_ablation"].fillna("measured")
+    table = mine.groupby(["condition", "method", "force"], sort=False).agg(
+        seeds=("train_seed", "nunique"), SuR=("SuR", "mean"), AHF=("AHF", "mean")
+    )
+    measured = table.xs("measured", level="force")
+    gaps = pd.DataFrame(
+        {
+            "AHF: V minus V+T (N)": measured["AHF"].xs("safediff_v", level="method")
+            - measured["AHF"].xs("safediff", level="method"),
+            "SuR: V+T minus V (points)": measured["SuR"].xs("safediff", level="method")
+            - measured["SuR"].xs("safediff_v", level="method"),
+        }
+    )
+    return table.reset_index().merge(gaps.reset_index(), on="condition", how="left")
 
 
 def verdicts_markdown(verdicts: list[dict]) -> str:

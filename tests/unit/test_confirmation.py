@@ -128,3 +128,20 @@ def test_the_lean_size_reading_keeps_the_default_only_where_it_poses_the_questio
     assert "leads by 75 points under (b), 16 under (a): the default **poses the question** and stays." in posed
     flat = lean_size_markdown([row("oracle", 25.0, 90, 90), row("admittance", 25.0, 100, 100)])
     assert "**does not pose the question**" in flat and "| val (0) | 25 |" in flat
+
+
+def test_the_first_question_summary_gives_v_minus_v_t_per_condition_over_the_seeds():
+    from safediff_core.studies.force_reactive import first_question_summary
+
+    declared = _confirmation()
+    rows = [
+        _lean(method, seed, 90.0 + 5 * (method == "safediff"), ahf + seed) | {"condition": "execute8"}
+        for seed in (0, 1)
+        for method, ahf in (("safediff", 3.0), ("safediff_v", 4.5))
+    ]
+    table = first_question_summary(rows, declared).set_index("method")
+    assert table.loc["safediff", "seeds"] == 2 and table.loc["safediff", "AHF"] == 3.5
+    assert (
+        table.loc["safediff", "AHF: V minus V+T (N)"] == 1.5 and table.loc["safediff", "SuR: V+T minus V (points)"] == 5
+    )
+    assert first_question_summary([], declared).empty
