@@ -13,24 +13,23 @@ from safediff_core import __version__
 from safediff_core.utils.atomic import write_json_atomic
 
 
+def _git(args: list[str], repo: Path | None) -> str | None:
+    """``git args`` run in ``repo`` (default: the package folder), its output stripped; ``None`` outside git."""
+    cwd = repo or Path(__file__).resolve().parents[1]
+    try:
+        return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
 def git_commit(repo: Path | None = None) -> str:
     """Current commit hash, ``-dirty`` if tracked source files have changes, ``unknown`` outside git.
 
     Changes under ``figures/`` do not count: regenerating the figures is what a run is for.
     """
-    cwd = repo or Path(__file__).resolve().parents[1]  # the package folder
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(top,exclude)figures"],
-            cwd=cwd,
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
+    commit = _git(["rev-parse", "HEAD"], repo)
+    dirty = _git(["status", "--porcelain", "--untracked-files=no", "--", ".", ":(top,exclude)figures"], repo)
+    if commit is None or dirty is None:
         return "unknown"
     return commit + ("-dirty" if dirty else "")
 
@@ -39,18 +38,7 @@ def last_change(commit: str, path: str, repo: Path | None = None) -> str | None:
     """The short hash of the last commit at or before ``commit`` that changed ``path`` (``None`` where
     git or the history cannot tell): which version of a committed folder, the shipped models say, a
     row stamped with ``commit`` ran with."""
-    cwd = repo or Path(__file__).resolve().parents[1]
-    try:
-        out = subprocess.run(
-            ["git", "log", "-1", "--format=%h", commit.removesuffix("-dirty"), "--", f":(top){path}"],
-            cwd=cwd,
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    return out or None
+    return _git(["log", "-1", "--format=%h", commit.removesuffix("-dirty"), "--", f":(top){path}"], repo) or None
 
 
 VECTOR_EXTENSIONS = ("avx512f", "avx2", "asimd")
