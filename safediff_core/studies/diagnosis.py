@@ -177,7 +177,7 @@ def label_force_slopes(data: Offsets) -> dict[str, float]:
 
 def grasp_probe(episodes: int = 200, seed: int = 0) -> dict:
     """The force probe and the offset correlations for the rigid and the compliant grasp, on the same
-    ``train`` scenarios of the main simulator (what ``benchmarks/diagnose_force.py`` records)."""
+    ``train`` scenarios of the main simulator (what ``benchmarks/diagnosis.py`` records)."""
     from safediff_core.task.splits import get_split
 
     base = get_split("train").env_config(render=False)

@@ -1,6 +1,6 @@
 """The admittance planner's gain and leak under the default push (the 25 N lean), tuned on ``val`` only.
 
-    python benchmarks/admittance_gains.py --gains 0.5 0.8 1.0 --leaks 0.02 0.1 0.3
+    python benchmarks/admittance_tuning.py --gains 0.5 0.8 1.0 --leaks 0.02 0.1 0.3
 
 Scores every pair on 40 ``val`` scenarios, picks the best (SuR under reading (b), then AHF), scores
 that pair and the defaults on 40 ``test_unseen`` scenarios, and writes
