@@ -256,14 +256,15 @@ class RewardConfig:
         return float(paid - self.harmful_weight * harmful_peak_n)
 
 
-QUAT_NORM_RANGE = (0.5, 2.0)
-"""Norms of an action's quaternion that :func:`checked_action` accepts (and the step normalises): a
-planner's orientation drifts off unit length by far less; a norm outside is no orientation at all."""
+QUAT_MIN_NORM = 1e-3
+"""The shortest action quaternion :func:`checked_action` accepts; the step normalises any longer one
+(a planner's orientation drifts off unit length, and an RL policy's raw action has any length), while a
+quaternion this close to zero has no direction to normalise to and is refused."""
 
 
 def checked_action(action) -> np.ndarray:
     """``action`` as a float64 pose (7,), or one :class:`ConfigError` naming what is wrong with it: its
-    shape, its non-finite entries, or a quaternion whose norm is outside :data:`QUAT_NORM_RANGE`."""
+    shape, its non-finite entries, or a quaternion shorter than :data:`QUAT_MIN_NORM`."""
     action = np.asarray(action, dtype=float)
     if action.shape != (7,):
         raise ConfigError(f"action must be a 7-D pose (position 3 + quaternion xyzw 4), got shape {action.shape}")
@@ -272,11 +273,10 @@ def checked_action(action) -> np.ndarray:
         values = ", ".join(f"[{i}] = {action[i]}" for i in bad)
         raise ConfigError(f"action has non-finite values ({values}): a pose must be finite")
     norm = float(np.linalg.norm(action[3:]))
-    low, high = QUAT_NORM_RANGE
-    if not low <= norm <= high:
+    if norm < QUAT_MIN_NORM:
         raise ConfigError(
-            f"action's quaternion {action[3:].tolist()} has norm {norm:.3g}: an orientation is a unit quaternion "
-            f"(norms in [{low}, {high}] are normalised)"
+            f"action's quaternion {action[3:].tolist()} has norm {norm:.3g}: an orientation needs a quaternion "
+            f"of norm >= {QUAT_MIN_NORM:g}, which the step normalises"
         )
     return action
 
@@ -296,8 +296,8 @@ class DoorOpeningEnv(gym.Env):
     | ``image``    | (H, W, 3) uint8, only when a camera is configured               |
 
     The action space is float32 (what RL libraries expect); the arithmetic inside is float64, and a
-    planner's float64 pose is used as it is. The quaternion is normalised when its norm lies in
-    :data:`QUAT_NORM_RANGE` and refused otherwise, like a non-finite or misshapen action
+    planner's float64 pose is used as it is. The quaternion is normalised; one shorter than
+    :data:`QUAT_MIN_NORM` (no direction) is refused, like a non-finite or misshapen action
     (:func:`checked_action`: one line naming the values). The observation holds only what a robot measures: the
     true hinge angle is privileged and reaches the oracle and the demonstrator through
     :meth:`privileged_door_angle` (``policies.PlannerContext.of``), as the true arc does. The measured

@@ -90,11 +90,11 @@ def test_invalid_action_is_refused_naming_what_is_wrong(env):
     with pytest.raises(ValueError, match=r"non-finite values \(\[0\] = nan, \[6\] = inf\)"):
         env.step(np.array([np.nan, 0.5, 1.0, 0.0, 0.0, 0.0, np.inf]))
     pose = obs["state"][:7].astype(float)
-    for quat, norm in (([0.0, 0.0, 0.0, 0.0], "norm 0:"), ([0.0, 0.0, 0.0, 3.0], "norm 3:")):
-        with pytest.raises(ValueError, match=f"quaternion .* has {norm} an orientation is a unit quaternion"):
+    for quat, norm in (([0.0, 0.0, 0.0, 0.0], "norm 0:"), ([0.0, 0.0, 1e-4, 0.0], "norm 0.0001:")):
+        with pytest.raises(ValueError, match=f"quaternion .* has {norm} an orientation needs a quaternion"):
             env.step(np.concatenate([pose[:3], quat]))
-    scaled = np.concatenate([pose[:3], 1.5 * pose[3:]])  # a planner's drift off unit length: normalised
-    env.step(scaled)
+    for scale in (0.3, 3.0):  # a drift off unit length, an RL policy's raw action: normalised
+        env.step(np.concatenate([pose[:3], scale * pose[3:]]))
 
 
 def test_oracle_plan_is_a_function_of_the_observation(env):
