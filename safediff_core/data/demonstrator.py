@@ -10,7 +10,8 @@ oracle's plan, the next ``L`` safe states on the true arc, never the perturbed t
 must learn to map "I feel this force" to "the safe states are over there".
 
 **Under a push on the tool** (an environment with a ``tool_lean`` or ``tool_bump`` disturbance) the
-demonstrator knows the push it applies, and its labels compensate it (:func:`push_compensated`):
+demonstrator knows the push it applies, and its labels compensate it
+(:func:`~safediff_core.policies.privileged.push_compensated`):
 each safe state moves against the push's harmful part by ``P / K``, so the arm's spring cancels what
 the handle would otherwise take. The planner only feels the push through the handle's force.
 
@@ -38,6 +39,7 @@ from safediff_core.data.schema import Demonstration
 from safediff_core.errors import ConfigError
 from safediff_core.policies import OraclePlanner, PlannerContext
 from safediff_core.policies.planners import ArcFollowerConfig, Planner
+from safediff_core.policies.privileged import push_compensated
 from safediff_core.policies.reactive import ForceReactiveOracle, ReliefLaw
 from safediff_core.sim.arc import Z_AXIS, DoorArc
 from safediff_core.sim.env import DoorOpeningEnv
@@ -49,7 +51,7 @@ DEMONSTRATORS: dict[str, ReliefLaw | None] = {
     "reactive": ReliefLaw(),
 }
 """The labellers by name (``generate --demonstrator NAME``): ``oracle``, the privileged oracle, whose labels
-under a push on the tool compensate the push it applies (:func:`push_compensated`); ``reactive``, the
+under a push on the tool compensate the push it applies (``policies.privileged.push_compensated``); ``reactive``, the
 oracle plus the relief :class:`~safediff_core.policies.reactive.ReliefLaw` reads off the observation."""
 
 
@@ -103,25 +105,6 @@ def perturbation_rotation(params: EpisodeParams, t: float) -> np.ndarray:
         if t >= t0:
             rotation += np.exp(-k * (t - t0)) * np.asarray(vector)
     return rotation
-
-
-def push_compensated(label: np.ndarray, env: DoorOpeningEnv, arc: DoorArc, angle: float) -> np.ndarray:
-    """The oracle's plan with each state moved against the part of a tool push that would press the
-    handle across its arc: by ``-P_harmful / K`` at the end of the tick the state is executed in (``K``
-    the episode's Cartesian stiffness), so that the arm's spring cancels the push where the grasp
-    would otherwise take it as harmful force. Only a push that has begun by now is compensated: one the
-    observation has felt, which a planner could answer; a push yet to come is not foreseen. A planner
-    that sees the push only through the force it causes must learn this offset from the force history:
-    implicit calibration under disturbance."""
-    tangent = arc.tangent(angle)
-    out = label.copy()
-    hz, k = env.config.control_hz, float(env.params.ee_stiffness)
-    now = env.tick / hz
-    for j in range(len(label)):
-        push = env.privileged_tool_push((env.tick + j + 1) / hz, begun_by=now)
-        harmful = push - float(push @ tangent) * tangent
-        out[j, :3] -= harmful / k
-    return out
 
 
 def perturbed_action(label_state: np.ndarray, offset: np.ndarray, rotation: np.ndarray) -> np.ndarray:

@@ -94,7 +94,7 @@ class GenerateConfig:
     regime: Regime = field(default_factory=Regime)
     """The conditions the demonstrations run under (:class:`~safediff_core.task.regime.Regime`): under a
     periodic disturbance (e.g. ``tool_lean``) the labels compensate the push the demonstrator applies
-    (``data.demonstrator.push_compensated``); on another arm the demonstrator plans with that arm's lead
+    (``policies.privileged.push_compensated``); on another arm the demonstrator plans with that arm's lead
     schedule (``policies.planners.schedule_for_arm_stiffness``); with the grasp shifted it follows the
     shifted handle's true arc; ``execute``: the planned states an executor runs per plan (1 without one)."""
 

@@ -251,8 +251,9 @@ def measure_model(plans: int = 20, threads: int = 2) -> dict[str, float]:
     return out
 
 
-class _PlanThenFollowOracle:
-    """Runs the SafeDiff planner at every tick (its full cost) but executes the oracle's plan.
+class PlanThenFollowProbe:
+    """A timing probe, not a planner to evaluate: runs the SafeDiff planner at every tick (its full
+    cost) but executes the oracle's plan.
 
     With untrained weights the sampled plans would end an episode within a tick or two, which
     would time almost nothing but resets; following the oracle keeps episodes at their real length.
@@ -272,7 +273,7 @@ class _PlanThenFollowOracle:
 
 
 def _plan_all_then_follow(planners, observations):
-    """Lockstep version of :class:`_PlanThenFollowOracle`: one batched SafeDiff call for every env."""
+    """Lockstep version of :class:`PlanThenFollowProbe`: one batched SafeDiff call for every env."""
     from safediff_core.policies.learned import plan_batch
 
     plan_batch([p.learned for p in planners], observations)
@@ -281,7 +282,7 @@ def _plan_all_then_follow(planners, observations):
 
 def measure_closed_loop(episodes: int = 2, batch: int = 32) -> dict[str, float]:
     """``eval_scenarios_per_s``: SafeDiff replanning at 10 Hz from camera, state and force, in one
-    process with 2 torch threads (see :class:`_PlanThenFollowOracle`); ``eval_scenarios_per_s_batch``:
+    process with 2 torch threads (see :class:`PlanThenFollowProbe`); ``eval_scenarios_per_s_batch``:
     the same with ``batch`` environments in lockstep, planned in one model call (``evaluate --batch``).
 
     What bounds it: ``eval_plan_seconds_per_scenario`` is the planning alone at that batch (control
@@ -299,14 +300,14 @@ def measure_closed_loop(episodes: int = 2, batch: int = 32) -> dict[str, float]:
         normalizer = Normalizer([-1.0] * 27, [1.0] * 27, [-1.0] * 7, [1.0] * 7, [50.0] * 3)
         save_checkpoint(folder, quick_planner("safediff"), "safediff", normalizer)
         set_process_threads(2)
-        planner = _PlanThenFollowOracle(LearnedPlanner.from_checkpoint(folder))
+        planner = PlanThenFollowProbe(LearnedPlanner.from_checkpoint(folder))
         ticks = 0
         start = time.perf_counter()
         for scenario in scenario_set("test_unseen", episodes):
             ticks += len(run_episode(env, planner, seed=scenario.seed, door_id=scenario.door_id).trace)
         seconds = time.perf_counter() - start
         envs += [DoorOpeningEnv(EnvConfig()) for _ in range(batch - 1)]
-        planners = [planner] + [_PlanThenFollowOracle(planner.learned.replica()) for _ in range(batch - 1)]
+        planners = [planner] + [PlanThenFollowProbe(planner.learned.replica()) for _ in range(batch - 1)]
         plan_seconds = 0.0
 
         def timed_plan_many(planners_, observations):

@@ -183,7 +183,7 @@ def _trained(
 
 def push_dataset(artifacts_dir: Path, profile: str, kind: str = "tool_lean", size: float | None = None) -> Path:
     """The demonstrations under the periodic push ``kind`` (at ``size``, default its calibrated one)
-    whose labels compensate each push once it has begun (``data.demonstrator.push_compensated``): the
+    whose labels compensate each push once it has begun (``policies.privileged.push_compensated``): the
     same scenarios as the calm training set, in a dataset folder of its own, generated if missing."""
     regime = Regime(disturbance=kind, disturbance_size=size)
     return _training_set(artifacts_dir, profile, f"dataset-{kind}", regime=regime)
@@ -448,28 +448,8 @@ REFERENCE_PARTS = {
 """The admittance planner with one of its two parts switched off (``policies.admittance``), to show
 which (the arc refitted to the travelled tool positions, or the relief of the measured harmful force)
 carries it where others fail; and, under a push, the oracle that also knows each push once it has begun
-and moves its plan against it (``data.demonstrator.push_compensated``): what a planner that feels the
+and moves its plan against it (``policies.privileged.push_compensated``): what a planner that feels the
 push at 10 Hz and answers it perfectly could reach. ``None`` marks that privileged planner."""
-
-
-class _PushCompensatingOracle:
-    """The oracle whose plans compensate each tool push once it has begun (privileged: it reads the
-    push from the environment), the labels of the push demonstrations."""
-
-    def __init__(self, env) -> None:
-        from safediff_core.policies import OraclePlanner
-
-        self._oracle, self._env = OraclePlanner(), env
-        self.horizon = self._oracle.horizon
-
-    def reset(self, context) -> None:
-        self._oracle.reset(context)
-
-    def plan(self, obs):
-        from safediff_core.data.demonstrator import push_compensated
-
-        env = self._env
-        return push_compensated(self._oracle.plan(obs), env, env.arc, env.privileged_door_angle())
 
 
 def reference_parts(
@@ -482,6 +462,7 @@ def reference_parts(
     import dataclasses
 
     from safediff_core.policies import AdmittanceConfig, AdmittancePlanner, run_episode
+    from safediff_core.policies.privileged import PushCompensatingOracle
     from safediff_core.sim.env import DoorOpeningEnv
     from safediff_core.task.scenarios import scenario_set
 
@@ -494,7 +475,7 @@ def reference_parts(
                 if change is None:
                     if lean_n is None:
                         continue  # without a push it is the oracle
-                    planner = _PushCompensatingOracle(env)
+                    planner = PushCompensatingOracle(env)
                 else:
                     planner = AdmittancePlanner(admittance=dataclasses.replace(AdmittanceConfig(), **change))
                 traces = [

@@ -50,7 +50,7 @@ def onpolicy_config(
     """The generation of one round's on-policy episodes, in a folder named by its fingerprint (which
     covers the executing model's weights: another model's episodes are another dataset). ``regime``: the
     closed loop's conditions (the planned states the model runs per plan; under a periodic push the
-    oracle's labels compensate it once begun, ``data.demonstrator.push_compensated``); ``demonstrator``:
+    oracle's labels compensate it once begun, ``policies.privileged.push_compensated``); ``demonstrator``:
     who relabels (``data.demonstrator.DEMONSTRATORS``), the one the demonstrations were labelled by."""
     fields = {"split": "onpolicy", "seed": seed + round_index * ROUND_SEED_STRIDE, "executor": Path(executor_run)}
     fields |= {"regime": regime, "demonstrator": demonstrator}

@@ -108,8 +108,8 @@ def test_a_size_sets_each_kinds_own_field_and_nothing_else():
 
 
 def test_labels_compensate_a_lean_once_it_has_begun_and_never_before():
-    from safediff_core.data.demonstrator import push_compensated
     from safediff_core.policies import OraclePlanner, PlannerContext
+    from safediff_core.policies.privileged import push_compensated
 
     lean = disturbance_of_kind("tool_lean")
     env = DoorOpeningEnv(EnvConfig(camera=None, disturbance=lean))
