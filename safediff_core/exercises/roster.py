@@ -163,12 +163,9 @@ def find_submissions(
     if not found:
         raise ConfigError(f"no notebooks under {', '.join(map(str, roots))}")
     course = [s for s in found if course_number(s.path.name) is not None]
-    not_graded = [
-        (str(s.path), "its name has no course number (NN_...) and it holds no exercise cell")
-        for s in found
-        if s not in course and not _holds_exercise(s.path)
-    ]
-    graded = [s for s in found if str(s.path) not in {f for f, _ in not_graded}]
+    graded = [s for s in found if course_number(s.path.name) is not None or _holds_exercise(s.path)]
+    reason = "its name has no course number (NN_...) and it holds no exercise cell"
+    not_graded = [(str(s.path), reason) for s in found if s not in graded]
     expected = sorted(set(notebooks) if notebooks else {s.notebook for s in course})
     unknown = [n for n in expected if not any(k.startswith(n + ".") for k in EXERCISES)]
     if unknown:

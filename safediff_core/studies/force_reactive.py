@@ -113,6 +113,14 @@ class Confirmation:
             fields[name] = tuple(fields[name])
         return cls(**fields)
 
+    def covers(self, row: Mapping, labels: str) -> bool:
+        """Whether a row of the study's logs is one of this confirmation's cells for ``labels``' trainings
+        (its split, base seed, selection and epochs)."""
+        return (
+            row["split"] == self.split and row.get("scenario_seed", 0) == self.scenario_seed
+            and row["labels"] == labels and row["selection"] == self.selection and row.get("epochs") == self.epochs
+        )  # fmt: skip
+
     def check(self, split: str, scenario_seed: int, episodes: int, selection: str, epochs: int | None,
               labels: str, train_seed: int, methods: tuple[str, ...]) -> None:  # fmt: skip
         """Refuse, naming the first difference, a cell this declaration does not cover."""
@@ -217,19 +225,26 @@ def evaluate_runs(
         row = {"labels": labels, "selection": selection, "method": method, "force_ablation": ablation}
         row |= {"train_seed": train_seed, "condition": condition, "split": split, "scenario_seed": scenario_seed}
         row |= {"epochs": epochs} if epochs is not None else {}
-        if log.done(_key(row), episodes=episodes):
-            continue
-        with log.entry(_key(row)) as entry:
-            config = EvalConfig(
-                method, split, episodes, seed=scenario_seed, regime=conditions[condition], workers=workers,
-                batch=20, checkpoint=str(Path(run) / "best"), force_ablation=ablation,
-            )  # fmt: skip
-            folder = eval_dir(artifacts_dir, profile) / eval_folder_name(row)
-            _, traces = evaluate_once(config, folder, False)
-            disturbed = conditions[condition].disturbance is not None
-            scores = interval_scores(traces, REPORTED, strict_success=disturbed)
-            entry |= row | {"episodes": episodes, "run": Path(run).name} | scores
+        config = EvalConfig(
+            method, split, episodes, seed=scenario_seed, regime=conditions[condition], workers=workers,
+            batch=20, checkpoint=str(Path(run) / "best"), force_ablation=ablation,
+        )  # fmt: skip
+        _evaluate_cell(log, row, config, eval_dir(artifacts_dir, profile), {"run": Path(run).name})
     return log.rows
+
+
+def _evaluate_cell(
+    log: ResultsLog, row: dict, config: EvalConfig, eval_root: Path, extra: Mapping | None = None
+) -> None:
+    """One cell of the study: ``config`` evaluated into the row's folder under ``eval_root`` and logged
+    as ``row`` with its scores (both readings of success where the regime pushes); skipped when logged
+    with the same number of scenarios (refused when with another)."""
+    if log.done(_key(row), episodes=config.episodes):
+        return
+    with log.entry(_key(row)) as entry:
+        _, traces = evaluate_once(config, Path(eval_root) / eval_folder_name(row), False)
+        scores = interval_scores(traces, REPORTED, strict_success=not config.regime.calm)
+        entry |= row | {"episodes": config.episodes} | dict(extra or {}) | scores
 
 
 def lean_tick_forces(results: Path, rows: list[dict], eval_root: Path) -> list[dict]:
@@ -283,15 +298,10 @@ def evaluate_references(
         for condition in conditions:
             row = {"labels": "references", "selection": "none", "method": method, "force_ablation": None}
             row |= {"train_seed": None, "condition": condition, "split": split, "scenario_seed": scenario_seed}
-            if log.done(_key(row), episodes=episodes):
-                continue
-            with log.entry(_key(row)) as entry:
-                config = EvalConfig(
-                    method, split, episodes, seed=scenario_seed, regime=conditions[condition], workers=workers, batch=20
-                )
-                _, traces = evaluate_once(config, eval_dir(artifacts_dir, profile) / eval_folder_name(row), False)
-                disturbed = conditions[condition].disturbance is not None
-                entry |= row | {"episodes": episodes} | interval_scores(traces, REPORTED, strict_success=disturbed)
+            config = EvalConfig(
+                method, split, episodes, seed=scenario_seed, regime=conditions[condition], workers=workers, batch=20
+            )
+            _evaluate_cell(log, row, config, eval_dir(artifacts_dir, profile))
     return log.rows
 
 
@@ -437,12 +447,7 @@ def confirmation_verdicts(
     and epochs; the ``reactive`` labels): one dict per claim with ``claim``, ``holds`` (``None`` while
     a training seed's cells are missing) and ``evidence``. ``label_slope``: the labels' slope against
     the newest cross-arc reading (mm/N, the gate's)."""
-    mine = [
-        r for r in rows
-        if r["split"] == confirmation.split and r["scenario_seed"] == confirmation.scenario_seed
-        and r["labels"] == "reactive" and r["selection"] == confirmation.selection
-        and r.get("epochs") == confirmation.epochs and r["condition"] == "lean"
-    ]  # fmt: skip
+    mine = [r for r in rows if confirmation.covers(r, "reactive") and r["condition"] == "lean"]
     cell = {(r["method"], r["force_ablation"], r["train_seed"]): r for r in mine}
     seeds = [s for s in confirmation.train_seeds if ("safediff", None, s) in cell and ("safediff_v", None, s) in cell]
     complete = len(seeds) == len(confirmation.train_seeds)
@@ -472,12 +477,7 @@ def confirmation_verdicts(
         ", ".join(f"seed {s} {a}: {t['SuR']:.1f} % / {t['AHF']:.2f} N (V {v[s]['SuR']:.1f} % / {v[s]['AHF']:.2f} N)"
                   for s, a, t in twins),
     )  # fmt: skip
-    probes = [
-        r for r in sensitivity
-        if r["method"] == "safediff" and r["split"] == confirmation.split
-        and r.get("scenario_seed") == confirmation.scenario_seed and r.get("epochs") == confirmation.epochs
-        and r["labels"] == "reactive" and r["selection"] == confirmation.selection
-    ]  # fmt: skip
+    probes = [r for r in sensitivity if r["method"] == "safediff" and confirmation.covers(r, "reactive")]
     bar = -max(targets.slope_mm_per_n, targets.slope_fraction * abs(label_slope))
     slopes = [
         (r["train_seed"], k, r[k]["median_mm_per_n"]) for r in probes for k in ("radial", "radial_lean_held") if k in r
@@ -498,18 +498,7 @@ def first_question_summary(rows: list[dict], confirmation: Confirmation, labels:
     cell has run."""
     import pandas as pd
 
-    mine = pd.DataFrame(
-        [
-            r
-            for r in rows
-            if r["condition"] in Q1_CONDITIONS
-            and r["split"] == confirmation.split
-            and r["scenario_seed"] == confirmation.scenario_seed
-            and r["labels"] == labels
-            and r["selection"] == confirmation.selection
-            and r.get("epochs") == confirmation.epochs
-        ]  # fmt: skip
-    )
+    mine = pd.DataFrame([r for r in rows if r["condition"] in Q1_CONDITIONS and confirmation.covers(r, labels)])
     if mine.empty:
         return mine
     mine["force"] = mine["force_ablation"].fillna("measured")
