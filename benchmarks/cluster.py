@@ -18,7 +18,7 @@ from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
 from safediff_core.perf.cluster import cluster_markdown, evaluation_throughput, seed_table_wall
-from safediff_core.perf.measurement import write_measurement
+from safediff_core.utils.measurement import write_measurement
 
 PARTS = {"evaluation": evaluation_throughput, "seed_table": seed_table_wall}
 

@@ -3,7 +3,7 @@
     python benchmarks/ddim_steps.py --checkpoint artifacts/quick/seed_study/safediff-cpu-x0-s0 --method safediff
 
 Writes ``benchmarks/results/ddim_steps.json`` (rows, checkpoint, commit, machine, wall time) and ``.md``
-(``safediff_core.perf.ddim_steps.ddim_step_record``).
+(``safediff_core.studies.ddim_steps.ddim_step_record``).
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import argparse
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
-from safediff_core.perf.ddim_steps import DDIM_STEPS, ddim_record_markdown, ddim_step_record
-from safediff_core.perf.measurement import write_measurement
+from safediff_core.studies.ddim_steps import DDIM_STEPS, ddim_record_markdown, ddim_step_record
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

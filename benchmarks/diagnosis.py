@@ -11,13 +11,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from safediff_core.perf.measurement import write_measurement
 from safediff_core.studies.diagnosis import (
     arm_label_slopes,
     arm_label_slopes_markdown,
     grasp_probe,
     grasp_probe_markdown,
 )
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)

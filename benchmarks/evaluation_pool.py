@@ -14,7 +14,7 @@ from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
 from safediff_core.perf.evaluation_pool import evaluation_pool_cost, evaluation_pool_markdown
-from safediff_core.perf.measurement import write_measurement
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 
 from safediff_core.perf.grading import class_grading_time, grading_markdown
-from safediff_core.perf.measurement import write_measurement
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
 from safediff_core.perf.machine_types import machine_comparison, machine_comparison_markdown
-from safediff_core.perf.measurement import write_measurement
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     paths = ProjectPaths.find()

@@ -3,7 +3,7 @@
     python benchmarks/push_calibration.py
 
 Writes ``benchmarks/results/push_calibration.json`` and ``.md``
-(``safediff_core.sim.push_calibration.calibration_table``); ``sim.disturbance.PUSH_DEFAULTS`` takes
+(``safediff_core.studies.push_calibration.calibration_table``); ``sim.disturbance.PUSH_DEFAULTS`` takes
 each kind's median impulse from it, and a test measures the 3 cm again.
 """
 
@@ -13,9 +13,9 @@ import argparse
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
-from safediff_core.perf.measurement import write_measurement
 from safediff_core.sim.disturbance import disturbance_of_kind
-from safediff_core.sim.push_calibration import calibration_markdown, calibration_table, free_travel
+from safediff_core.studies.push_calibration import calibration_markdown, calibration_table, free_travel
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -12,9 +12,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from safediff_core.perf.measurement import write_measurement
 from safediff_core.perf.render_cost import example_figure, render_cost, render_cost_markdown
 from safediff_core.utils.atomic import atomic_path
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -14,8 +14,8 @@ import argparse
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
-from safediff_core.perf.measurement import write_measurement
 from safediff_core.perf.reproduce_times import reproduce_times, reproduce_times_markdown
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -9,7 +9,7 @@ and differences paired by scenario against DDIM-2.
 
 Trains what is missing into ``artifacts/quick/sampler_study/<method>-<variant>`` (resumable; the
 ``quick`` dataset must exist: ``make data`` or any notebook makes it), then writes
-``benchmarks/results/samplers_<method>.json`` and ``.md`` (``safediff_core.perf.samplers``).
+``benchmarks/results/samplers_<method>.json`` and ``.md`` (``safediff_core.studies.samplers``).
 """
 
 from __future__ import annotations
@@ -19,8 +19,14 @@ from pathlib import Path
 
 from safediff_core.data.generate import ensure_dataset
 from safediff_core.paths import ProjectPaths
-from safediff_core.perf.measurement import write_measurement
-from safediff_core.perf.samplers import SAMPLER_VARIANTS, SamplerEntry, sampler_markdown, sampler_record, train_variants
+from safediff_core.studies.samplers import (
+    SAMPLER_VARIANTS,
+    SamplerEntry,
+    sampler_markdown,
+    sampler_record,
+    train_variants,
+)
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

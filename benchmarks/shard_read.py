@@ -11,8 +11,8 @@ import argparse
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
-from safediff_core.perf.measurement import write_measurement
 from safediff_core.perf.shard_read import shard_read_cost, shard_read_markdown
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -3,7 +3,7 @@ trained at ``quick``, seed 0, found under ``--artifacts``).
 
     python benchmarks/weight_encoding.py --episodes 20
 
-Writes ``benchmarks/results/weight_encoding.json`` and ``.md`` (see ``safediff_core.perf.weight_encoding``).
+Writes ``benchmarks/results/weight_encoding.json`` and ``.md`` (see ``safediff_core.studies.weight_encoding``).
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ import json
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
-from safediff_core.perf.measurement import write_measurement
-from safediff_core.perf.weight_encoding import encoding_comparison, encoding_record_markdown
 from safediff_core.studies.table2 import shipped_sources
+from safediff_core.studies.weight_encoding import encoding_comparison, encoding_record_markdown
+from safediff_core.utils.measurement import write_measurement
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -159,7 +159,7 @@ def _check_config(method: str, checkpoint: Path) -> EvalConfig:
 
 def episode_outcomes(traces) -> list[dict]:
     """Per episode of ``traces``: success and the mean and peak harmful force, the figures a shipped
-    model's check (and ``perf.weight_encoding``'s paired comparison) compares."""
+    model's check (and ``studies.weight_encoding``'s paired comparison) compares."""
     return [
         {
             "episode": int(episode),

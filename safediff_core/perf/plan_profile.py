@@ -23,7 +23,7 @@ from pathlib import Path
 import torch
 
 from safediff_core.models.traced import FlatDenoiser, TracedDenoiser
-from safediff_core.perf.measurement import median_ms, write_measurement
+from safediff_core.utils.measurement import median_ms, write_measurement
 from safediff_core.utils.threads import set_process_threads
 
 KERNEL_OPS = ("aten::addmm", "aten::mm", "aten::bmm", "aten::_slow_conv2d_forward", "aten::slow_conv_transpose2d")

@@ -17,8 +17,8 @@ import numpy as np
 
 from safediff_core.data.schema import STEP_ARRAYS, Demonstration
 from safediff_core.data.storage import read_shard, verify_shard, write_shard
-from safediff_core.perf.measurement import median_ms
 from safediff_core.task.profiles import get_profile
+from safediff_core.utils.measurement import median_ms
 
 EPISODES_PER_SHARD = 16
 TICKS = 45

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import torch
 
-from safediff_core.perf.measurement import median_ms, write_measurement
+from safediff_core.utils.measurement import median_ms, write_measurement
 from safediff_core.utils.threads import set_process_threads
 
 IDENTITY_STEPS = 3

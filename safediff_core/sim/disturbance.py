@@ -165,3 +165,105 @@ def disturbance_of_kind(kind: str, size: float | None = None, **overrides) -> Di
     if size is not None:
         overrides = {**overrides, SIZE_FIELDS[kind]: size}
     return DisturbanceConfig(kind=kind, **{**PUSH_DEFAULTS[kind], **overrides})
+
+
+@dataclass(frozen=True)
+class Push:
+    """One physics substep's push: its force (N) and the direction drawn for it (world; for the door
+    push, a sign in the first column)."""
+
+    amplitude: float
+    direction: np.ndarray
+
+
+class PushSchedule:
+    """One episode's disturbance in time: which push acts at each physics substep, where the commanded
+    target is displaced, what the demonstrator may know of a push, and which samples the success rule
+    exempts. The environment asks it once per tick; the physics of applying a push stays there.
+
+    The directions are drawn once per episode (one per period up to the time limit, plus one), from the
+    episode's generator right after the door and arm are set up, so every method meets the same pushes.
+    Every time here is the substep clock the environment accumulates (``t += dt``), never recomputed
+    from a tick count, so the schedule and the physics agree to the last bit.
+    """
+
+    def __init__(self, config: DisturbanceConfig | None, directions: np.ndarray, physics_hz: float) -> None:
+        self.config = config
+        self.directions = directions
+        self.physics_hz = physics_hz
+
+    @classmethod
+    def draw(
+        cls, config: DisturbanceConfig | None, rng: np.random.Generator, max_duration_s: float, physics_hz: float
+    ) -> PushSchedule:
+        """The schedule of an episode of at most ``max_duration_s``; no disturbance draws nothing."""
+        if config is None:
+            return cls(None, np.zeros((0, 3)), physics_hz)
+        pushes = int(math.ceil(max_duration_s * config.frequency_hz)) + 1
+        return cls(config, config.draw_directions(rng, pushes), physics_hz)
+
+    @staticmethod
+    def substep_times(start: float, substeps: int, dt: float) -> list[float]:
+        """The end times of a tick's substeps, accumulated as the physics loop accumulates its clock."""
+        times, t = [], start
+        for _ in range(substeps):
+            t += dt
+            times.append(t)
+        return times
+
+    def target_offset(self, t: float) -> np.ndarray | None:
+        """The commanded target's jump at ``t`` (``target`` only), or None."""
+        if self.config is None or self.config.kind != "target":
+            return None
+        k = self.config.push_index(t)
+        return None if k is None else self.config.magnitude_m * self.directions[k]
+
+    def physics_pushes(self, start: float, substeps: int, dt: float) -> list[Push | None]:
+        """Per substep of the tick that begins at ``start``, the push acting at its end time (on the door
+        or the tool), or None."""
+        if self.config is None or self.config.acts_on == "target":
+            return [None] * substeps
+        pushes: list[Push | None] = []
+        for t in self.substep_times(start, substeps, dt):
+            k = self.config.push_index(t)
+            pushes.append(None if k is None else Push(self.config.amplitude(t), self.directions[k]))
+        return pushes
+
+    def tool_push(self, t: float, begun_by: float = math.inf) -> np.ndarray:
+        """The external force (world, N) a tool push applies at ``t`` if that push had begun by
+        ``begun_by`` (zero otherwise, outside a push, and for a door push or a setpoint jump):
+        privileged, what only a demonstrator that reads the simulator can know."""
+        if self.config is None or self.config.acts_on != "tool":
+            return np.zeros(3)
+        k = self.config.push_index(t)
+        if k is None or k >= len(self.directions):  # none, or past the episode's time limit
+            return np.zeros(3)
+        if (k + 1) / self.config.frequency_hz > begun_by:
+            return np.zeros(3)
+        return self.config.amplitude(t) * self.directions[k]
+
+    def onset_between(self, start: float, end: float) -> bool:
+        """A push began in the tick (``start``, ``end``]: the tick whose sample is the first to have felt
+        it, before a 10 Hz planner could answer. Both edges are moved back by half a physics step, so an
+        onset that coincides with a tick's end (every third push at 1.5 Hz and 10 Hz, up to the clock's
+        rounding) belongs to the next tick, the one in which the push acts, and every onset to exactly
+        one tick."""
+        if self.config is None or end <= start:
+            return False
+        period, edge = 1.0 / self.config.frequency_hz, 0.5 / self.physics_hz
+        first = max(1, math.floor((start - edge) / period) + 1)
+        return first * period <= end - edge
+
+    def sample_flags(self, start: float, end: float, pushed: bool) -> tuple[bool, bool]:
+        """For the sample at the end of the tick (``start``, ``end``] in which a push acted if ``pushed``:
+        whether it is disturbed, and whether the paper's reading exempts it from the peak-force test.
+
+        Disturbed: the target is displaced now (``target``), or a push acted during the tick (the
+        physics pushes, which may end before the tick does). Exempt: a displaced target, as before the
+        pushes, or the end of the tick in which a push began, before a 10 Hz planner could answer it."""
+        if self.config is None:
+            return False, False
+        if self.config.kind == "target":
+            disturbed = self.target_offset(end) is not None
+            return disturbed, disturbed
+        return pushed, self.onset_between(start, end)

@@ -32,7 +32,7 @@ import pybullet_data
 
 from safediff_core.errors import ConfigError
 from safediff_core.sim.arc import DoorArc, decompose_force
-from safediff_core.sim.disturbance import DisturbanceConfig
+from safediff_core.sim.disturbance import DisturbanceConfig, Push, PushSchedule
 from safediff_core.sim.doors import (
     SEEN_DOOR_IDS,
     DoorSpec,
@@ -392,17 +392,9 @@ class DoorOpeningEnv(gym.Env):
 
     def privileged_tool_push(self, t: float, begun_by: float = math.inf) -> np.ndarray:
         """The external force (world, N) a tool push of the episode's disturbance applies at time ``t``
-        if that push had begun by ``begun_by`` (zero otherwise, outside a push, and for a push on the
-        door or a setpoint jump), privileged: the demonstrator compensates the push it applies."""
-        dist = self.config.disturbance
-        if dist is None or dist.acts_on != "tool":
-            return np.zeros(3)
-        k = dist.push_index(t)
-        if k is None or k >= len(self._disturbance_dirs):  # none, or past the episode's time limit
-            return np.zeros(3)
-        if (k + 1) / dist.frequency_hz > begun_by:
-            return np.zeros(3)
-        return dist.amplitude(t) * self._disturbance_dirs[k]
+        if that push had begun by ``begun_by`` (:meth:`~safediff_core.sim.disturbance.PushSchedule.tool_push`),
+        privileged: the demonstrator compensates the push it applies."""
+        return self._pushes.tool_push(t, begun_by)
 
     @property
     def true_force(self) -> np.ndarray:
@@ -474,8 +466,10 @@ class DoorOpeningEnv(gym.Env):
         self._load_door(params)
         self._place_robot_at_handle()
         self._controller = ImpedanceController(gains, self._q_rest, float(self._tool_in_link[2]))
-        self._disturbance_dirs = self._draw_disturbance_directions()
-        self._pushed = self._push_began = False
+        self._pushes = PushSchedule.draw(
+            self.config.disturbance, self.np_random, self.config.max_duration_s, self.config.physics_hz
+        )
+        self._sample_flags = (False, False)  # (disturbed, peak-exempt) of the latest sample
         self._tick = 0
         self._time = 0.0
         self._failure: str | None = None
@@ -645,47 +639,17 @@ class DoorOpeningEnv(gym.Env):
         )
         return np.vstack([np.asarray(lin), np.asarray(ang)])
 
-    def _draw_disturbance_directions(self) -> np.ndarray:
-        dist = self.config.disturbance
-        if dist is None:
-            return np.zeros((0, 3))
-        n = int(math.ceil(self.config.max_duration_s * dist.frequency_hz)) + 1
-        return dist.draw_directions(self.np_random, n)
-
-    def _disturbance_offset(self, t: float) -> np.ndarray | None:
-        """The commanded target's jump at ``t`` (``kind="target"`` only)."""
-        dist = self.config.disturbance
-        if dist is None or dist.kind != "target":
-            return None
-        k = dist.push_index(t)
-        return None if k is None else dist.magnitude_m * self._disturbance_dirs[k]
-
-    def _push_schedule(self, n: int, dt: float) -> list[tuple[float, int] | None]:
-        """Per substep of the coming tick, the push acting at its end time (force in N, push index), or
-        None: the physics pushes (door or tool), on the same accumulated clock as the substep loop."""
-        dist = self.config.disturbance
-        if dist is None or dist.acts_on == "target":
-            return [None] * n
-        schedule, t = [], self._time
-        for _ in range(n):
-            t += dt
-            k = dist.push_index(t)
-            schedule.append(None if k is None else (dist.amplitude(t), k))
-        return schedule
-
-    def _apply_push(self, push: tuple[float, int], door_q: float, link) -> None:
+    def _apply_push(self, push: Push, door_q: float, link) -> None:
         """Apply one substep's push in the physics: on the door leaf at the handle along the arc's
         tangent, or on the tool point."""
-        amplitude, k = push
-        direction = self._disturbance_dirs[k]
         c = self._client
         if self.config.disturbance.acts_on == "door":
-            force = amplitude * direction[0] * self.arc.tangent(door_q)
+            force = push.amplitude * push.direction[0] * self.arc.tangent(door_q)
             point = self.arc.position(door_q)
             p.applyExternalForce(self._door, 0, force.tolist(), point.tolist(), p.WORLD_FRAME, physicsClientId=c)
             return
         point = np.asarray(link[4]) + quat_to_matrix(np.asarray(link[5])) @ self._tool_in_link
-        force = amplitude * direction
+        force = push.amplitude * push.direction
         p.applyExternalForce(self._robot, EE_LINK, force.tolist(), point.tolist(), p.WORLD_FRAME, physicsClientId=c)
 
     def _substep_targets(self, position: np.ndarray, quat: np.ndarray, dt: float) -> list[tuple[float, ...]]:
@@ -696,13 +660,10 @@ class DoorOpeningEnv(gym.Env):
         fractions = np.arange(1, n + 1) / n
         start_pos, start_quat = self._target[:3], self._target[3:]
         positions = start_pos + fractions[:, None] * (position - start_pos)
-        if self.config.disturbance is not None:
-            t = self._time
-            for i in range(n):  # the same accumulated clock as the loop's ``self._time += dt``
-                t += dt
-                offset = self._disturbance_offset(t)
-                if offset is not None:
-                    positions[i] += offset
+        for i, t in enumerate(self._pushes.substep_times(self._time, n, dt)):
+            offset = self._pushes.target_offset(t)
+            if offset is not None:
+                positions[i] += offset
         targets = np.concatenate([positions, quat_slerp(start_quat, quat, fractions)], axis=1)
         return [tuple(target) for target in targets.tolist()]
 
@@ -725,8 +686,8 @@ class DoorOpeningEnv(gym.Env):
         door_q, door_qd = self._door_angle, self._door_speed
         spring = self._spring_args
         tick_start = self._time
-        pushes = self._push_schedule(self.config.substeps, dt)
-        self._pushed = False
+        pushes = self._pushes.physics_pushes(tick_start, self.config.substeps, dt)
+        pushed = False
         for target, push in zip(self._substep_targets(action[:3], target_quat, dt), pushes, strict=True):
             states = p.getJointStates(robot, ARM_JOINTS, physicsClientId=c)
             q = tuple([s[0] for s in states])
@@ -749,7 +710,7 @@ class DoorOpeningEnv(gym.Env):
                 p.applyExternalForce(robot, EE_LINK, reaction, tool, p.WORLD_FRAME, physicsClientId=c)
             if push is not None:
                 self._apply_push(push, door_q, link)
-                self._pushed = True
+                pushed = True
             p.stepSimulation(physicsClientId=c)
             self._time += dt
             if spring is None:
@@ -771,7 +732,7 @@ class DoorOpeningEnv(gym.Env):
             self._failure = "physics: grasp constraint violated"
         self._force_history = np.roll(self._force_history, -1, axis=0)
         self._force_history[-1] = self._measured
-        self._push_began = self._push_onset_between(tick_start, self._time)
+        self._sample_flags = self._pushes.sample_flags(tick_start, self._time, pushed)
         obs = self._get_obs()
         info = self._get_info(harmful_peak=harmful_peak)
         reward = self.reward_config.reward(self._door_angle - angle_before, info["harmful_force_peak"], self._failure)
@@ -860,40 +821,6 @@ class DoorOpeningEnv(gym.Env):
             obs["image"] = self.render()
         return obs
 
-    def _push_onset_between(self, start: float, end: float) -> bool:
-        """A push began in the tick (``start``, ``end``]: the tick whose sample is the first to have felt
-        it, before a 10 Hz planner could answer. Both edges are moved back by half a physics step, so an
-        onset that coincides with a tick's end (every third push at 1.5 Hz and 10 Hz, up to the clock's
-        rounding) belongs to the next tick, the one in which the push acts, and every onset to exactly
-        one tick."""
-        dist = self.config.disturbance
-        if dist is None or end <= start:
-            return False
-        period, edge = 1.0 / dist.frequency_hz, 0.5 / self.config.physics_hz
-        first = max(1, math.floor((start - edge) / period) + 1)
-        return first * period <= end - edge
-
-    def _disturbed_now(self) -> bool:
-        """The sample at this tick's end is a disturbed one: the target is displaced now (``target``), or
-        a push acted during the tick (the physics pushes, which may end before the tick does)."""
-        dist = self.config.disturbance
-        if dist is None:
-            return False
-        if dist.kind == "target":
-            return self._disturbance_offset(self._time) is not None
-        return self._pushed
-
-    def _peak_exempt_now(self) -> bool:
-        """The sample the paper's reading exempts from the peak-force test: a displaced target
-        (``target``, as before the pushes), or the end of the tick in which a push began, before a 10 Hz
-        planner could answer it (the physics pushes)."""
-        dist = self.config.disturbance
-        if dist is None:
-            return False
-        if dist.kind == "target":
-            return self._disturbed_now()
-        return self._push_began
-
     def _get_info(self, harmful_peak: float) -> dict[str, Any]:
         effective, harmful = decompose_force(self._force, self.arc.tangent(self._door_angle))
         return {
@@ -904,8 +831,8 @@ class DoorOpeningEnv(gym.Env):
             "effective_force": effective,
             "harmful_force": harmful,
             "harmful_force_peak": max(harmful_peak, harmful),
-            "disturbed": self._disturbed_now(),
-            "peak_exempt": self._peak_exempt_now(),
+            "disturbed": self._sample_flags[0],
+            "peak_exempt": self._sample_flags[1],
             "failure": self._failure,
             "target": self._target.copy(),
         }

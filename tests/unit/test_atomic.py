@@ -47,7 +47,7 @@ def test_a_file_gets_ordinary_permissions_whatever_its_writer_chose(tmp_path):
 
 def test_a_measurement_into_a_folder_not_yet_made_is_written(tmp_path):
     """Minutes of measuring are never lost to a missing output folder."""
-    from safediff_core.perf.measurement import write_measurement
+    from safediff_core.utils.measurement import write_measurement
 
     out = tmp_path / "new" / "deeper" / "record.json"
     record = write_measurement(out, lambda: {"x": 1.0}, lambda r: f"x = {r['figures']['x']}\n")

@@ -12,10 +12,11 @@ from safediff_core.errors import ConfigError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint, write_checksums
 from safediff_core.models.diffusion import ConditionalDiffusion, DiffusionConfig
+from safediff_core.models.latency import plan_latency_ms
 from safediff_core.models.normalizer import Normalizer
 from safediff_core.models.safediff import SafeDiffConfig
-from safediff_core.perf.ddim_steps import ddim_markdown, ddim_record_markdown, plan_latency_ms
 from safediff_core.policies.learned import LearnedPlanner
+from safediff_core.studies.ddim_steps import ddim_markdown, ddim_record_markdown
 
 TINY = {"dims": (8, 16), "image_size": 32, "image_embed_dim": 16, "step_embed_dim": 16, "force_token_dim": 16}
 

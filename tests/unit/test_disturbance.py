@@ -11,7 +11,7 @@ import pytest
 from safediff_core.errors import ConfigError
 from safediff_core.sim.disturbance import DEFAULT_KIND, DisturbanceConfig, disturbance_of_kind
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
-from safediff_core.sim.push_calibration import PAPER_DEVIATION_M, free_travel
+from safediff_core.studies.push_calibration import PAPER_DEVIATION_M, free_travel
 
 
 @pytest.mark.parametrize(("kind", "door"), [("door_push", 36), ("tool_bump", 4)])

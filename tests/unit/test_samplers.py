@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 from test_metrics import make_trace
 
-from safediff_core.perf.samplers import NON_INFERIORITY, non_inferior, paired_differences
+from safediff_core.studies.samplers import NON_INFERIORITY, non_inferior, paired_differences
 
 
 def traces(harmful: list[float], opened: list[bool]) -> pd.DataFrame:

@@ -31,8 +31,8 @@ from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.diffusion import DiffusionConfig
+from safediff_core.models.latency import model_latency_ms
 from safediff_core.paths import relative_to_root
-from safediff_core.perf.ddim_steps import model_latency_ms
 from safediff_core.studies.table1 import interval_cell, interval_scores
 from safediff_core.task.metrics import metrics_over_draws, summarize_episodes
 

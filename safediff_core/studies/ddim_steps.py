@@ -1,6 +1,6 @@
 """Closed-loop success and plan latency against the number of DDIM steps per plan.
 
-A diffusion planner's latency is its DDIM step count times one network pass. Fewer steps are only
+A diffusion planner's latency is its DDIM step count times one network pass (``models.latency``). Fewer steps are only
 worth having if the closed loop does not pay for them, so :func:`ddim_step_table` scores one trained
 checkpoint on the same test scenarios at each step count (SuR, AHF, MHF with their 95% scenario-bootstrap
 intervals) next to the median plan latency at batch 1, the figure a 10 Hz controller waits for.
@@ -12,35 +12,13 @@ import json
 from pathlib import Path
 
 import pandas as pd
-import torch
 
 from safediff_core.models.checkpoint import load_checkpoint
-from safediff_core.models.traced import TracedDenoiser
+from safediff_core.models.latency import model_latency_ms
 from safediff_core.paths import relative_to_root
-from safediff_core.perf.measurement import median_ms
 from safediff_core.studies.seed_study import score_checkpoint
-from safediff_core.utils.threads import torch_threads
 
 DDIM_STEPS = (1, 2, 4, 10)
-
-
-def plan_latency_ms(checkpoint: Path, steps: int, plans: int = 30, threads: int = 2, traced: bool = False) -> float:
-    """Median time of one plan at batch 1 (``steps`` DDIM steps, ``threads`` torch threads), ms; with
-    ``traced``, through the frozen TorchScript denoiser (:mod:`safediff_core.models.traced`)."""
-    model, _, _ = load_checkpoint(Path(checkpoint))
-    return model_latency_ms(model, steps, plans, threads, traced)
-
-
-def model_latency_ms(model, steps: int, plans: int = 30, threads: int = 2, traced: bool = False) -> float:
-    """:func:`plan_latency_ms` of a loaded model."""
-    config = model.model_config
-    generator = torch.Generator().manual_seed(0)
-    image = torch.rand(1, 3, config.image_size, config.image_size, generator=generator)
-    state = torch.randn(1, config.robot_state_dim, generator=generator)
-    force = torch.randn(1, config.force_history, 3, generator=generator)
-    denoiser = TracedDenoiser(model.net) if traced else None
-    with torch_threads(threads):
-        return median_ms(lambda: model.sample(image, state, force, steps=steps, denoiser=denoiser), plans, warmup=True)
 
 
 def ddim_step_table(
