@@ -27,9 +27,9 @@ import json
 import sys
 from pathlib import Path
 
-from safediff_core.data.demonstrator import DEMONSTRATORS
 from safediff_core.errors import ConfigError
 from safediff_core.paths import ProjectPaths, eval_dir
+from safediff_core.policies.demonstrators import DEMONSTRATORS
 from safediff_core.studies.force_reactive import (
     LEARNERS,
     QUESTIONS,

@@ -15,7 +15,7 @@ demonstrator knows the push it applies, and its labels compensate it
 each safe state moves against the push's harmful part by ``P / K``, so the arm's spring cancels what
 the handle would otherwise take. The planner only feels the push through the handle's force.
 
-**The force-reactive demonstrator** (``demonstrator="reactive"``, :data:`DEMONSTRATORS`) labels with
+**The force-reactive demonstrator** (``demonstrator="reactive"``, ``policies.demonstrators.DEMONSTRATORS``) labels with
 the oracle's plan plus a relief computed by a fixed law from the observation alone
 (:class:`~safediff_core.policies.reactive.ReliefLaw`: the state and the force window), and never reads
 the push: under a lean its labels move with the force the lean causes, and under its own perturbation
@@ -30,7 +30,6 @@ cover the states a closed loop of that model visits, which demonstrations alone 
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -40,37 +39,10 @@ from safediff_core.errors import ConfigError
 from safediff_core.policies import OraclePlanner, PlannerContext
 from safediff_core.policies.planners import ArcFollowerConfig, Planner
 from safediff_core.policies.privileged import push_compensated
-from safediff_core.policies.reactive import ForceReactiveOracle, ReliefLaw
 from safediff_core.sim.arc import Z_AXIS, DoorArc
 from safediff_core.sim.env import DoorOpeningEnv
 from safediff_core.sim.randomization import EpisodeParams
 from safediff_core.sim.transforms import quat_from_axis_angle, quat_multiply
-
-DEMONSTRATORS: dict[str, ReliefLaw | None] = {
-    "oracle": None,
-    "reactive": ReliefLaw(),
-}
-"""The labellers by name (``generate --demonstrator NAME``): ``oracle``, the privileged oracle, whose labels
-under a push on the tool compensate the push it applies (``policies.privileged.push_compensated``); ``reactive``, the
-oracle plus the relief :class:`~safediff_core.policies.reactive.ReliefLaw` reads off the observation."""
-
-
-def labeller(
-    name: str, expert: ArcFollowerConfig, arm_stiffness: float | None = None, law: ReliefLaw | None = None
-) -> OraclePlanner:
-    """The planner whose plans label a demonstration, for the arm of ``arm_stiffness`` (``None``: the
-    paper's): the relief law's K is that arm's nominal stiffness. ``law``: another relief law than the
-    demonstrator's own (a study comparing laws)."""
-    if name not in DEMONSTRATORS:
-        raise ConfigError(f"unknown --demonstrator {name!r}: choose one of {', '.join(DEMONSTRATORS)}")
-    if law is not None and DEMONSTRATORS[name] is None:
-        raise ConfigError(f"the {name!r} demonstrator has no relief law to replace")
-    law = law or DEMONSTRATORS[name]
-    if law is None:
-        return OraclePlanner(expert)
-    if arm_stiffness is not None:
-        law = dataclasses.replace(law, stiffness_n_m=float(arm_stiffness))
-    return ForceReactiveOracle(expert, law)
 
 
 def perturbation_offset(params: EpisodeParams, arc: DoorArc, angle: float, t: float) -> np.ndarray:
@@ -136,8 +108,8 @@ def record_demonstration(
     relabelling, see the module docstring); ``offsets`` then hold how far the executed target was
     from the oracle's. ``execute``: the executor plans every that many ticks and its plan's states
     run one per tick in between, as in a closed loop that executes chunks (the oracle labels every
-    tick all the same). ``demonstrator``: the labelling planner (:func:`labeller`; default the oracle on
-    ``expert``'s schedule); only the plain oracle compensates a push on the tool, reading it.
+    tick all the same). ``demonstrator``: the labelling planner (``policies.demonstrators.labeller``;
+    default the oracle on ``expert``'s schedule); only the plain oracle compensates a push on the tool, reading it.
     """
     if execute < 1 or (executor is None and execute != 1):
         raise ConfigError(f"execute must be >= 1, and > 1 only with an executor; got {execute}")

@@ -23,7 +23,6 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from safediff_core.data.demonstrator import DEMONSTRATORS
 from safediff_core.data.index import build_index, read_generation, write_dataset_card
 from safediff_core.data.storage import (
     FORMAT_VERSION,
@@ -35,6 +34,7 @@ from safediff_core.data.storage import (
 )
 from safediff_core.errors import ConfigError
 from safediff_core.paths import dataset_dir
+from safediff_core.policies.demonstrators import DEMONSTRATORS, EXECUTOR_RULES, labeller
 from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
 from safediff_core.sim import robot_model
 from safediff_core.sim.doors import get_door
@@ -50,18 +50,6 @@ from safediff_core.utils.fingerprint import stable_repr, versioned
 from safediff_core.utils.inputs import check_count, check_seed, parse_scheduler, reach_scheduler
 from safediff_core.utils.locks import folder_lock
 from safediff_core.utils.threads import torch_threads
-
-
-def _proprioceptive_rule():
-    from safediff_core.policies.proprioceptive import ProprioceptivePlanner
-
-    return ProprioceptivePlanner()
-
-
-EXECUTOR_RULES = {"proprio": _proprioceptive_rule}
-"""Non-learned executors of relabelled demonstrations, by name: ``proprio``, the proprioceptive rule
-with the catalogue's one radius for every door, whose chunks miss the arc by what that radius gets
-wrong, the error a vision estimate of the door's size leaves and the force then shows."""
 
 
 @dataclass(frozen=True)
@@ -89,7 +77,7 @@ class GenerateConfig:
     """Instead of a trained model, execute a non-learned planner (:data:`EXECUTOR_RULES`) while the
     oracle labels: demonstrations whose executed plans carry the error that planner makes."""
     demonstrator: str = "oracle"
-    """Who labels (``data.demonstrator.DEMONSTRATORS``): ``oracle``, the privileged oracle (compensating a
+    """Who labels (``policies.demonstrators.DEMONSTRATORS``): ``oracle``, the privileged oracle (compensating a
     push it applies on the tool), or ``reactive``, the oracle plus a relief read off the observation."""
     regime: Regime = field(default_factory=Regime)
     """The conditions the demonstrations run under (:class:`~safediff_core.task.regime.Regime`): under a
@@ -247,7 +235,7 @@ def run_shard(task: ShardTask) -> tuple[int, int]:
 
 
 def _run_shard(task: ShardTask) -> tuple[int, int]:
-    from safediff_core.data.demonstrator import labeller, record_demonstration
+    from safediff_core.data.demonstrator import record_demonstration
     from safediff_core.sim.env import DoorOpeningEnv
 
     demonstrator = labeller(task.demonstrator, task.expert, task.arm_stiffness)

@@ -142,7 +142,7 @@ def rule_relabelled_runs(
 ) -> dict[str, Path]:
     """Each of ``start_runs`` trained one DAgger-length round further on the demonstrations plus
     episodes that a non-learned ``rule`` executed in chunks of ``execute`` states, relabelled by the
-    oracle (``data.generate.EXECUTOR_RULES``): the force of those chunks shows the rule's persistent
+    oracle (``policies.demonstrators.EXECUTOR_RULES``): the force of those chunks shows the rule's persistent
     error of the arc, and the labels are the true arc, which is what implicit calibration asks a planner
     to learn. The episodes are the ``onpolicy`` split's seen-door scenarios of base ``seed``."""
     from safediff_core.data.generate import ensure_dataset, fingerprinted_config, generate

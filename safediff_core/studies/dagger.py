@@ -51,7 +51,7 @@ def onpolicy_config(
     covers the executing model's weights: another model's episodes are another dataset). ``regime``: the
     closed loop's conditions (the planned states the model runs per plan; under a periodic push the
     oracle's labels compensate it once begun, ``policies.privileged.push_compensated``); ``demonstrator``:
-    who relabels (``data.demonstrator.DEMONSTRATORS``), the one the demonstrations were labelled by."""
+    who relabels (``policies.demonstrators.DEMONSTRATORS``), the one the demonstrations were labelled by."""
     fields = {"split": "onpolicy", "seed": seed + round_index * ROUND_SEED_STRIDE, "executor": Path(executor_run)}
     fields |= {"regime": regime, "demonstrator": demonstrator}
     return fingerprinted_config(artifacts_dir, profile, "dataset-onpolicy", **fields)

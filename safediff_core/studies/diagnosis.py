@@ -68,9 +68,10 @@ def demonstration_offsets(
 ) -> Offsets:
     """Record ``episodes`` demonstrations of the ``train`` scenarios in ``env_config`` (in this process;
     the images are not needed, so a tiny camera keeps it fast) by ``demonstrator``
-    (``data.demonstrator.DEMONSTRATORS``; ``law``: another relief law for it) with ``expert``'s schedule
+    (``policies.demonstrators.DEMONSTRATORS``; ``law``: another relief law for it) with ``expert``'s schedule
     (default: the paper's arm's) and return their offsets."""
-    from safediff_core.data.demonstrator import labeller, record_demonstration
+    from safediff_core.data.demonstrator import record_demonstration
+    from safediff_core.policies.demonstrators import labeller
     from safediff_core.policies.planners import ArcFollowerConfig
     from safediff_core.sim.env import CameraConfig, DoorOpeningEnv
     from safediff_core.task.scenarios import scenario_set

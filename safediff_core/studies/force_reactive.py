@@ -1,7 +1,7 @@
 """The paper's two questions asked again, on labels a force-using learner can imitate.
 
 SafeDiff V and V+T trained on the force-reactive demonstrator's demonstrations under the default lean
-(``data.demonstrator.DEMONSTRATORS["reactive"]``: the oracle's plan plus a relief that is a fixed law of
+(``policies.demonstrators.DEMONSTRATORS["reactive"]``: the oracle's plan plus a relief that is a fixed law of
 the state and the force window, gated in ``studies.reactive_gate``), with today's recipe and budget,
 then evaluated calm and under the lean, V+T also with its force history replaced (the training mean,
 another training episode's): if V+T's lead is its force's, its ablated twins fall back to V.
@@ -549,7 +549,7 @@ def log_sensitivity(
     log, beside the slope the labels' relief law gives each profile of force."""
     import numpy as np
 
-    from safediff_core.data.demonstrator import DEMONSTRATORS
+    from safediff_core.policies.demonstrators import DEMONSTRATORS
     from safediff_core.studies.force_use import force_sensitivity, lean_signatures
     from safediff_core.training.runs import teacher_checkpoint
 

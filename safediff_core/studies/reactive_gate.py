@@ -1,6 +1,6 @@
 """The force-reactive demonstrator's gate: is it a demonstrator worth imitating, before any model trains on it?
 
-The demonstrator (``data.demonstrator.DEMONSTRATORS["reactive"]``) labels with the oracle's plan plus
+The demonstrator (``policies.demonstrators.DEMONSTRATORS["reactive"]``) labels with the oracle's plan plus
 the relief of :class:`~safediff_core.policies.reactive.ReliefLaw`, a fixed law of the state and the
 force window. Three checks, all on ``val`` scenarios (checkpoint-selection scenarios, never a test set):
 
@@ -216,7 +216,7 @@ def run_gate(episodes: int = 100, probe_episodes: int = 96, seed: int = 0, worke
     law's demonstrations and on the compensating oracle's, the negative control. ``shipped_is_chosen``
     says whether ``DEMONSTRATORS["reactive"]`` (what ``generate --demonstrator reactive`` labels with) is
     the chosen law."""
-    from safediff_core.data.demonstrator import DEMONSTRATORS
+    from safediff_core.policies.demonstrators import DEMONSTRATORS
 
     closed = closed_loops(LAW_GRID, "val", episodes, seed, workers)
     chosen = choose_law(closed, LAW_GRID)

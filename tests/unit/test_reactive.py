@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from safediff_core.data.demonstrator import DEMONSTRATORS, labeller, record_demonstration
+from safediff_core.data.demonstrator import record_demonstration
 from safediff_core.data.generate import GenerateConfig
 from safediff_core.errors import ConfigError
 from safediff_core.policies import OraclePlanner, PlannerContext
+from safediff_core.policies.demonstrators import DEMONSTRATORS, labeller
 from safediff_core.policies.planners import ArcFollowerConfig
 from safediff_core.policies.reactive import ForceReactiveOracle, ReliefLaw
 from safediff_core.sim.disturbance import DEFAULT_KIND
