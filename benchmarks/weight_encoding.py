@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
-from safediff_core.studies.table2 import shipped_sources
+from safediff_core.shipping import shipped_sources
 from safediff_core.studies.weight_encoding import encoding_comparison, encoding_record_markdown
 from safediff_core.utils.measurement import write_measurement
 

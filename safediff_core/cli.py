@@ -387,8 +387,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.command == "student-notebooks":
         return _student_notebooks(args)
     if args.command == "notebooks":
-        from safediff_core.shipping import refresh_pretrained
-        from safediff_core.studies.table2 import shipped_sources
+        from safediff_core.shipping import refresh_pretrained, shipped_sources
         from safediff_core.utils.notebook_runner import run_all
 
         get_profile(args.profile)

@@ -32,13 +32,15 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from safediff_core.data.generate import PREVIEW_EPISODES, ensure_dataset
+from safediff_core.data.generate import PREVIEW_EPISODES, default_dataset_dir, ensure_dataset
 from safediff_core.errors import SafeDiffError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate
 from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
 from safediff_core.paths import ProjectPaths, relative_to_root
-from safediff_core.training.runs import run_is_complete, teacher_checkpoint, train_for_profile
+from safediff_core.task.methods import learned_methods
+from safediff_core.training.real_proxy import trained_recipe_runs
+from safediff_core.training.runs import run_dir_for, run_is_complete, teacher_checkpoint, train_for_profile
 from safediff_core.utils.atomic import temporary_name, write_json_atomic
 from safediff_core.utils.provenance import Stopwatch, write_provenance
 
@@ -280,6 +282,15 @@ def _swap_in(staging: Path, target: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
+def shipped_sources(artifacts_dir: Path, profile: str, seed: int = 0) -> tuple[dict[str, Path], dict[str, Path]]:
+    """The run folders ``make reproduce`` ships (complete or not), as (main-simulator runs by method,
+    real-proxy runs by Table 2 recipe): every learned method's run of the notebooks and notebook 06's
+    trainings (``training.real_proxy.trained_recipe_runs``)."""
+    data = default_dataset_dir(artifacts_dir, profile, seed)
+    main = {m: run_dir_for(artifacts_dir, profile, m, data, seed) for m in learned_methods()}
+    return main, trained_recipe_runs(artifacts_dir, profile, seed)
+
+
 def refresh_pretrained(
     main_runs: Mapping[str, Path],
     proxy_runs: Mapping[str, Path],
@@ -289,7 +300,7 @@ def refresh_pretrained(
 ) -> dict[str, Path]:
     """Ship the completed runs ``make reproduce`` trained (it calls this after its notebooks): the
     main-simulator runs, named by their method, and the real-proxy trainings, named by their Table 2
-    recipe (``studies.table2.shipped_sources`` lists both). Only at the shipped profiles and training
+    recipe (:func:`shipped_sources` lists both). Only at the shipped profiles and training
     seed 0, the notebooks' default."""
     if profile not in SHIPPED_PROFILES or seed != 0:
         return {}

@@ -19,8 +19,9 @@ from pathlib import Path
 from safediff_core.errors import ConfigError
 from safediff_core.evaluation.evaluate import evaluate, evaluate_many
 from safediff_core.shipping import pick_shipped
-from safediff_core.studies.table2 import RECIPES, table2_cell_jobs
+from safediff_core.studies.table2 import table2_cell_jobs
 from safediff_core.task.profiles import get_profile
+from safediff_core.training.real_proxy import RECIPES
 
 
 def shipped_table2_runs(profile: str = "quick", seed: int = 0) -> dict[str, Path]:

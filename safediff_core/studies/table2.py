@@ -23,17 +23,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from safediff_core.data.generate import default_dataset_dir
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_many
 from safediff_core.shipping import pick_shipped
 from safediff_core.sim.disturbance import DEFAULT_KIND
 from safediff_core.sim.domains import SHIFT_GROUPS
 from safediff_core.studies.table1 import benchmark_table
-from safediff_core.task.methods import METHOD_LABELS, SHORT_LABELS, learned_methods
+from safediff_core.task.methods import METHOD_LABELS, SHORT_LABELS
 from safediff_core.task.profiles import Profile
 from safediff_core.task.regime import Regime
-from safediff_core.training import TrainingData, run_dir_for, train_for_profile
+from safediff_core.training import train_for_profile
+from safediff_core.training.real_proxy import RECIPES, training_data
 
 
 @dataclass(frozen=True)
@@ -52,43 +52,12 @@ CELLS: tuple[Cell, ...] = (
 )
 
 
-@dataclass(frozen=True)
-class Recipe:
-    """One row family of Table 2: a method and its training set."""
-
-    key: str
-    method: str
-    training: str
-    """The training set as the paper names it (with "Real-proxy" for our domain)."""
-    fraction: float
-    """Share of the real-proxy demonstrations used (0: none, the zero-shot row)."""
-    pretrained: bool
-    """Starts from the main simulator's model of the same method."""
-    in_paper: bool = True
-
-
-RECIPES: tuple[Recipe, ...] = (
-    Recipe("shf_real", "shf", "Real-proxy 100%", 1.0, False),
-    Recipe("safediff_real", "safediff", "Real-proxy 100%", 1.0, False),
-    Recipe("safediff_sim_real20", "safediff", "Sim 100% + Real-proxy 20%", 0.2, True),
-    Recipe("safediff_sim", "safediff", "Sim 100% (zero-shot, ours)", 0.0, True, in_paper=False),
-    Recipe("haptic_act_sim", "haptic_act", "Sim 100% (zero-shot, ours)", 0.0, True, in_paper=False),
-    Recipe("haptic_act_sim_real20", "haptic_act", "Sim 100% + Real-proxy 20%", 0.2, True, in_paper=False),
-)
 ZERO_SHOT = tuple(r for r in RECIPES if r.fraction == 0.0)
 FINE_TUNED_OF = {"safediff_sim": "safediff_sim_real20", "haptic_act_sim": "haptic_act_sim_real20"}
 """Each zero-shot simulation model's 20% fine-tuned version: the recovery it achieves is measured."""
 PAPER_TRAINING = {"Real-proxy 100%": "Real 100%", "Sim 100% + Real-proxy 20%": "Sim 100% + Real 20%"}
 """Our training-set names -> the paper's, to put its rows beside ours."""
 TABLE2_METRICS = ("SuR", "AHF", "MHF", "SaR95@10", "SaR80@10", "SaR95@15", "SaR80@15")
-
-
-def training_data(recipe: Recipe, proxy_dataset: Path, sim_run: Path) -> TrainingData | None:
-    """What ``recipe`` trains on; ``None`` for the zero-shot row (it uses ``sim_run`` as it is)."""
-    if recipe.fraction == 0.0:
-        return None
-    init = Path(sim_run) / "best" if recipe.pretrained else None
-    return TrainingData(Path(proxy_dataset), "proxy_train", recipe.fraction, init)
 
 
 def recipe_runs(
@@ -110,29 +79,6 @@ def recipe_runs(
         shipped = pick_shipped(profile, recipe.key, seed, use_pretrained)
         runs[recipe.key] = shipped or train_for_profile(data, artifacts_dir, profile, recipe.method, seed=seed)
     return runs
-
-
-def trained_recipe_runs(artifacts_dir: Path, profile: str, seed: int = 0) -> dict[str, Path]:
-    """Where ``make reproduce`` keeps each trained recipe's run (the rows with real-proxy data),
-    complete or not: the runs :func:`recipe_runs` trains from the notebooks' simulation runs."""
-    sim_data = default_dataset_dir(artifacts_dir, profile, seed)
-    proxy_data = default_dataset_dir(artifacts_dir, profile, seed, split="proxy_train")
-    runs = {}
-    for recipe in RECIPES:
-        sim_run = run_dir_for(artifacts_dir, profile, recipe.method, sim_data, seed)
-        data = training_data(recipe, proxy_data, sim_run)
-        if data is not None:
-            runs[recipe.key] = run_dir_for(artifacts_dir, profile, recipe.method, data, seed)
-    return runs
-
-
-def shipped_sources(artifacts_dir: Path, profile: str, seed: int = 0) -> tuple[dict[str, Path], dict[str, Path]]:
-    """The run folders ``make reproduce`` ships (complete or not), as (main-simulator runs by method,
-    real-proxy runs by Table 2 recipe): every learned method's run of the notebooks and notebook 06's
-    trainings (:func:`trained_recipe_runs`)."""
-    data = default_dataset_dir(artifacts_dir, profile, seed)
-    main = {m: run_dir_for(artifacts_dir, profile, m, data, seed) for m in learned_methods()}
-    return main, trained_recipe_runs(artifacts_dir, profile, seed)
 
 
 def table2(traces: dict[tuple[str, str], pd.DataFrame], resamples: int = 1000, seed: int = 0) -> pd.DataFrame:

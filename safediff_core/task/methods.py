@@ -223,7 +223,7 @@ def get_method(name: str) -> MethodRecord:
 
 
 TRAINING_SUFFIXES = ("_real", "_sim_real20", "_sim")
-"""Suffixes of the keys of a method trained on another set (Table 2's recipes, ``studies.table2.RECIPES``:
+"""Suffixes of the keys of a method trained on another set (Table 2's recipes, ``training.real_proxy.RECIPES``:
 real-proxy demonstrations, simulation plus a fifth of them, simulation alone)."""
 
 

@@ -17,9 +17,9 @@ from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.safediff import SafeDiffConfig
 from safediff_core.models.weight_encoding import SCALE_SUFFIX, decode_state, encode_state
 from safediff_core.shipping import check_deviations, check_pretrained, export_pretrained, shipped_run, source_run_name
-from safediff_core.studies.table2 import RECIPES
 from safediff_core.task.methods import learned_methods
 from safediff_core.training import TrainConfig, train_planner
+from safediff_core.training.real_proxy import RECIPES
 
 TINY = SafeDiffConfig(dims=(16, 32), image_channels=(8, 8, 8, 8), image_embed_dim=16, force_token_dim=16)
 

@@ -32,7 +32,7 @@ def test_a_variant_takes_its_methods_hue_and_an_unknown_key_the_fallback():
     assert base_method("safediff_v+dagger") == "safediff_v"
     assert base_method("haptic_act_sim_real20") == "haptic_act"
     assert base_method("safediff_vanilla") is None, "a key is a method's by a known suffix, not a prefix"
-    from safediff_core.studies.table2 import RECIPES
+    from safediff_core.training.real_proxy import RECIPES
 
     assert all(base_method(recipe.key) == recipe.method for recipe in RECIPES)
     colours = method_colours(["safediff", "safediff+dagger", "safediff_sim_real20", "mystery"])
