@@ -23,80 +23,13 @@ force on each push's first tick, on the rest of the push and between pushes.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from safediff_core.errors import ConfigError
-from safediff_core.paths import ProjectPaths, eval_dir
+from safediff_core.paths import ProjectPaths
 from safediff_core.policies.demonstrators import DEMONSTRATORS
-from safediff_core.studies.force_reactive import (
-    LEARNERS,
-    QUESTIONS,
-    SELECTIONS,
-    Confirmation,
-    evaluate_references,
-    evaluate_runs,
-    lean_tick_forces,
-    log_sensitivity,
-    study_markdown,
-    study_runs,
-)
-from safediff_core.utils.atomic import write_text_atomic
-from safediff_core.utils.results_log import read_rows
-
-
-def main(args: argparse.Namespace, paths: ProjectPaths) -> None:
-    sensitivity = args.results.with_name(args.results.stem + "_sensitivity.json")
-    lean_ticks = args.results.with_name(args.results.stem + "_lean_ticks.json")
-
-    def markdown() -> None:
-        text = study_markdown(read_rows(args.results), read_rows(sensitivity), read_rows(lean_ticks))
-        write_text_atomic(args.results.with_suffix(".md"), text)
-
-    if args.lean_ticks:  # a reading of the saved traces: nothing is evaluated again
-        lean_tick_forces(lean_ticks, read_rows(args.results), eval_dir(paths.artifacts, "quick"))
-        markdown()
-        return
-    question = "" if args.question == "q2" else f"_{args.question}"
-    declaration = args.results.with_name(f"{args.results.stem}{question}_confirmation.json")
-    if args.declare:
-        confirmation = Confirmation(
-            args.split, args.scenario_seed, args.episodes, tuple(args.seeds), tuple(args.labels), args.selection,
-            args.epochs, tuple(args.methods), args.note,
-        )  # fmt: skip
-        record = confirmation.declare(declaration, read_rows(args.results))
-        print(json.dumps(record, indent=2))
-        return
-    if args.references:  # the non-learned planners on the same scenarios: nothing trained, nothing chosen
-        evaluate_references(
-            args.results, paths.artifacts, "quick", args.split, args.episodes, args.scenario_seed,
-            QUESTIONS[args.question],
-        )  # fmt: skip
-        markdown()
-        return
-    confirmation = Confirmation.read(declaration) if args.split != "val" else None
-    for labels in args.labels:
-        for seed in args.seeds:
-            if confirmation is not None:
-                confirmation.check(
-                    args.split, args.scenario_seed, args.episodes, args.selection, args.epochs, labels, seed,
-                    tuple(args.methods),
-                )  # fmt: skip
-            runs = study_runs(paths.artifacts, "quick", seed, args.selection, tuple(args.methods), args.epochs, labels)
-            evaluate_runs(
-                args.results, paths.artifacts, "quick", runs, labels, args.selection, seed, split=args.split,
-                episodes=args.episodes, scenario_seed=args.scenario_seed, epochs=args.epochs,
-                conditions=QUESTIONS[args.question],
-            )  # fmt: skip
-            if "safediff" in runs:
-                log_sensitivity(
-                    sensitivity, runs["safediff"], labels, args.selection, seed, epochs=args.epochs,
-                    split=args.split, scenario_seed=args.scenario_seed,
-                )  # fmt: skip
-            markdown()
-    print(args.results.with_suffix(".md").read_text())
-
+from safediff_core.studies.force_reactive import LEARNERS, QUESTIONS, SELECTIONS, main
 
 if __name__ == "__main__":
     paths = ProjectPaths.find()
@@ -118,6 +51,6 @@ if __name__ == "__main__":
     parser.add_argument("--note", default="", help="with --declare: why these settings")
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "force_reactive.json")
     try:
-        main(parser.parse_args(), paths)
+        print(main(paths.artifacts, **vars(parser.parse_args())))
     except ConfigError as err:
         sys.exit(f"force_reactive: {err}")

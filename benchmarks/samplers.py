@@ -15,18 +15,12 @@ Trains what is missing into ``artifacts/quick/sampler_study/<method>-<variant>``
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-from safediff_core.data.generate import ensure_dataset
+from safediff_core.errors import ConfigError
 from safediff_core.paths import ProjectPaths
-from safediff_core.studies.samplers import (
-    SAMPLER_VARIANTS,
-    SamplerEntry,
-    sampler_markdown,
-    sampler_record,
-    train_variants,
-)
-from safediff_core.utils.measurement import write_measurement
+from safediff_core.studies.samplers import SAMPLER_VARIANTS, main
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -40,26 +34,8 @@ if __name__ == "__main__":
         "--ddim-steps", type=int, nargs="+", default=[1, 2, 10], help="the teacher's rows (2 is the reference)"
     )
     parser.add_argument("--student", type=Path, default=None, help="a distilled checkpoint to score beside them")
-    args = parser.parse_args()
     paths = ProjectPaths.find()
-    teacher = args.teacher or paths.root / "pretrained" / "quick" / args.method
-    dataset = ensure_dataset(paths.artifacts, "quick", seed=0)
-    study = paths.artifacts / "quick" / "sampler_study"
-    runs = train_variants(
-        args.method, dataset, teacher, study, tuple(args.variants), seed=args.seed, epochs=args.epochs
-    )
-    entries = [SamplerEntry(f"ddim-{k}", teacher, k) for k in sorted({2, *args.ddim_steps})]
-    suffix = f"-{args.epochs}ep" if args.epochs else ""
-    for name in ("ddim-small", "flow-small"):
-        entries += [SamplerEntry(f"{name}{suffix}-{k}", runs[name], k) for k in (1, 2) if name in runs]
-    if "distilled" in runs:
-        entries.append(SamplerEntry(f"distilled{suffix}", runs["distilled"]))
-    if args.student is not None:
-        entries.append(SamplerEntry("student", args.student))
-    out = paths.benchmark_results / f"samplers_{args.method}{suffix}.json"
-
-    def measure() -> dict:
-        return sampler_record(entries, args.method, "ddim-2", args.episodes, dataset)
-
-    write_measurement(out, measure, sampler_markdown)
-    print(out.with_suffix(".md").read_text())
+    try:
+        print(main(paths.artifacts, paths.benchmark_results, **vars(parser.parse_args())))
+    except ConfigError as err:
+        sys.exit(f"samplers: {err}")

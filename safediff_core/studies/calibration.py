@@ -32,21 +32,24 @@ every state.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 from tqdm.auto import tqdm
 
+from safediff_core.errors import ConfigError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.paths import eval_dir
 from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.methods import get_method
 from safediff_core.task.regime import CALM, Regime
+from safediff_core.utils.atomic import write_text_atomic
 from safediff_core.utils.provenance import last_change, machine_description
-from safediff_core.utils.results_log import ResultsLog
+from safediff_core.utils.results_log import ResultsLog, read_rows
 
 AXES = ("execute", "lean_n", "arm_stiffness", "grasp_shift_mm")
 """The axes :func:`run_axis` knows how to set on an evaluation: ``execute`` (planned states per plan),
@@ -267,7 +270,9 @@ def _config(
     )
 
 
-def _scores(traces: pd.DataFrame, disturbed: bool) -> dict:
+def cell_scores(traces: pd.DataFrame, disturbed: bool) -> dict:
+    """SuR, AHF and MHF of one cell's traces with 95 % scenario-bootstrap intervals; ``disturbed``: also
+    ``SuR_a``, every state counted (``SuR`` exempts each push's first tick)."""
     return interval_scores(traces, REPORTED, strict_success=disturbed)
 
 
@@ -308,7 +313,7 @@ def run_axis(
                 if variant.train_seed is not None:
                     folder += f"-{row['training'] or 'run'}-s{variant.train_seed}"
                 _, traces = evaluate_once(config, Path(eval_root) / folder, progress=False)
-                entry |= row | _scores(traces, disturbed=not config.regime.calm)
+                entry |= row | cell_scores(traces, disturbed=not config.regime.calm)
                 entry |= {"episodes": episodes, "scenario_seed": seed}
     return log.rows
 
@@ -439,51 +444,79 @@ def learner_gaps(rows: list[dict], axis: str, value: int) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-REFERENCE_PARTS = {
-    "admittance (arc fit + force)": {},
-    "arc fit only (gain 0)": {"gain": 0.0},
-    "force only (fit held at the prior)": {"prior_weight": 1.0},
-    "oracle compensating felt pushes (privileged)": None,
-}
-"""The admittance planner with one of its two parts switched off (``policies.admittance``), to show
-which (the arc refitted to the travelled tool positions, or the relief of the measured harmful force)
-carries it where others fail; and, under a push, the oracle that also knows each push once it has begun
-and moves its plan against it (``policies.privileged.push_compensated``): what a planner that feels the
-push at 10 Hz and answers it perfectly could reach. ``None`` marks that privileged planner."""
+TRAININGS = ("shipped", "selected", "dagger", "rule", "push", "push4", "push4_dagger", "stiff")
+"""How the learned planners of a study run are trained (``benchmarks/calibration_study.py --training``):
+``shipped``, the shipped ``quick`` models (selected replanning every tick); ``selected``, trained with the
+``quick`` recipe per training seed, each checkpoint selected on rollouts in the regime it is evaluated in;
+``dagger``, those after one DAgger round in the same regime (``studies.dagger``); ``rule``, those trained as
+long again on the demonstrations plus episodes the proprioceptive rule executed in the same chunks,
+relabelled by the oracle; ``push``, trained on demonstrations under the lean whose labels compensate each
+lean once begun; ``push4``, the same for 4 epochs, selected under the lean; ``push4_dagger``, those after
+one DAgger round under the lean; ``stiff``, trained on demonstrations on the arm of each ``arm_stiffness``
+point, selected on that arm."""
 
 
-def reference_parts(
-    values: tuple[int, ...], episodes: int = 40, seed: int = 0, lean_n: float | None = None
+def trained_runs(artifacts_dir: Path, training: str, axis: str, value: int, seed: int) -> dict[str, Path]:
+    """V's and V+T's runs for ``training`` (:data:`TRAININGS`) at ``value`` of ``axis``, training seed
+    ``seed``, trained at ``quick`` where missing (the shipped models need none)."""
+    from safediff_core.shipping import shipped_run
+
+    execute = value if axis == "execute" else 1  # the regime the models are selected in
+    if training == "shipped":
+        return {m: shipped_run("quick", m) for m in ("safediff_v", "safediff")}
+    if training == "push":
+        return push_trained_runs(artifacts_dir, "quick", seed)
+    if training.startswith("push4"):
+        runs = push_trained_runs(artifacts_dir, "quick", seed, epochs=4, select_under_push=True)
+        if training == "push4_dagger":  # their own loops under the lean, relabelled compensating it
+            lean = push_dataset(artifacts_dir, "quick")
+            runs = dagger_runs(artifacts_dir, "quick", runs, execute, seed, lean, "tool_lean")
+        return runs
+    if training == "stiff":
+        return stiffness_trained_runs(artifacts_dir, "quick", seed, arm_setting(value))
+    runs = selected_runs(artifacts_dir, "quick", execute, seed)
+    if training == "dagger":
+        return dagger_runs(artifacts_dir, "quick", runs, execute, seed)
+    if training == "rule":
+        return rule_relabelled_runs(artifacts_dir, "quick", runs, execute, seed)
+    return runs
+
+
+def main(
+    artifacts: Path,
+    results: Path,
+    *,
+    axis: str = "execute",
+    values: Sequence[int] = (1, 2, 4, 8),
+    training: str = "shipped",
+    seeds: Sequence[int] = (0,),
+    episodes: int = 40,
+    references: Sequence[str] = ("oracle", "admittance", "proprio", "geometric"),
+    scheduler: str | None = None,
 ) -> list[dict]:
-    """Each of :data:`REFERENCE_PARTS` on the study's ``test_unseen`` scenarios at each number of
-    planned states executed per plan, calm or under the lean on the tool at ``lean_n`` N; one row
-    each, with 95 % scenario-bootstrap intervals (``SuR``: under the lean each push's first tick exempt;
-    ``SuR_a``: every state counted)."""
-    import dataclasses
+    """``benchmarks/calibration_study.py``: every reference and V, V+T (force intact and ablated) of
+    ``training`` per seed at each of ``values`` of ``axis``, evaluated into the results log ``results``
+    (resumable); on the ``execute`` axis also V+T's force sensitivity in its regime
+    (``<stem>_sensitivity.json``). Rewrites the markdown beside ``results`` and returns the log's rows."""
+    if axis not in AXES or training not in TRAININGS:
+        raise ConfigError(f"unknown axis {axis!r} or training {training!r}: axes {AXES}, trainings {TRAININGS}")
+    if training == "stiff" and axis != "arm_stiffness":
+        raise ConfigError("--training stiff trains on the arm of each point of --axis arm_stiffness")
+    sensitivity = results.with_name(results.stem + "_sensitivity.json")
 
-    from safediff_core.policies import AdmittanceConfig, AdmittancePlanner, run_episode
-    from safediff_core.policies.privileged import PushCompensatingOracle
-    from safediff_core.sim.env import DoorOpeningEnv
-    from safediff_core.task.scenarios import scenario_set
+    def variants_at(value: int) -> list[Variant]:
+        variants = reference_variants(tuple(references))
+        for seed in seeds:
+            runs = trained_runs(artifacts, training, axis, value, seed)
+            variants += learned_variants(runs, seed)
+            if axis == "execute":  # the probe plans calm: its regime is the executed states
+                run_sensitivity(sensitivity, runs["safediff"], axis, value, training, seed)
+        return variants
 
-    regime = CALM if lean_n is None else CALM.replace(disturbance="tool_lean", disturbance_size=lean_n)
-    env = DoorOpeningEnv(regime.env_config("test_unseen", render=False))
-    rows = []
-    try:
-        for value in values:
-            for name, change in REFERENCE_PARTS.items():
-                if change is None:
-                    if lean_n is None:
-                        continue  # without a push it is the oracle
-                    planner = PushCompensatingOracle(env)
-                else:
-                    planner = AdmittancePlanner(admittance=dataclasses.replace(AdmittanceConfig(), **change))
-                traces = [
-                    run_episode(env, planner, seed=s.seed, door_id=s.door_id, episode=s.index, execute=value).trace
-                    for s in scenario_set("test_unseen", episodes, seed)
-                ]
-                scores = _scores(pd.concat(traces, ignore_index=True), disturbed=lean_n is not None)
-                rows.append({"execute": value, "lean_n": lean_n, "variant": name, "episodes": episodes, **scores})
-    finally:
-        env.close()
+    rows = run_axis(
+        axis, tuple(values), variants_at, results, eval_dir(artifacts, "quick"), episodes=episodes,
+        training=training, scheduler=scheduler,
+    )  # fmt: skip
+    markdown = calibration_markdown(rows, sensitivity=read_rows(sensitivity))  # rows of many calls: no one wall time
+    write_text_atomic(results.with_suffix(".md"), markdown)
     return rows

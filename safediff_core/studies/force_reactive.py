@@ -22,7 +22,7 @@ are reported. Everything else is today's recipe and budget.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -36,9 +36,9 @@ from safediff_core.paths import eval_dir
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.regime import CALM, LEAN, Regime
-from safediff_core.utils.atomic import write_json_atomic
+from safediff_core.utils.atomic import write_json_atomic, write_text_atomic
 from safediff_core.utils.provenance import git_commit
-from safediff_core.utils.results_log import ResultsLog
+from safediff_core.utils.results_log import ResultsLog, read_rows
 
 CONDITIONS: dict[str, Regime] = {"calm": CALM, "lean": LEAN}
 """The second question's conditions: does the relief the labels teach answer a push on the arm?"""
@@ -572,3 +572,77 @@ def log_sensitivity(
             )
             entry |= row | {"run": Path(run).name} | laws | measured
     return log.rows
+
+
+def main(
+    artifacts: Path,
+    results: Path,
+    *,
+    split: str = "val",
+    scenario_seed: int = 0,
+    episodes: int = 40,
+    seeds: Sequence[int] = (0,),
+    selection: str = "calm",
+    epochs: int | None = None,
+    methods: Sequence[str] = LEARNERS,
+    labels: Sequence[str] = ("reactive",),
+    question: str = "q2",
+    declare: bool = False,
+    references: bool = False,
+    lean_ticks: bool = False,
+    note: str = "",
+) -> str:
+    """``benchmarks/force_reactive.py``: one of four jobs on the study's results log ``results`` (and the
+    logs beside it: V+T's force sensitivity ``<stem>_sensitivity.json``, the lean's ticks
+    ``<stem>_lean_ticks.json``), then its markdown rewritten and returned.
+
+    ``declare``: write the confirmation these options describe (``<stem>_confirmation.json``, the first
+    question's ``<stem>_q1_confirmation.json``) and return it; ``references``: the non-learned planners on
+    the same scenarios (nothing trained or chosen); ``lean_ticks``: read the lean rows' saved traces
+    (nothing evaluated again); otherwise train where missing and evaluate every cell, on a test split only
+    as declared."""
+    sensitivity_log = beside(results, "_sensitivity")
+    question_suffix = "" if question == "q2" else f"_{question}"
+    declaration = beside(results, f"{question_suffix}_confirmation")
+    if declare:
+        confirmation = Confirmation(
+            split, scenario_seed, episodes, tuple(seeds), tuple(labels), selection, epochs, tuple(methods), note
+        )
+        return json.dumps(confirmation.declare(declaration, read_rows(results)), indent=2)
+    if lean_ticks and not results.exists():
+        raise ConfigError(f"{results} does not exist: --lean-ticks reads the lean rows of a study that has run")
+    if lean_ticks:
+        lean_tick_forces(beside(results, "_lean_ticks"), read_rows(results), eval_dir(artifacts, "quick"))
+    elif references:
+        evaluate_references(results, artifacts, "quick", split, episodes, scenario_seed, QUESTIONS[question])
+    else:
+        confirmation = Confirmation.read(declaration) if split != "val" else None
+        for label in labels:
+            for seed in seeds:
+                if confirmation is not None:
+                    confirmation.check(split, scenario_seed, episodes, selection, epochs, label, seed, tuple(methods))
+                runs = study_runs(artifacts, "quick", seed, selection, tuple(methods), epochs, label)
+                evaluate_runs(
+                    results, artifacts, "quick", runs, label, selection, seed, split=split, episodes=episodes,
+                    scenario_seed=scenario_seed, epochs=epochs, conditions=QUESTIONS[question],
+                )  # fmt: skip
+                if "safediff" in runs:
+                    log_sensitivity(
+                        sensitivity_log, runs["safediff"], label, selection, seed, epochs=epochs, split=split,
+                        scenario_seed=scenario_seed,
+                    )  # fmt: skip
+                write_study_markdown(results)  # a long run's tables are current after each training seed
+    return write_study_markdown(results)
+
+
+def beside(results: Path, suffix: str) -> Path:
+    """The log kept beside the results log ``results``: ``<stem><suffix>.json``."""
+    return results.with_name(f"{results.stem}{suffix}.json")
+
+
+def write_study_markdown(results: Path) -> str:
+    """Rewrite ``results``' markdown (``.md`` beside it) from the study's three logs; return it."""
+    sensitivity = read_rows(beside(results, "_sensitivity"))
+    text = study_markdown(read_rows(results), sensitivity, read_rows(beside(results, "_lean_ticks")))
+    write_text_atomic(results.with_suffix(".md"), text)
+    return text

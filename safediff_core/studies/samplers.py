@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +26,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from safediff_core.data.generate import ensure_dataset
 from safediff_core.data.windows import WindowDataset
 from safediff_core.errors import ConfigError
 from safediff_core.evaluation.config import EvalConfig
@@ -32,9 +34,11 @@ from safediff_core.evaluation.evaluate import evaluate
 from safediff_core.models.checkpoint import load_checkpoint
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.latency import model_latency_ms
-from safediff_core.paths import relative_to_root
+from safediff_core.paths import profile_dir, relative_to_root
+from safediff_core.shipping import shipped_run
 from safediff_core.studies.table1 import interval_cell, interval_scores
 from safediff_core.task.metrics import metrics_over_draws, summarize_episodes
+from safediff_core.utils.measurement import write_measurement
 
 NON_INFERIORITY = {"SuR": -3.0, "AHF": 0.3}
 SPREAD = {"episodes": 4, "draws": 8}
@@ -260,3 +264,47 @@ def plan_spread(
     spread = np.linalg.norm(positions.std(axis=1), axis=-1).mean()
     error = np.linalg.norm(positions - labels, axis=-1).mean()
     return {"spread_mm": 1e3 * float(spread), "error_mm": 1e3 * float(error), "windows": n, "draws": draws}
+
+
+def main(
+    artifacts: Path,
+    results_dir: Path,
+    *,
+    method: str = "safediff",
+    teacher: Path | None = None,
+    episodes: int = 150,
+    seed: int = 0,
+    variants: Sequence[str] = SAMPLER_VARIANTS,
+    epochs: int | None = None,
+    ddim_steps: Sequence[int] = (1, 2, 10),
+    student: Path | None = None,
+) -> str:
+    """``benchmarks/samplers.py``: the candidate samplers of ``method`` trained where missing (training seed
+    ``seed``, ``epochs`` or the recipe's), scored beside ``teacher`` (default: the shipped ``quick`` model) at
+    each of ``ddim_steps`` and DDIM 2 (the reference) on ``episodes`` paired scenarios, with ``student``
+    if given; the record ``samplers_<method>[-<epochs>ep].json`` is written into ``results_dir`` with its
+    markdown, which is returned."""
+    teacher = teacher or shipped_run("quick", method)
+    if teacher is None:
+        raise ConfigError(f"no shipped quick model of {method!r} to be the teacher: pass --teacher RUN_DIR")
+    dataset = ensure_dataset(artifacts, "quick", seed=0)
+    runs = train_variants(
+        method,
+        dataset,
+        teacher,
+        profile_dir(artifacts, "quick") / "sampler_study",
+        tuple(variants),
+        seed=seed,
+        epochs=epochs,
+    )
+    entries = [SamplerEntry(f"ddim-{k}", teacher, k) for k in sorted({2, *ddim_steps})]
+    suffix = f"-{epochs}ep" if epochs else ""
+    for name in ("ddim-small", "flow-small"):
+        entries += [SamplerEntry(f"{name}{suffix}-{k}", runs[name], k) for k in (1, 2) if name in runs]
+    if "distilled" in runs:
+        entries.append(SamplerEntry(f"distilled{suffix}", runs["distilled"]))
+    if student is not None:
+        entries.append(SamplerEntry("student", student))
+    out = Path(results_dir) / f"samplers_{method}{suffix}.json"
+    write_measurement(out, lambda: sampler_record(entries, method, "ddim-2", episodes, dataset), sampler_markdown)
+    return out.with_suffix(".md").read_text()
