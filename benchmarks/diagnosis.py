@@ -11,13 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from safediff_core.studies.diagnosis import (
-    arm_label_slopes,
-    arm_label_slopes_markdown,
-    grasp_probe,
-    grasp_probe_markdown,
-)
-from safediff_core.utils.measurement import write_measurement
+from safediff_core.studies.diagnosis import main
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
@@ -25,13 +19,4 @@ if __name__ == "__main__":
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--arms", nargs="+", type=float, help="arm stiffness means (N/m): the label slopes per arm")
-    args = parser.parse_args()
-    if args.arms:
-        out = args.out.with_name(args.out.stem + "_arms.json")
-        write_measurement(
-            out, lambda: arm_label_slopes(tuple(args.arms), args.episodes, args.seed), arm_label_slopes_markdown
-        )
-    else:
-        out = args.out
-        write_measurement(out, lambda: grasp_probe(args.episodes, args.seed), grasp_probe_markdown)
-    print(Path(out).with_suffix(".md").read_text())
+    print(main(**vars(parser.parse_args())))

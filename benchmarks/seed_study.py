@@ -12,12 +12,10 @@ rewritten from them (``safediff_core.studies.seed_study.run_study``).
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-from safediff_core.data.generate import GenerateConfig, default_dataset_dir, generate
-from safediff_core.paths import ProjectPaths, profile_dir
-from safediff_core.studies.seed_study import STUDY_VARIANTS, run_study, study_markdown, study_runs
+from safediff_core.paths import ProjectPaths
+from safediff_core.studies.seed_study import STUDY_VARIANTS, main
 
 if __name__ == "__main__":
     paths = ProjectPaths.find()
@@ -31,10 +29,4 @@ if __name__ == "__main__":
     parser.add_argument("--episodes", type=int, default=40, help="scenarios of --split (base seed 0)")
     parser.add_argument("--artifacts", type=Path, default=paths.artifacts)
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "seed_study.json")
-    args = parser.parse_args()
-    dataset = default_dataset_dir(args.artifacts, args.profile)
-    generate(GenerateConfig(split="train", out=dataset, profile=args.profile, workers=2))
-    runs = study_runs(args.runs, args.variant, args.tag, args.epochs)
-    study_dir = profile_dir(args.artifacts, args.profile) / "seed_study"
-    run_study(runs, args.results, dataset, study_dir, profile=args.profile, split=args.split, episodes=args.episodes)
-    args.results.with_suffix(".md").write_text(study_markdown(json.loads(args.results.read_text())))
+    print(main(**vars(parser.parse_args())))

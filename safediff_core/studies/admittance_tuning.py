@@ -12,7 +12,8 @@ each row saved as it finishes (resumable); :func:`best_gains` picks the pair wit
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import pandas as pd
@@ -23,6 +24,8 @@ from safediff_core.sim.env import DoorOpeningEnv
 from safediff_core.studies.table1 import interval_scores, readings_cells
 from safediff_core.task.regime import Regime
 from safediff_core.task.scenarios import scenario_set
+from safediff_core.utils.atomic import write_text_atomic
+from safediff_core.utils.provenance import machine_description
 from safediff_core.utils.results_log import ResultsLog
 
 
@@ -85,3 +88,32 @@ def gains_markdown(rows: list[dict]) -> str:
     for r in rows:
         lines.append(f"| {r['split']} | {r['gain']:g} | {r['leak']:g} | {readings_cells(r)} | `{r['commit'][:8]}` |")
     return "\n".join(lines) + "\n"
+
+
+def main(
+    results: Path,
+    *,
+    gains: Sequence[float] = (0.5, 0.8, 1.0),
+    leaks: Sequence[float] = (0.02, 0.1, 0.3),
+    episodes: int = 40,
+) -> str:
+    """``benchmarks/admittance_tuning.py``: the (gain, leak) grid under the lean on ``episodes`` ``val``
+    scenarios, then on as many ``test_unseen`` scenarios only the pair chosen on ``val`` (:func:`best_gains`)
+    and the calm defaults, into the results log ``results``; the markdown beside it is rewritten and returned."""
+    start = time.perf_counter()
+    rows = gain_grid(tuple(gains), tuple(leaks), results, "val", episodes)
+    gain, leak = best_gains(rows)
+    defaults = AdmittanceConfig()
+    for pair in {(gain, leak), (defaults.gain, defaults.leak)}:
+        rows = gain_grid((pair[0],), (pair[1],), results, "test_unseen", episodes)
+    head = (
+        f"The admittance planner under the periodic 25 N lean on the arm, {episodes} scenarios per row "
+        f"(base seed 0), 95% scenario-bootstrap intervals; SuR (a): every state counts toward the 20 N peak, "
+        f"SuR (b): each push's first policy tick exempt. The grid on `val`; on `test_unseen` only the pair "
+        f"chosen on `val` (gain {gain:g}, leak {leak:g}) and the calm defaults (gain {defaults.gain:g}, leak "
+        f"{defaults.leak:g}). Machine: {machine_description()['processor']}, "
+        f"{(time.perf_counter() - start) / 60:.1f} min for what this call ran.\n\n"
+    )
+    text = head + gains_markdown(rows)
+    write_text_atomic(results.with_suffix(".md"), text)
+    return text

@@ -14,19 +14,21 @@ demonstrations keep their pace), summed over the arms. Test scenarios are only f
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import pandas as pd
 from tqdm.auto import tqdm
 
 from safediff_core.policies import OraclePlanner, run_episode
-from safediff_core.policies.planners import ArcFollowerConfig, schedule_for_arm_stiffness
+from safediff_core.policies.planners import GAIN_EXPONENT, LEAD_EXPONENT, ArcFollowerConfig, schedule_for_arm_stiffness
 from safediff_core.sim.env import DoorOpeningEnv
 from safediff_core.sim.stiffness import PAPER_ARM_STIFFNESS
 from safediff_core.studies.table1 import interval_cell, interval_scores
 from safediff_core.task.regime import Regime
 from safediff_core.task.scenarios import scenario_set
+from safediff_core.utils.atomic import write_text_atomic
+from safediff_core.utils.provenance import machine_description
 from safediff_core.utils.results_log import ResultsLog
 
 MIN_SUR = 99.0
@@ -110,3 +112,38 @@ def schedule_markdown(rows: list[dict]) -> str:
             f"{r['ticks']:.1f} | {r['seconds']:.0f} | `{r['commit'][:8]}` |"
         )
     return "\n".join(lines) + "\n"
+
+
+def main(
+    results: Path,
+    *,
+    arms: Sequence[float] = (3000.0, 5000.0, 8000.0),
+    lead_exponents: Sequence[float] = (0.4, 0.5, 0.6),
+    gain_exponents: Sequence[float] = (2.0, 3.0, 4.0),
+    episodes: int = 40,
+    test_episodes: int = 150,
+) -> str:
+    """``benchmarks/arm_stiffness_schedule.py``: the grid of (lead, gain) exponents on ``episodes`` ``val``
+    scenarios per arm, the pair chosen there (:func:`best_exponents`) and today's schedule (a = b = 0) on
+    ``test_episodes`` ``test_unseen`` scenarios, into the results log ``results``; the markdown beside it
+    is rewritten and returned."""
+    pairs = tuple((a, b) for a in lead_exponents for b in gain_exponents)
+    rows = schedule_grid(tuple(arms), pairs, results, "val", episodes)
+    chosen = best_exponents(rows)
+    for pair in (chosen, (0.0, 0.0)):
+        rows = schedule_grid(tuple(arms), (pair,), results, "test_unseen", test_episodes)
+    in_code = (LEAD_EXPONENT, GAIN_EXPONENT)
+    head = (
+        f"The oracle on arms of mean stiffness {', '.join(f'{a:g}' for a in arms)} N/m (the paper's spread, "
+        f"100 N/m), its lead scaled by r**a and its speed regulator's gain by r**b, r = K_s(3000)/K_s(arm); "
+        f"95% scenario-bootstrap intervals, base seed 0; ticks: mean episode length (0.1 s each). The grid on "
+        f"{episodes} `val` scenarios; chosen there (every door open on every arm, then the pace of the "
+        f"paper's arm): a = {chosen[0]:g}, b = {chosen[1]:g}"
+        + ("" if chosen == in_code else f" (the code's defaults: a = {in_code[0]:g}, b = {in_code[1]:g}; update them)")
+        + f". On {test_episodes} `test_unseen` scenarios only the chosen pair and today's schedule (a = b = 0). "
+        f"Machine: {machine_description()['processor']}; s: each row's seconds, "
+        f"{sum(r['seconds'] for r in rows) / 60:.1f} min in all.\n\n"
+    )
+    text = head + schedule_markdown(rows)
+    write_text_atomic(results.with_suffix(".md"), text)
+    return text

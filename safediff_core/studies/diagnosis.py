@@ -18,11 +18,15 @@ adds; a gain near zero means the demonstrations give a planner no reason to read
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
+
+from safediff_core.utils.measurement import write_measurement
 
 if TYPE_CHECKING:
     from safediff_core.policies.planners import ArcFollowerConfig
@@ -258,3 +262,15 @@ def grasp_probe_markdown(record: dict) -> str:
                 f"{c['corr(radial label offset, radial latest force)']:.2f} |"
             )
     return "\n".join(lines) + "\n"
+
+
+def main(out: Path, *, episodes: int = 200, seed: int = 0, arms: Sequence[float] | None = None) -> str:
+    """``benchmarks/diagnosis.py``: the grasp probe of the demonstrations (:func:`grasp_probe`) as the record
+    ``out``, or with ``arms`` the labels' slopes on each arm (:func:`arm_label_slopes`) as ``<stem>_arms.json``;
+    the markdown beside the record is returned."""
+    if arms:
+        out = out.with_name(out.stem + "_arms.json")
+        write_measurement(out, lambda: arm_label_slopes(tuple(arms), episodes, seed), arm_label_slopes_markdown)
+    else:
+        write_measurement(out, lambda: grasp_probe(episodes, seed), grasp_probe_markdown)
+    return Path(out).with_suffix(".md").read_text()

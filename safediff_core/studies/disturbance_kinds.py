@@ -10,13 +10,18 @@ the one chosen. Rows accumulate in a JSON (an interrupted run resumes; an evalua
 
 from __future__ import annotations
 
+import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.paths import eval_dir
+from safediff_core.shipping import shipped_run
 from safediff_core.studies.table1 import interval_scores, readings_cells
 from safediff_core.task.methods import get_method, method_label
 from safediff_core.task.regime import Regime
+from safediff_core.utils.atomic import write_text_atomic
 from safediff_core.utils.provenance import machine_description
 from safediff_core.utils.results_log import ResultsLog
 
@@ -76,3 +81,23 @@ def kinds_markdown(rows: list[dict], wall_s: float | None = None) -> str:
             f"| {method_label(row['method'])} | {row['kind']} | {readings_cells(row)} | `{row['commit'][:8]}` |"
         )
     return "\n".join(lines) + "\n"
+
+
+def main(
+    artifacts: Path,
+    results: Path,
+    *,
+    episodes: int = 40,
+    kinds: Sequence[str] = KINDS,
+    methods: Sequence[str] = ("oracle", "geometric", "admittance", "safediff", "safediff_v"),
+    scheduler: str | None = None,
+) -> str:
+    """``benchmarks/disturbance_kinds.py``: every method (the learned ones as shipped at ``quick``) under
+    each of ``kinds`` on the same ``episodes`` scenarios, into the results log ``results``; the markdown
+    beside it is rewritten and returned."""
+    checkpoints = {m: shipped_run("quick", m) if get_method(m).learned else None for m in methods}
+    start = time.perf_counter()
+    rows = run_kinds(checkpoints, results, eval_dir(artifacts, "quick"), tuple(kinds), episodes, scheduler=scheduler)
+    text = kinds_markdown(rows, time.perf_counter() - start)
+    write_text_atomic(results.with_suffix(".md"), text)
+    return text

@@ -11,17 +11,20 @@ interrupted study resumes with the runs it lacks.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import pandas as pd
 
+from safediff_core.data.generate import GenerateConfig, default_dataset_dir, generate
 from safediff_core.errors import ConfigError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate
 from safediff_core.models.common import PlanIOConfig
 from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.registry import default_config
+from safediff_core.paths import profile_dir
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.training.loop import TrainingData, train_planner
 from safediff_core.training.recipes import (
@@ -29,6 +32,7 @@ from safediff_core.training.recipes import (
     model_config_for_profile,
     train_config_for_profile,
 )
+from safediff_core.utils.atomic import write_text_atomic
 from safediff_core.utils.provenance import machine_description
 from safediff_core.utils.results_log import ResultsLog
 
@@ -252,3 +256,35 @@ def study_markdown(rows: list[dict]) -> str:
                 f"| {s[('train_seconds', 'mean')]:.0f} |"
             )
     return "\n".join(lines) + "\n"
+
+
+def main(
+    artifacts: Path,
+    results: Path,
+    *,
+    runs: Sequence[str],
+    variant: str = "cpu",
+    tag: str = "",
+    epochs: int | None = None,
+    profile: str = "quick",
+    split: str = "test_unseen",
+    episodes: int = 40,
+) -> str:
+    """``benchmarks/seed_study.py``: the ``METHOD:SEED[,SEED...]`` ``runs`` of ``variant`` trained on
+    ``profile``'s training set (generated where missing) and scored on ``episodes`` scenarios of ``split``,
+    into ``results``; the markdown beside it is rewritten and returned."""
+    dataset = default_dataset_dir(artifacts, profile)
+    generate(GenerateConfig(split="train", out=dataset, profile=profile, workers=2))
+    study = study_runs(list(runs), variant, tag, epochs)
+    rows = run_study(
+        study,
+        results,
+        dataset,
+        profile_dir(artifacts, profile) / "seed_study",
+        profile=profile,
+        split=split,
+        episodes=episodes,
+    )
+    text = study_markdown(rows)
+    write_text_atomic(results.with_suffix(".md"), text)
+    return text

@@ -9,15 +9,18 @@ does not.
 
 from __future__ import annotations
 
+import json
 import tempfile
 from pathlib import Path
 
 import pandas as pd
 
+from safediff_core.errors import ConfigError
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate
 from safediff_core.models.checkpoint import load_checkpoint, save_checkpoint
-from safediff_core.shipping import episode_outcomes
+from safediff_core.shipping import episode_outcomes, shipped_sources
+from safediff_core.utils.measurement import write_measurement
 
 
 def _closed_loop(method: str, checkpoint: Path, episodes: int, seed: int, workers: int) -> tuple[dict, pd.DataFrame]:
@@ -73,3 +76,21 @@ def encoding_record_markdown(record: dict) -> str:
         + table.to_markdown(index=False, floatfmt=".3f")
         + f"\n\nTotal: {table['float32_MB'].sum():.1f} MB as float32, {table['int8_MB'].sum():.1f} MB as int8.\n"
     )
+
+
+def main(artifacts: Path, out: Path, *, episodes: int = 20) -> str:
+    """``benchmarks/weight_encoding.py``: every model ``make reproduce`` ships (its trained runs under
+    ``artifacts``), int8 against float32 on the same ``episodes`` scenarios, as the record ``out`` with its
+    markdown beside it (returned)."""
+    main_runs, proxy_runs = shipped_sources(artifacts, "quick")
+    runs = {**main_runs, **proxy_runs}
+    missing = [name for name, run in runs.items() if not (run / "best" / "config.json").exists()]
+    if missing:
+        raise ConfigError(f"no trained run for {', '.join(missing)} under {artifacts}: run make reproduce first")
+
+    def measure() -> dict:
+        rows = json.loads(encoding_comparison(runs, episodes=episodes).to_json(orient="records"))
+        return {"episodes": episodes, "seed": 0, "runs": {k: v.name for k, v in runs.items()}, "rows": rows}
+
+    write_measurement(out, measure, encoding_record_markdown)
+    return Path(out).with_suffix(".md").read_text()
