@@ -17,17 +17,10 @@ import argparse
 from pathlib import Path
 
 from safediff_core.paths import ProjectPaths
-from safediff_core.perf.cluster import cluster_markdown, evaluation_throughput, seed_table_wall
-from safediff_core.utils.measurement import write_measurement
-
-PARTS = {"evaluation": evaluation_throughput, "seed_table": seed_table_wall}
+from safediff_core.perf.cluster import PARTS, main
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--parts", nargs="+", choices=sorted(PARTS), default=list(PARTS))
     parser.add_argument("--results", type=Path, default=ProjectPaths.find().benchmark_results)
-    args = parser.parse_args()
-    for part in args.parts:  # one record per part, each with the commit and machine it ran on
-        out = args.results / f"cluster_{part}.json"
-        write_measurement(out, lambda part=part: {part: PARTS[part]()}, cluster_markdown)
-        print(out.with_suffix(".md").read_text())
+    print(main(**vars(parser.parse_args())))

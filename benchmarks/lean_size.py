@@ -10,9 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from safediff_core.paths import ProjectPaths, eval_dir
-from safediff_core.studies.lean_size import SIZES_N, lean_size_markdown, lean_sizes
-from safediff_core.utils.atomic import write_text_atomic
+from safediff_core.paths import ProjectPaths
+from safediff_core.studies.lean_size import SIZES_N, main
 
 if __name__ == "__main__":
     paths = ProjectPaths.find()
@@ -22,10 +21,4 @@ if __name__ == "__main__":
     parser.add_argument("--scenario-seed", type=int, default=0)
     parser.add_argument("--sizes", nargs="+", type=float, default=list(SIZES_N))
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "lean_size.json")
-    args = parser.parse_args()
-    rows = lean_sizes(
-        args.results, eval_dir(paths.artifacts, "quick"), args.split, args.episodes, args.scenario_seed,
-        tuple(args.sizes),
-    )  # fmt: skip
-    write_text_atomic(args.results.with_suffix(".md"), lean_size_markdown(rows))
-    print(args.results.with_suffix(".md").read_text())
+    print(main(paths.artifacts, **vars(parser.parse_args())))

@@ -23,9 +23,7 @@ import time
 from pathlib import Path
 
 from safediff_core.errors import ConfigError
-from safediff_core.studies.seed_table import SeedTableConfig, run_seed_table, seed_table_markdown, seed_table_path
-from safediff_core.utils.atomic import write_text_atomic
-from safediff_core.utils.inputs import reach_scheduler
+from safediff_core.studies.seed_table import main
 from safediff_core.viz.benchmark_plots import plot_seed_table
 
 if __name__ == "__main__":
@@ -42,24 +40,10 @@ if __name__ == "__main__":
     parser.add_argument(
         "--scheduler", help="tcp://HOST:PORT of a Dask scheduler: train and evaluate there (shared --artifacts)"
     )
-    args = parser.parse_args()
-    given = {"methods": args.methods, "splits": args.splits}
+    start = time.perf_counter()
     try:
-        config = SeedTableConfig(
-            args.profile,
-            seeds=tuple(args.seeds) if args.seeds else None,
-            episodes=args.episodes,
-            disturbance_kind=args.disturbance_kind,
-            force_ablations=tuple(args.force_ablations),
-            **{k: tuple(v) for k, v in given.items() if v},
-        )
-        if args.scheduler is not None:
-            reach_scheduler(args.scheduler)
+        results, rows = main(**vars(parser.parse_args()))
     except ConfigError as error:
         parser.error(str(error))
-    results = args.results or seed_table_path(args.profile, disturbance_kind=args.disturbance_kind)
-    start = time.perf_counter()
-    rows = run_seed_table(config, args.artifacts, results, scheduler=args.scheduler)
-    write_text_atomic(results.with_suffix(".md"), seed_table_markdown(rows, wall_s=time.perf_counter() - start))
     plot_seed_table(rows).savefig(results.with_suffix(".png"), dpi=110, bbox_inches="tight")
     print(f"{len(rows)} rows in {results} ({(time.perf_counter() - start) / 60:.1f} min)")

@@ -23,6 +23,7 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import pandas as pd
@@ -34,6 +35,7 @@ from safediff_core.shipping import shipped_run
 from safediff_core.studies.seed_table import SeedTableConfig, run_seed_table
 from safediff_core.task.profiles import get_profile
 from safediff_core.training.recipes import train_config_for_profile
+from safediff_core.utils.measurement import write_measurement
 
 
 @dataclasses.dataclass(frozen=True)
@@ -243,3 +245,18 @@ def cluster_markdown(record: dict) -> str:
             "",
         ]
     return "\n".join(lines)
+
+
+PARTS = {"evaluation": evaluation_throughput, "seed_table": seed_table_wall}
+"""The measurements ``benchmarks/cluster.py`` runs, each into its own record ``cluster_<part>.json``."""
+
+
+def main(results: Path, *, parts: Sequence[str] = tuple(PARTS)) -> str:
+    """``benchmarks/cluster.py``: each of ``parts`` measured into ``results/cluster_<part>.json`` (one record
+    per part, each with the commit and machine it ran on); returns their markdown."""
+    texts = []
+    for part in parts:
+        out = Path(results) / f"cluster_{part}.json"
+        write_measurement(out, lambda part=part: {part: PARTS[part]()}, cluster_markdown)
+        texts.append(out.with_suffix(".md").read_text())
+    return "\n".join(texts)

@@ -12,9 +12,11 @@ from __future__ import annotations
 import csv
 import json
 import subprocess
+from collections.abc import Sequence
 from pathlib import Path
 
 from safediff_core.errors import ConfigError
+from safediff_core.utils.measurement import write_measurement
 
 EVALUATION_CALLS = ("evaluate_many(", "evaluate_once(", "evaluate_table2_cells(", "evaluate_shift_ablation(")
 """What a cell that evaluates a table calls (a cell that also trains is counted as training)."""
@@ -92,3 +94,14 @@ def reproduce_times_markdown(record: dict) -> str:
         + "\n".join(rows)
         + "\n"
     )
+
+
+def main(roots: Sequence[Path], out: Path, *, walls: Sequence[float] | None = None) -> str:
+    """``benchmarks/reproduce_times.py``: :func:`reproduce_times` of each checkout in ``roots`` (``walls``:
+    each run's wall time in s, in order) as the record ``out``; returns its markdown."""
+    walls = list(walls) if walls else [None] * len(roots)
+    if len(walls) != len(roots):
+        raise ConfigError(f"--walls gives {len(walls)} times for {len(roots)} checkouts")
+    runs = [reproduce_times(Path(root), wall_s=wall) for root, wall in zip(roots, walls, strict=True)]
+    write_measurement(out, lambda: {"runs": runs}, reproduce_times_markdown)
+    return Path(out).with_suffix(".md").read_text()

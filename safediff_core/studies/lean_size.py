@@ -12,14 +12,17 @@ planners run, so nothing here can depend on a trained model.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 from safediff_core.evaluation.config import EvalConfig
 from safediff_core.evaluation.evaluate import evaluate_once
+from safediff_core.paths import eval_dir
 from safediff_core.sim.disturbance import DEFAULT_KIND, DisturbanceConfig
 from safediff_core.studies.disturbance import POSED_SUR_POINTS
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.regime import Regime
+from safediff_core.utils.atomic import write_text_atomic
 from safediff_core.utils.results_log import ResultsLog
 
 SIZES_N = (10.0, 15.0, 20.0, 25.0, 30.0, 40.0)
@@ -88,3 +91,20 @@ def lean_size_markdown(rows: list[dict], default_n: float = DisturbanceConfig().
                     + ("**poses the question** and stays." if posed else "**does not pose the question**.")
                 )
     return "\n".join([*lines, "", *verdicts]) + "\n"
+
+
+def main(
+    artifacts: Path,
+    results: Path,
+    *,
+    split: str = "val",
+    episodes: int = 40,
+    scenario_seed: int = 0,
+    sizes: Sequence[float] = SIZES_N,
+) -> str:
+    """``benchmarks/lean_size.py``: :func:`lean_sizes` into the results log ``results``; the markdown beside
+    it is rewritten and returned."""
+    rows = lean_sizes(results, eval_dir(artifacts, "quick"), split, episodes, scenario_seed, tuple(sizes))
+    text = lean_size_markdown(rows)
+    write_text_atomic(results.with_suffix(".md"), text)
+    return text

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 
 from safediff_core.errors import ConfigError
 from safediff_core.sim.disturbance import DisturbanceConfig
 from safediff_core.sim.env import DoorOpeningEnv, EnvConfig
+from safediff_core.utils.measurement import write_measurement
 
 SAMPLE_HZ = 100
 """How often the free body's position is read (10 ms: a tenth of the free tool's swing)."""
@@ -147,3 +149,24 @@ def calibration_markdown(record: dict) -> str:
     if lean is not None:
         lines += [f"For scale: the 25 N lean held 0.3 s moves the free tool {100 * lean:.1f} cm (door 36).", ""]
     return "\n".join([*lines, rows.to_markdown(index=False, floatfmt=".3f"), ""])
+
+
+LEAN_TRAVEL_DOOR = 36
+"""The door the lean's free travel is measured at (any would do: with the grasp let go the tool moves alone)."""
+
+
+def main(out: Path) -> str:
+    """``benchmarks/push_calibration.py``: :func:`calibration_table` and the lean's free travel at the
+    randomisation's median hinge (for its story, not its size) as the record ``out``; returns its markdown."""
+    from safediff_core.sim.disturbance import disturbance_of_kind
+    from safediff_core.sim.randomization import RandomizationConfig
+
+    ranges = RandomizationConfig()
+    friction, stiffness = float(np.mean(ranges.hinge_friction_range)), float(np.mean(ranges.hinge_stiffness_range))
+
+    def measure() -> dict:
+        lean = free_travel(disturbance_of_kind("tool_lean"), LEAN_TRAVEL_DOOR, friction, stiffness)
+        return {"rows": calibration_table(), "lean_free_travel_m": lean}
+
+    write_measurement(out, measure, calibration_markdown)
+    return Path(out).with_suffix(".md").read_text()

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,7 +38,9 @@ from safediff_core.task.regime import Regime
 from safediff_core.task.splits import TEST_SPLITS, get_split
 from safediff_core.training.recipes import train_config_for_profile
 from safediff_core.training.runs import read_train_log, run_dir_for, run_is_complete, train_for_profile
+from safediff_core.utils.atomic import write_text_atomic
 from safediff_core.utils.executor import DaskExecutor
+from safediff_core.utils.inputs import reach_scheduler
 from safediff_core.utils.provenance import machine_description
 from safediff_core.utils.results_log import ResultsLog
 
@@ -433,3 +436,37 @@ def seed_table_markdown(rows: list[dict], wall_s: float | None = None) -> str:
             f"| {r['failed_episodes']} | {train} | {r['eval_seconds']:.0f} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def main(
+    artifacts: Path,
+    *,
+    profile: str = "full",
+    results: Path | None = None,
+    seeds: Sequence[int] | None = None,
+    episodes: int | None = None,
+    methods: Sequence[str] | None = None,
+    splits: Sequence[str] | None = None,
+    disturbance_kind: str | None = None,
+    force_ablations: Sequence[str] = (),
+    scheduler: str | None = None,
+) -> tuple[Path, list[dict]]:
+    """``benchmarks/seed_table.py``: :func:`run_seed_table` of the options (the profile's seeds, scenarios,
+    every method and both test splits where not given) into ``results`` (default :func:`seed_table_path`),
+    its markdown beside it with the wall time; returns the results path and its rows."""
+    given = {"methods": methods, "splits": splits}
+    config = SeedTableConfig(
+        profile,
+        seeds=tuple(seeds) if seeds else None,
+        episodes=episodes,
+        disturbance_kind=disturbance_kind,
+        force_ablations=tuple(force_ablations),
+        **{k: tuple(v) for k, v in given.items() if v},
+    )
+    if scheduler is not None:
+        reach_scheduler(scheduler)
+    results = results or seed_table_path(profile, disturbance_kind=disturbance_kind)
+    start = time.perf_counter()
+    rows = run_seed_table(config, artifacts, results, scheduler=scheduler)
+    write_text_atomic(results.with_suffix(".md"), seed_table_markdown(rows, wall_s=time.perf_counter() - start))
+    return results, rows
