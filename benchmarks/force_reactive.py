@@ -17,7 +17,9 @@ Appends to ``benchmarks/results/force_reactive.json`` (and V+T's force sensitivi
 ``force_reactive_confirmation.json`` (the first question's, ``--question q1``: ``force_reactive_q1_confirmation.json``).
 ``--references`` evaluates the non-learned planners on the same scenarios (nothing is trained or chosen);
 ``--lean-ticks`` reads the lean rows' saved traces into ``force_reactive_lean_ticks.json``: the harmful
-force on each push's first tick, on the rest of the push and between pushes.
+force on each push's first tick, on the rest of the push and between pushes; ``--paired`` pairs each model
+trained on the force-reactive labels with its twin on the oracle's, scenario by scenario, into
+``force_reactive_paired.json``.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ if __name__ == "__main__":
     parser.add_argument("--declare", action="store_true", help="declare the confirmation these options describe")
     parser.add_argument("--references", action="store_true", help="evaluate the non-learned references only")
     parser.add_argument("--lean-ticks", action="store_true", help="read the lean rows' saved traces: force per tick")
+    parser.add_argument("--paired", action="store_true", help="the two labels' models paired on their saved traces")
     parser.add_argument("--note", default="", help="with --declare: why these settings")
     parser.add_argument("--results", type=Path, default=paths.benchmark_results / "force_reactive.json")
     try:

@@ -274,6 +274,41 @@ def lean_tick_forces(results: Path, rows: list[dict], eval_root: Path) -> list[d
     return log.rows
 
 
+_PAIR_FIELDS = ("selection", "epochs", "method", "train_seed", "condition", "split", "scenario_seed")
+
+
+def _pair_key(row: Mapping) -> tuple:
+    return tuple(row.get(name) for name in _PAIR_FIELDS)
+
+
+def paired_labels(results: Path, rows: list[dict], eval_root: Path, labels: str = "reactive", against: str = "oracle"):
+    """The same learner trained on ``labels`` and on ``against`` (same recipe, images, selection and training
+    seed), evaluated on the same scenarios: per condition, SuR (reading b) and AHF of the first minus the
+    second, with 95 % intervals from one set of scenario resamples shared by both sides
+    (``studies.samplers.paired_differences``). One row per pair in the ``results`` log, from the rows'
+    saved traces (pairs whose traces are gone are skipped); force-ablated twins are not paired."""
+    import pandas as pd
+
+    from safediff_core.studies.samplers import paired_differences
+
+    measured = [r for r in rows if r["labels"] in (labels, against) and r["force_ablation"] is None]
+    cells = {(r["labels"], _pair_key(r)): r for r in measured}
+    log = ResultsLog(results, _pair_key)
+    for (side, key), mine in cells.items():
+        theirs = cells.get((against, key))
+        if side != labels or theirs is None or key in log:
+            continue
+        paths = [Path(eval_root) / eval_folder_name(r) / "traces.parquet" for r in (mine, theirs)]
+        if not all(path.exists() for path in paths):
+            continue
+        with log.entry(key) as entry:
+            traces = [pd.read_parquet(path) for path in paths]
+            entry |= dict(zip(_PAIR_FIELDS, key, strict=True)) | {"labels": labels, "against": against}
+            entry |= {"episodes": mine["episodes"], **paired_differences(*traces)}
+            entry |= {f"{k}_{side}": r[k] for side, r in ((labels, mine), (against, theirs)) for k in ("SuR", "AHF")}
+    return log.rows
+
+
 REFERENCES = ("oracle", "admittance", "proprio")
 """The non-learned planners evaluated on the same scenarios: the force-blind oracle (privileged: the
 true arc), the admittance planner (the fair ceiling of a planner that feels force and sees no push),
@@ -305,10 +340,13 @@ def evaluate_references(
     return log.rows
 
 
-def study_markdown(rows: list[dict], sensitivity: list[dict] = (), lean_ticks: list[dict] = ()) -> str:
+def study_markdown(
+    rows: list[dict], sensitivity: list[dict] = (), lean_ticks: list[dict] = (), paired: list[dict] = ()
+) -> str:
     """One table per (question, split, base seed, labels, selection, epochs): a row per method, force
     and training seed; for the second question calm and lean cells of SuR [CI] / AHF [CI] (under the
-    lean SuR is reading (b), (a) beside it), for the first a SuR [CI] / AHF [CI] cell per condition."""
+    lean SuR is reading (b), (a) beside it), for the first a SuR [CI] / AHF [CI] cell per condition; then
+    the force sensitivity, the lean's ticks and the two labels paired (:func:`paired_labels`)."""
     import pandas as pd
 
     from safediff_core.studies.table1 import interval_cell
@@ -414,7 +452,30 @@ def study_markdown(rows: list[dict], sensitivity: list[dict] = (), lean_ticks: l
             cells += [r["force_ablation"] or "measured", seed, str(r["lean_states"])]
             cells += [f"{r[k]:.2f}" for k in ("AHF_lean_first_tick", "AHF_lean_answerable", "AHF_calm_states")]
             lines.append("| " + " | ".join(cells) + " |")
-    commits = sorted({r["commit"][:12] for r in [*rows, *sensitivity, *lean_ticks]})
+    if paired:
+        lines += [
+            "",
+            "## The force-reactive labels against the oracle's, paired (`paired_labels`, from each row's traces)",
+            "",
+            "The same learner, recipe, images, selection and training seed on the same scenarios, trained on the",
+            "force-reactive labels minus trained on the oracle's: SuR points (reading b under the lean) and AHF N,",
+            "95 % intervals from scenario resamples shared by both sides.",
+            "",
+            "| split (base seed) | method | training seed | condition | SuR reactive / oracle | dSuR "
+            "| AHF reactive / oracle | dAHF |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for r in paired:
+            cells = [
+                f"{r['split']} ({r['scenario_seed']})",
+                method_label(r["method"]),
+                str(r["train_seed"]),
+                r["condition"],
+            ]
+            cells += [f"{r['SuR_reactive']:.1f} / {r['SuR_oracle']:.1f}", interval_cell(r, "dSuR", 1)]
+            cells += [f"{r['AHF_reactive']:.2f} / {r['AHF_oracle']:.2f}", interval_cell(r, "dAHF", 2)]
+            lines.append("| " + " | ".join(cells) + " |")
+    commits = sorted({r["commit"][:12] for r in [*rows, *sensitivity, *lean_ticks, *paired]})
     lines += ["", f"Commits: {', '.join(commits)}."]
     return "\n".join(lines) + "\n"
 
@@ -434,6 +495,10 @@ class Targets:
     slope_fraction: float = 0.5
     """V+T's first planned state against the force across the arc: at least this far, and at least this
     fraction of the labels' own slope, under the constant shift and the lean's signature alike."""
+    calm_points: float = 3.0
+    calm_n: float = 0.3
+    """Calm, V+T on the force-reactive labels against V+T on the oracle's (same recipe and images, paired on
+    the same scenarios): no more than this many SuR points lower and N of AHF higher, in every seed."""
 
 
 def confirmation_verdicts(
@@ -442,19 +507,21 @@ def confirmation_verdicts(
     confirmation: Confirmation,
     label_slope: float,
     targets: Targets = Targets(),
+    paired: list[dict] = (),
 ) -> list[dict]:
     """Each target of :class:`Targets` read off the confirmation's rows (its split, base seed, selection
     and epochs; the ``reactive`` labels): one dict per claim with ``claim``, ``holds`` (``None`` while
     a training seed's cells are missing) and ``evidence``. ``label_slope``: the labels' slope against
-    the newest cross-arc reading (mm/N, the gate's)."""
+    the newest cross-arc reading (mm/N, the gate's); ``paired``: :func:`paired_labels`' rows, for the
+    calm comparison with the oracle's labels (read only where given)."""
     mine = [r for r in rows if confirmation.covers(r, "reactive") and r["condition"] == "lean"]
     cell = {(r["method"], r["force_ablation"], r["train_seed"]): r for r in mine}
     seeds = [s for s in confirmation.train_seeds if ("safediff", None, s) in cell and ("safediff_v", None, s) in cell]
     complete = len(seeds) == len(confirmation.train_seeds)
     verdicts = []
 
-    def claim(text: str, values: list[bool], evidence: str) -> None:
-        holds = all(values) if complete or not all(values) else None
+    def claim(text: str, values: list[bool], evidence: str, every_seed_ran: bool = complete) -> None:
+        holds = all(values) if every_seed_ran or not all(values) else None
         verdicts.append({"claim": text, "holds": holds, "evidence": evidence})
 
     vt = {s: cell["safediff", None, s] for s in seeds}
@@ -488,6 +555,23 @@ def confirmation_verdicts(
         [value <= bar for _, _, value in slopes] if slopes else [False],
         ", ".join(f"seed {s} {k.replace('radial_', '').replace('radial', 'constant')}: {x:+.3f}" for s, k, x in slopes),
     )
+    if paired:
+        calm = {
+            r["train_seed"]: r
+            for r in paired
+            if r["method"] == "safediff" and r["condition"] == "calm" and confirmation.covers(r, "reactive")
+        }
+        claim(
+            f"calm, V+T on the force-reactive labels is within -{targets.calm_points:g} points and "
+            f"+{targets.calm_n:g} N of V+T on the oracle's (paired), in every seed",
+            [calm[s]["dSuR"] >= -targets.calm_points and calm[s]["dAHF"] <= targets.calm_n for s in sorted(calm)],
+            ", ".join(
+                f"seed {s}: {calm[s]['dSuR']:+.1f} points, {calm[s]['dAHF']:+.2f} N [{calm[s]['dAHF_ci'][0]:+.2f}, "
+                f"{calm[s]['dAHF_ci'][1]:+.2f}]"
+                for s in sorted(calm)
+            ),
+            every_seed_ran=all(s in calm for s in confirmation.train_seeds),
+        )
     return verdicts
 
 
@@ -590,6 +674,7 @@ def main(
     declare: bool = False,
     references: bool = False,
     lean_ticks: bool = False,
+    paired: bool = False,
     note: str = "",
 ) -> str:
     """``benchmarks/force_reactive.py``: one of four jobs on the study's results log ``results`` (and the
@@ -599,8 +684,9 @@ def main(
     ``declare``: write the confirmation these options describe (``<stem>_confirmation.json``, the first
     question's ``<stem>_q1_confirmation.json``) and return it; ``references``: the non-learned planners on
     the same scenarios (nothing trained or chosen); ``lean_ticks``: read the lean rows' saved traces
-    (nothing evaluated again); otherwise train where missing and evaluate every cell, on a test split only
-    as declared."""
+    (nothing evaluated again); ``paired``: the two labels' models paired on those traces
+    (:func:`paired_labels`, ``<stem>_paired.json``); otherwise train where missing and evaluate every cell,
+    on a test split only as declared."""
     sensitivity_log = beside(results, "_sensitivity")
     question_suffix = "" if question == "q2" else f"_{question}"
     declaration = beside(results, f"{question_suffix}_confirmation")
@@ -609,9 +695,11 @@ def main(
             split, scenario_seed, episodes, tuple(seeds), tuple(labels), selection, epochs, tuple(methods), note
         )
         return json.dumps(confirmation.declare(declaration, read_rows(results)), indent=2)
-    if lean_ticks and not results.exists():
-        raise ConfigError(f"{results} does not exist: --lean-ticks reads the lean rows of a study that has run")
-    if lean_ticks:
+    if (lean_ticks or paired) and not results.exists():
+        raise ConfigError(f"{results} does not exist: --lean-ticks and --paired read the rows of a study that has run")
+    if paired:
+        paired_labels(beside(results, "_paired"), read_rows(results), eval_dir(artifacts, "quick"))
+    elif lean_ticks:
         lean_tick_forces(beside(results, "_lean_ticks"), read_rows(results), eval_dir(artifacts, "quick"))
     elif references:
         evaluate_references(results, artifacts, "quick", split, episodes, scenario_seed, QUESTIONS[question])
@@ -642,7 +730,7 @@ def beside(results: Path, suffix: str) -> Path:
 
 def write_study_markdown(results: Path) -> str:
     """Rewrite ``results``' markdown (``.md`` beside it) from the study's three logs; return it."""
-    sensitivity = read_rows(beside(results, "_sensitivity"))
-    text = study_markdown(read_rows(results), sensitivity, read_rows(beside(results, "_lean_ticks")))
+    logs = [read_rows(beside(results, suffix)) for suffix in ("_sensitivity", "_lean_ticks", "_paired")]
+    text = study_markdown(read_rows(results), *logs)
     write_text_atomic(results.with_suffix(".md"), text)
     return text

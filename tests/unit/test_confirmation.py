@@ -92,6 +92,13 @@ def test_the_verdicts_read_each_target_off_the_rows_and_stay_open_until_every_se
     verdicts = confirmation_verdicts(rows, probes, declared, -0.24)
     assert [v["holds"] for v in verdicts] == [False, True, False, False]
     assert "seed 1: 40.0 %" in verdicts[0]["evidence"] and "(-0.120)" in verdicts[3]["claim"]
+    calm = {"split": "test_unseen", "scenario_seed": 7, "labels": "reactive", "selection": "lean", "epochs": 8,
+            "method": "safediff", "condition": "calm", "dAHF_ci": [0.0, 0.4]}  # fmt: skip
+    paired = [calm | {"train_seed": 0, "dSuR": -2.0, "dAHF": 0.2}]
+    assert confirmation_verdicts(rows, probes, declared, -0.24, paired=paired)[-1]["holds"] is None, "seed 1 unpaired"
+    paired.append(calm | {"train_seed": 1, "dSuR": 0.0, "dAHF": 0.35})
+    last = confirmation_verdicts(rows, probes, declared, -0.24, paired=paired)[-1]
+    assert last["holds"] is False and "seed 1: +0.0 points, +0.35 N" in last["evidence"], "0.35 N is past the 0.3 N bar"
 
 
 def test_the_lean_tick_forces_split_each_push_into_its_first_tick_and_the_rest(tmp_path):
@@ -145,3 +152,29 @@ def test_the_first_question_summary_gives_v_minus_v_t_per_condition_over_the_see
         table.loc["safediff", "AHF: V minus V+T (N)"] == 1.5 and table.loc["safediff", "SuR: V+T minus V (points)"] == 5
     )
     assert first_question_summary([], declared).empty
+
+
+def test_the_two_labels_are_paired_scenario_by_scenario_and_only_where_both_sides_ran(tmp_path):
+    import pandas as pd
+
+    from safediff_core.studies.force_reactive import eval_folder_name, paired_labels
+
+    def save(row, angles, harmful):
+        folder = tmp_path / "eval" / eval_folder_name(row)
+        folder.mkdir(parents=True)
+        trace = {"episode": [0, 0, 1, 1], "door_angle_deg": angles, "harmful_force": harmful}
+        pd.DataFrame(trace).to_parquet(folder / "traces.parquet")
+
+    reactive = _lean("safediff", 0, 50.0, 1.0) | {"condition": "calm", "episodes": 2}
+    oracle = reactive | {"labels": "oracle", "SuR": 100.0, "AHF": 2.0}
+    twin = reactive | {"force_ablation": "mean"}
+    alone = reactive | {"train_seed": 1}
+    save(reactive, [10.0, 45.0, 5.0, 10.0], [1.0, 1.0, 1.0, 1.0])  # the second scenario never opens
+    save(oracle, [10.0, 45.0, 10.0, 40.0], [2.0, 2.0, 2.0, 2.0])
+    save(twin, [10.0, 45.0, 10.0, 40.0], [0.5, 0.5, 0.5, 0.5])
+    out = paired_labels(tmp_path / "paired.json", [reactive, oracle, twin, alone], tmp_path / "eval")
+    assert len(out) == 1, "a twin is not paired, nor a model whose other side never ran"
+    assert out[0]["dSuR"] == pytest.approx(-50.0) and out[0]["dAHF"] == pytest.approx(-1.0)
+    assert out[0]["dAHF_ci"] == pytest.approx([-1.0, -1.0]), "the same resamples on both sides: no spread here"
+    assert (out[0]["SuR_reactive"], out[0]["SuR_oracle"]) == (50.0, 100.0)
+    assert paired_labels(tmp_path / "paired.json", [reactive, oracle], tmp_path / "eval") == out, "logged once"
