@@ -211,9 +211,14 @@ class PushSchedule:
             times.append(t)
         return times
 
+    @property
+    def displaces_target(self) -> bool:
+        """The commanded target jumps (``target``): the substep targets need :meth:`target_offset`."""
+        return self.config is not None and self.config.kind == "target"
+
     def target_offset(self, t: float) -> np.ndarray | None:
         """The commanded target's jump at ``t`` (``target`` only), or None."""
-        if self.config is None or self.config.kind != "target":
+        if not self.displaces_target:
             return None
         k = self.config.push_index(t)
         return None if k is None else self.config.magnitude_m * self.directions[k]

@@ -660,10 +660,11 @@ class DoorOpeningEnv(gym.Env):
         fractions = np.arange(1, n + 1) / n
         start_pos, start_quat = self._target[:3], self._target[3:]
         positions = start_pos + fractions[:, None] * (position - start_pos)
-        for i, t in enumerate(self._pushes.substep_times(self._time, n, dt)):
-            offset = self._pushes.target_offset(t)
-            if offset is not None:
-                positions[i] += offset
+        if self._pushes.displaces_target:
+            for i, t in enumerate(self._pushes.substep_times(self._time, n, dt)):
+                offset = self._pushes.target_offset(t)
+                if offset is not None:
+                    positions[i] += offset
         targets = np.concatenate([positions, quat_slerp(start_quat, quat, fractions)], axis=1)
         return [tuple(target) for target in targets.tolist()]
 
