@@ -49,6 +49,8 @@ class BookSources:
     notebooks: tuple[Path, ...]
     figures: Path
     syllabus: Path
+    root: Path | None = None
+    """The checkout the site is built from: its absolute path is kept off every page (checked)."""
 
 
 def executed_notebooks(paths: ProjectPaths, profile: str = "quick") -> tuple[Path, ...] | None:
@@ -63,16 +65,52 @@ FIGURE_CALL = re.compile(r"publish\.figure\(\s*\w+,\s*\"([^\"]+\.png)\"")
 """A notebook cell that saves a figure (``viz.publish.Publisher.figure``), the figure's file name."""
 
 
-def site_notebook(executed: dict, figures: Path | None = None) -> dict:
+INJECTED_TAG = "injected-parameters"
+"""papermill's tag on the cell it adds with the run's parameters (this build's folders among them)."""
+
+
+def build_paths(executed: dict, root: Path | None = None) -> dict[str, str]:
+    """The absolute paths of one build that a page must not show, each with what it shows instead: the
+    checkout ``root`` (shown as ``.``) and every absolute path papermill injected as a parameter (shown by
+    its last part, ``figures``, ``artifacts``), longest first so a folder inside another is named by its own."""
+    found = {str(root): "."} if root is not None else {}
+    for cell in executed["cells"]:
+        if INJECTED_TAG in cell.get("metadata", {}).get("tags", []):
+            for value in re.findall(r"[\"']((?:/|[A-Za-z]:\\)[^\"']+)[\"']", "".join(cell.get("source", ""))):
+                found.setdefault(value.rstrip("/"), Path(value).name)
+    return dict(sorted(found.items(), key=lambda item: -len(item[0])))
+
+
+def _scrubbed(value, paths: dict[str, str]):
+    """``value`` (an output's text, a string or a list of lines) with each of ``paths`` replaced."""
+    if isinstance(value, list):
+        return [_scrubbed(v, paths) for v in value]
+    if isinstance(value, str):
+        for path, shown in paths.items():
+            value = value.replace(path, shown)
+    return value
+
+
+def site_notebook(executed: dict, figures: Path | None = None, root: Path | None = None) -> dict:
     """An executed notebook as the site shows it: the instructor's answers cleared (as in the students'
     copies) and the outputs of those cells removed, since they would show the answer's full marks; the
     image a cell shows given its figure's alt text from ``figures`` (myst-nb's cell metadata
-    ``mystnb.image.alt``), so the page describes it as the PNG does."""
+    ``mystnb.image.alt``), so the page describes it as the PNG does. papermill's injected-parameters cell
+    is dropped (the notebook's own parameters cell above it shows the defaults), and no output names the
+    build's folders (:func:`build_paths`, with the checkout ``root``)."""
     has_answers = any("### BEGIN SOLUTION" in "".join(c.get("source", "")) for c in executed["cells"])
     site = student_notebook(executed) if has_answers else json.loads(json.dumps(executed))  # no shared parts
+    hidden = build_paths(executed, root)
+    site["cells"] = [c for c in site["cells"] if INJECTED_TAG not in c.get("metadata", {}).get("tags", [])]
     for cell in site["cells"]:
         if cell["cell_type"] != "code":
             continue
+        for output in cell.get("outputs", []):
+            if "text" in output:
+                output["text"] = _scrubbed(output["text"], hidden)
+            for kind, value in output.get("data", {}).items():
+                if kind.startswith("text/"):
+                    output["data"][kind] = _scrubbed(value, hidden)
         if has_answers and cell.get("metadata", {}).get("nbgrader", {}).get("solution"):
             cell["outputs"], cell["execution_count"] = [], None
         saved = FIGURE_CALL.search("".join(cell.get("source", "")))
@@ -128,7 +166,8 @@ def write_source_tree(sources: BookSources, folder: Path) -> None:
     (folder / "conf.py").write_text(CONF_PY)
     (folder / "index.md").write_text(_front_page(sources.syllabus, sources.notebooks))
     for path in sources.notebooks:
-        (folder / path.name).write_text(json.dumps(site_notebook(_read_notebook(path), sources.figures), indent=1))
+        page = site_notebook(_read_notebook(path), sources.figures, sources.root)
+        (folder / path.name).write_text(json.dumps(page, indent=1))
     shutil.copytree(sources.figures, folder / "figures", ignore=shutil.ignore_patterns("*.json", "*.csv", "*.md"))
     (folder / "figures.md").write_text(_figures_page(sources.figures))
 
@@ -161,6 +200,13 @@ def broken_links(site: Path) -> list[str]:
     return broken
 
 
+def pages_showing(site: Path, text: str) -> list[str]:
+    """The built pages (relative to ``site``) whose HTML contains ``text``."""
+    return sorted(
+        str(page.relative_to(site)) for page in site.rglob("*.html") if text in page.read_text(errors="replace")
+    )
+
+
 def build_book(sources: BookSources, out: Path) -> Path:
     """Build the site into ``out`` (replaced as a whole once the build succeeded) and return its
     ``index.html``; a Sphinx failure or a broken link raises :class:`BookError`."""
@@ -176,6 +222,9 @@ def build_book(sources: BookSources, out: Path) -> Path:
         broken = broken_links(html)
         if broken:
             raise BookError(f"{len(broken)} broken links in the built site, first: {broken[0]}")
+        showing = pages_showing(html, str(sources.root)) if sources.root is not None else []
+        if showing:
+            raise BookError(f"{len(showing)} pages show the build folder {sources.root}, first: {showing[0]}")
         if out.exists():
             shutil.rmtree(out)
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -206,4 +255,4 @@ def book_sources(paths: ProjectPaths, profile: str = "quick") -> BookSources:
     """The notebooks ``make reproduce`` executed at ``profile`` when every one exists, else each student
     notebook executed at ``smoke``; the committed figures; the syllabus."""
     executed = executed_notebooks(paths, profile) or execute_at_smoke(paths)
-    return BookSources(executed, paths.figures, paths.notebooks / "README.md")
+    return BookSources(executed, paths.figures, paths.notebooks / "README.md", paths.root)

@@ -75,22 +75,22 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shuti
 @pytest.mark.notebook
 def test_the_course_site_builds_from_the_executed_notebooks_and_its_pages_open(shared_executed, tmp_path):
     """``make book`` from the smoke runs above: every page built, no relative link or image missing
-    (``build_book`` raises on one), the syllabus as front page; in headless Chromium where it exists."""
+    (``build_book`` raises on one), no page showing the checkout's path, the syllabus as front page; in headless Chromium where it exists."""
     from safediff_core.book import BookSources, build_book
 
     executed = tuple(shared_executed / p.name for p in NOTEBOOKS)
     not_run = [p.name for p in executed if not p.exists()]
     if not_run:
         pytest.skip(f"the site is built from this session's notebook runs; not executed here: {', '.join(not_run)}")
-    index = build_book(
-        BookSources(executed, REPO_ROOT / "figures", REPO_ROOT / "notebooks" / "README.md"), tmp_path / "site"
-    )
+    sources = BookSources(executed, REPO_ROOT / "figures", REPO_ROOT / "notebooks" / "README.md", REPO_ROOT)
+    index = build_book(sources, tmp_path / "site")  # raises on a page that shows the checkout's path
     site = index.parent
     assert "The notebooks: a course" in index.read_text(), "the syllabus is the front page"
     for path in NOTEBOOKS:
         page = (site / f"{path.stem}.html").read_text()
         assert "cell_output" in page, f"{path.stem}: the executed outputs are on its page"
     assert "### BEGIN SOLUTION" not in (site / "00_overview.html").read_text()
+    assert "injected-parameters" not in (site / "00_overview.html").read_text(), "papermill's cell is not shown"
     figures = (site / "figures.html").read_text()
     assert figures.count("<img") >= len(list((REPO_ROOT / "figures").glob("*.png")))
     if CHROMIUM is None:

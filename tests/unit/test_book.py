@@ -4,6 +4,7 @@ the executed copies of ``make reproduce`` are taken only when every notebook has
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -108,3 +109,40 @@ def test_a_figures_alt_text_is_kept_in_the_png_and_its_provenance_and_the_site_r
     page = site_notebook({"cells": [cell, {**cell, "source": ["print(1)"]}]}, tmp_path)
     assert page["cells"][0]["metadata"]["mystnb"]["image"]["alt"] == alt, "the page's image keeps its words"
     assert "mystnb" not in page["cells"][1]["metadata"] and "mystnb" not in cell["metadata"], "the input is not changed"
+
+
+def test_a_page_drops_papermills_parameters_and_names_no_folder_of_the_build(tmp_path):
+    injected = {
+        "cell_type": "code",
+        "metadata": {"tags": ["injected-parameters"]},
+        "outputs": [],
+        "source": [
+            'figures_dir = "/build/clone/artifacts/smoke/figures"\n',
+            'artifacts_dir = "/build/clone/artifacts"\n',
+        ],
+    }
+    printed = {
+        "cell_type": "code",
+        "metadata": {},
+        "source": ["print(path)"],
+        "outputs": [
+            {
+                "name": "stdout",
+                "output_type": "stream",
+                "text": ["saved /build/clone/artifacts/smoke/figures/00_a.png\n"],
+            },
+            {"output_type": "execute_result", "data": {"text/plain": "'/build/clone/README.md'"}, "metadata": {}},
+        ],
+    }
+    page = site_notebook({"cells": [injected, printed]}, root=Path("/build/clone"))
+    assert len(page["cells"]) == 1, "the injected parameters are not a page's"
+    outputs = page["cells"][0]["outputs"]
+    assert outputs[0]["text"] == ["saved figures/00_a.png\n"], "a build folder is named by its own name"
+    assert outputs[1]["data"]["text/plain"] == "'./README.md'", "the checkout is shown as the folder it is"
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "a.html").write_text("<p>ok</p>")
+    (site / "b.html").write_text(f"<p>{tmp_path}/figures</p>")
+    from safediff_core.book import pages_showing
+
+    assert pages_showing(site, str(tmp_path)) == ["b.html"]
