@@ -39,15 +39,20 @@ def plot_training_comparison(
     logs: dict[str, pd.DataFrame], first_epochs: Mapping[str, int] | None = None
 ) -> plt.Figure:
     """Validation loss and validation-rollout AHF per epoch, one line per training run (its rolled-out
-    epochs only on the right). ``first_epochs``: the epoch a run's first counts as, for a run that
-    continues another (a DAgger round continues the model its episodes came from)."""
+    epochs only on the right, titled as the dots they are when every run was rolled out once).
+    ``first_epochs``: the epoch a run's first counts as, for a run that continues another (a DAgger round
+    continues the model its episodes came from)."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
+    most_rolled = 0
     for label, log in logs.items():
         epoch = log["epoch"] + (first_epochs or {}).get(label, 0)
         axes[0].plot(epoch, log["val_loss"], marker="o", label=label)
         if "rollout_AHF" in log:
             rolled = log["rollout_AHF"].notna()
+            most_rolled = max(most_rolled, int(rolled.sum()))
             axes[1].plot(epoch[rolled], log.loc[rolled, "rollout_AHF"], marker="o", label=label)
+    if most_rolled == 1:  # a dot is not a curve: say so where it is drawn
+        axes[1].set_title("one rolled-out epoch per run: where each ended, not a trend", fontsize=9)
     axes[0].set_yscale("log")
     axes[0].set_ylabel("validation loss (each method's own)")
     axes[1].set_ylabel("validation rollout AHF (N)")

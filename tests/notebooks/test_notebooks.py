@@ -75,7 +75,8 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shuti
 @pytest.mark.notebook
 def test_the_course_site_builds_from_the_executed_notebooks_and_its_pages_open(shared_executed, tmp_path):
     """``make book`` from the smoke runs above: every page built, no relative link or image missing
-    (``build_book`` raises on one), no page showing the checkout's path, the syllabus as front page; in headless Chromium where it exists."""
+    (``build_book`` raises on one), no page showing the checkout's path, the syllabus as front page; in
+    headless Chromium where it exists."""
     from safediff_core.book import BookSources, build_book
 
     executed = tuple(shared_executed / p.name for p in NOTEBOOKS)
