@@ -117,7 +117,7 @@ _RECORDS = (
         "SafeDiff (V)",
         "SafeDiff V",
         True,
-        "#17becf",
+        "#e377c2",
         distils=True,
         smoke_network={**_SMOKE_UNET, "force_token_dim": 16},
         paper_position=3,

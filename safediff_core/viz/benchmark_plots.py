@@ -27,9 +27,17 @@ def _force_panel_top(tops: np.ndarray) -> tuple[float | None, int | None]:
     return 1.6 * finite[-2], int(np.nanargmax(tops))
 
 
-PAPER_MARK_OFFSET = 0.4
-"""Where a paper's value sits, in bar spacings right of its bar's centre (the bar's edge): the bar's
-own value is printed centred above it, and a mark at the centre covered it where the two agree."""
+VALUE_LABEL_GAP_PT = 4.0
+"""How far above the highest of a bar's top, its interval's cap and the paper's mark its value is printed
+(points): clear of the cap and of the mark, which sits on the bar's centre so that it is that bar's."""
+
+
+def _label_bars(ax, x: np.ndarray, tops: np.ndarray, texts: list[str], skip: int | None = None) -> None:
+    """Each bar's value centred above ``tops`` (its own highest mark) by :data:`VALUE_LABEL_GAP_PT`."""
+    for i, (xi, top, text) in enumerate(zip(x, np.nan_to_num(tops), texts, strict=True)):
+        if i != skip:
+            ax.annotate(text, (xi, top), xytext=(0, VALUE_LABEL_GAP_PT), textcoords="offset points",
+                        ha="center", va="bottom", fontsize=6)  # fmt: skip
 
 
 def plot_benchmark_bars(
@@ -39,10 +47,11 @@ def plot_benchmark_bars(
     labels: Mapping[str, str] | None = None,
 ) -> plt.Figure:
     """``long`` from :func:`safediff_core.studies.table1.benchmark_table`; ``paper`` (optional) adds the
-    paper's value of each (method, split) as a white diamond, labelled as the paper's (a mark that
-    cannot be read as an interval's cap). ``labels``: tick labels of keys that are not methods (a
-    Table 2 recipe); methods get their short names. Every bar carries its value; a force panel with
-    one bar :data:`OUTLIER_RATIO` times the rest is cut above the others, the cut bar's value printed."""
+    paper's value of each (method, split) as a white diamond on its bar's centre, labelled as the paper's
+    (a mark that cannot be read as an interval's cap). ``labels``: tick labels of keys that are not
+    methods (a Table 2 recipe); methods get their short names. Every bar carries its value, printed above
+    its cap and mark; a force panel with one bar :data:`OUTLIER_RATIO` times the rest is cut above the
+    others, the cut bar's value printed."""
     splits = sorted(long["split"].unique())
     methods = list(dict.fromkeys(long["method"]))
     names = [(labels or {}).get(m, SHORT_LABELS.get(m, m)) for m in methods]
@@ -57,16 +66,15 @@ def plot_benchmark_bars(
             low = np.array([rows["low"].get(m, np.nan) for m in methods])
             high = np.array([rows["high"].get(m, np.nan) for m in methods])
             err = np.nan_to_num(np.vstack([value - low, high - value]))
-            bars = ax.bar(x, np.nan_to_num(value), color=colours, yerr=err, capsize=2)
+            ax.bar(x, np.nan_to_num(value), color=colours, yerr=err, capsize=2)
             percent = metric.startswith(("SuR", "SaR"))
             marks = np.full(len(methods), np.nan)
             if paper is not None:
                 ref = paper[paper["split"] == split].set_index("method")
                 if metric in ref.columns:
                     marks = np.array([ref[metric].get(m, np.nan) for m in methods], dtype=float)
-                    # on the bar's right edge, clear of the value centred above the bar
-                    ax.scatter(
-                        x + PAPER_MARK_OFFSET,
+                    ax.scatter(  # on its bar's centre: whose value it is cannot be mistaken
+                        x,
                         marks,
                         marker="D",
                         s=18,
@@ -78,18 +86,17 @@ def plot_benchmark_bars(
             # The value on every bar, so a panel where every method scores 0 still reads as a result
             # ("n/a": the metric is undefined for that method, e.g. a SaR with no successful episode).
             texts = ["n/a" if np.isnan(v) else f"{v:.0f}" if percent else f"{v:.1f}" for v in value]
+            tops = np.fmax(np.fmax(high, value), marks)  # what a bar's label must clear
             if percent:
-                ax.bar_label(bars, labels=texts, fontsize=6, padding=1)
-                ax.set_ylim(0, 115)
+                _label_bars(ax, x, tops, texts)
+                ax.set_ylim(0, 115 if np.nanmax(np.concatenate([tops, [0.0]])) <= 101 else 125)
             else:
                 top, cut = _force_panel_top(np.fmax(high, value))
                 if cut is None:  # room above the tallest bar, interval or paper mark for its label
-                    ax.bar_label(bars, labels=texts, fontsize=6, padding=1)
-                    ax.set_ylim(0, 1.18 * np.nanmax(np.concatenate([high, value, marks, [1.0]])))
+                    _label_bars(ax, x, tops, texts)
+                    ax.set_ylim(0, 1.22 * np.nanmax(np.concatenate([tops, [1.0]])))
                 else:
-                    ax.bar_label(
-                        bars, labels=[t if i != cut else "" for i, t in enumerate(texts)], fontsize=6, padding=1
-                    )
+                    _label_bars(ax, x, tops, texts, skip=cut)
                     ax.set_ylim(0, top)
                     ax.text(
                         x[cut],

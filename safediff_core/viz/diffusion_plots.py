@@ -54,7 +54,9 @@ def plot_forward_noising(label: np.ndarray, scheduler, steps: list[int], seed: i
     for ax in axes:
         ax.set_xlabel("x (normalised)")
     fig.tight_layout()
-    fig.colorbar(points, ax=list(axes), fraction=0.02, pad=0.01, label="planned state (1 = next)")
+    bar = fig.colorbar(points, ax=list(axes), fraction=0.02, pad=0.01, label="planned state (1 = next)")
+    bar.locator = MaxNLocator(integer=True)  # a state's index: no fractional ticks
+    bar.update_ticks()
     return fig
 
 
@@ -125,12 +127,14 @@ def plot_training_log(log: pd.DataFrame) -> plt.Figure:
 def plot_cross_attention(weights: list[np.ndarray], labels: list[str]) -> plt.Figure:
     """Mean cross-attention over force tokens (newest on the right) per decoder level and window group.
 
-    ``weights``: one (levels, K) array per group of windows, ``labels`` their names.
+    ``weights``: one (levels, K) array per group of windows, ``labels`` their names. Every map shares one
+    colour scale (0 to the largest weight of any), so a colour means the same weight in each.
     """
     fig, axes = plt.subplots(1, len(weights), figsize=(4.2 * len(weights), 2.8), squeeze=False)
+    top = max(float(np.max(w)) for w in weights)
     for ax, w, label in zip(axes[0], weights, labels, strict=True):
         k = w.shape[1]
-        image = ax.imshow(w, aspect="auto", cmap="magma", vmin=0.0)
+        image = ax.imshow(w, aspect="auto", cmap="magma", vmin=0.0, vmax=top)
         ax.set_xticks(range(k), [f"-{(k - 1 - i) * 0.1:.1f}" for i in range(k)], fontsize=7)
         ax.set_yticks(range(w.shape[0]), [f"TCM {i + 1}" for i in range(w.shape[0])], fontsize=8)
         ax.set_xlabel("force reading age (s)")

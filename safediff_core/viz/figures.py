@@ -66,14 +66,17 @@ def plot_force_decomposition(
     trace: pd.DataFrame,
     planned: np.ndarray | None = None,
     every: int = 4,
-    scale_m_per_n: float = 0.004,
+    scale_m_per_n: float = 0.002,
     exaggerate: float = 1.0,
 ) -> plt.Figure:
     """Top view in the spirit of the paper's Fig. 1: the handle's arc, the planned path and, at the
     handle, the measured force split into its effective (along the arc) and harmful parts.
 
     ``exaggerate``: the planned states' distance from the arc drawn that many times larger (radially
-    about the hinge), since a plan error of a centimetre that makes 30 N is invisible at a door's scale."""
+    about the hinge), since a plan error of a centimetre that makes 30 N is invisible at a door's scale.
+    An arrow's length is a force (``scale_m_per_n``, with a 10 N key in the corner), not a distance:
+    at the arm's ~3000 N/m and an exaggeration near 10 a harmful arrow would otherwise end on the drawn
+    plan, as if it pointed at a place."""
     fig, ax = plt.subplots(figsize=(5.5, 5.5))
     angles = np.radians(np.linspace(-5, 55, 200))
     pts = np.stack([arc.position(a) for a in angles])
@@ -105,10 +108,14 @@ def plot_force_decomposition(
     ax.plot([], [], color=EFFECTIVE_COLOUR, lw=3, label="effective force")
     ax.plot([], [], color=HARMFUL_COLOUR, lw=3, label="harmful force")
     ax.set_aspect("equal")
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    key = (x0 + 0.06 * (x1 - x0), y0 + 0.06 * (y1 - y0))
+    ax.arrow(*key, scale_m_per_n * 10.0, 0.0, color="0.2", width=0.002, head_width=0.012, length_includes_head=True)
+    ax.annotate("10 N", key, xytext=(0, 6), textcoords="offset points", fontsize=8)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.legend(loc="best", fontsize=8)
-    ax.set_title(f"top view, {scale_m_per_n * 1000:g} mm per N")
+    ax.set_title(f"top view; force arrows {scale_m_per_n * 1000:g} mm per N", fontsize=10)
     fig.tight_layout()
     return fig
 
