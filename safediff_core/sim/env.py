@@ -43,7 +43,7 @@ from safediff_core.sim.doors import (
     write_urdf,
 )
 from safediff_core.sim.force_sensor import ForceSensor, ForceSensorConfig
-from safediff_core.sim.grasp import grasp_spring
+from safediff_core.sim.grasp import GRASP_SPRING
 from safediff_core.sim.impedance import ImpedanceController, ImpedanceGains
 from safediff_core.sim.randomization import EpisodeParams, RandomizationConfig, draw_episode_params
 from safediff_core.sim.robot_model import ROBOT_MESHES, robot_urdf
@@ -705,7 +705,7 @@ class DoorOpeningEnv(gym.Env):
             p.setJointMotorControlArray(robot, ARM_JOINTS, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c)
             p.setJointMotorControl2(door, 0, p.TORQUE_CONTROL, force=-stiffness * door_q, physicsClientId=c)
             if spring is not None:  # the compliant grasp: equal and opposite forces on handle and tool
-                force, tool, handle = grasp_spring(link[4], link[5], *spring[:1], lin, qd, *spring[1:], door_q, door_qd)
+                force, tool, handle = GRASP_SPRING(link[4], link[5], *spring[:1], lin, qd, *spring[1:], door_q, door_qd)
                 p.applyExternalForce(door, 1, force, handle, p.WORLD_FRAME, physicsClientId=c)
                 reaction = (-force[0], -force[1], -force[2])
                 p.applyExternalForce(robot, EE_LINK, reaction, tool, p.WORLD_FRAME, physicsClientId=c)
@@ -754,7 +754,7 @@ class DoorOpeningEnv(gym.Env):
         )
         door_q, door_qd = p.getJointState(self._door, 0, physicsClientId=c)[:2]
         spring = self._spring_args
-        force, _, _ = grasp_spring(link[4], link[5], *spring[:1], lin, qd, *spring[1:], door_q, door_qd)
+        force, _, _ = GRASP_SPRING(link[4], link[5], *spring[:1], lin, qd, *spring[1:], door_q, door_qd)
         return np.asarray(force, dtype=float)
 
     def _grasp_error(self) -> float:

@@ -23,6 +23,8 @@ import math
 
 from numba import njit
 
+from safediff_core.utils.compiled import Precompiled
+
 
 @njit(cache=True)
 def grasp_spring(link_pos, link_quat, tool_z, lin, qd, hinge, grasp_offset, axis_sign, k, d, door_q, door_qd):
@@ -51,3 +53,7 @@ def grasp_spring(link_pos, link_quat, tool_z, lin, qd, hinge, grasp_offset, axis
     fy = k * (ty - hy) + d * (vy - spin * rx)
     fz = k * (tz - hz) + d * vz
     return (fx, fy, fz), (tx, ty, tz), (hx, hy, hz)
+
+
+GRASP_SPRING = Precompiled(grasp_spring)
+""":func:`grasp_spring` without the dispatcher's per-call type resolution, for the 500 Hz loop."""

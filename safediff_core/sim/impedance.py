@@ -18,6 +18,7 @@ from numba import njit
 
 from safediff_core.errors import ConfigError
 from safediff_core.sim.transforms import rotation_vector_between
+from safediff_core.utils.compiled import Precompiled
 
 IIWA14_TORQUE_LIMITS = np.array([320.0, 320.0, 176.0, 176.0, 110.0, 40.0, 40.0])
 """Joint torque limits of the KUKA LBR iiwa 14 R820 (N m)."""
@@ -78,6 +79,8 @@ class ImpedanceController:
         )
         self._rest = np.asarray(rest_posture, dtype=float).copy()
         self._limits = np.asarray(torque_limits, dtype=float).copy()
+        self._law = Precompiled(_impedance_law, self._params, self._rest, self._limits)
+        """:func:`_impedance_law` with this controller's constants, called past numba's type dispatch."""
 
     def torques(
         self,
@@ -97,19 +100,9 @@ class ImpedanceController:
         joint positions and velocities, the 7-D target pose (position, quaternion xyzw) and the
         gravity plus Coriolis torques (``calculateInverseDynamics``).
         """
-        tau, finite = _impedance_law(
-            jacobian_linear,
-            jacobian_angular,
-            link_pos,
-            link_quat,
-            q,
-            qd,
-            target,
-            bias_torques,
-            self._params,
-            self._rest,
-            self._limits,
-        )
+        tau, finite = self._law(
+            jacobian_linear, jacobian_angular, link_pos, link_quat, q, qd, target, bias_torques
+        )  # fmt: skip
         return tau if finite else None
 
 
