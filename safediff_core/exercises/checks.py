@@ -294,36 +294,42 @@ def _check_sensor_model(measured_forces: Callable) -> None:
 
 
 def check_claim_verdict(claim_verdict: Callable, case: Case) -> None:
-    """``claim_verdict(ours, theirs, lower_is_better) -> (holds, clearly)`` for two (value, low, high)
-    triples, against ``studies.table1.compare_methods`` on random intervals."""
-    with case("three hand-made claims", 0.5):
-        verdict = tuple(claim_verdict((3.0, 2.5, 3.5), (5.0, 4.0, 6.0), True))
-        assert verdict == (True, True), "lower AHF, intervals apart"
-        verdict = tuple(claim_verdict((3.0, 2.5, 4.5), (5.0, 4.0, 6.0), True))
-        assert verdict == (True, False), "lower, but the intervals overlap: it holds, not clearly"
-        verdict = tuple(claim_verdict((90.0, 80.0, 97.0), (95.0, 85.0, 100.0), False))
-        assert verdict == (False, False), "a lower success rate does not support 'higher SuR'"
-    with case("random intervals", 0.5):
-        _check_random_claims(claim_verdict)
-
-
-def _check_random_claims(claim_verdict: Callable) -> None:
-    import pandas as pd
-
-    from safediff_core.studies.table1 import compare_methods
+    """``claim_verdict(ours, theirs, lower_is_better) -> (holds, clearly)`` from two methods' per-scenario
+    values on the same scenarios, against ``studies.table1.claim_verdict`` on the paired bootstrap
+    interval of the mean difference. The cases are far from the verdict's edges, so any correct way of
+    drawing the resamples gives the same answer."""
+    from safediff_core.studies.table1 import claim_verdict as reference
 
     rng = np.random.default_rng(0)
-    for _ in range(200):
-        values = rng.uniform(0, 10, 2)
-        lows, highs = values - rng.uniform(0, 3, 2), values + rng.uniform(0, 3, 2)
-        long = pd.DataFrame(
-            {"method": ["a", "b"], "split": "s", "metric": "m", "value": values, "low": lows, "high": highs}
+    doors = rng.uniform(1.0, 9.0, 40)  # how hard each scenario is: shared by both methods
+    with case("a small lead on every scenario, hidden by the scenarios' spread", 0.5):
+        verdict = tuple(bool(v) for v in claim_verdict(doors - 0.5, doors, True))
+        assert verdict == (True, True), (
+            "ours is 0.5 N lower on every scenario: paired, the lead is clear, although each method's own "
+            "interval spans most of the other's"
         )
-        for lower in (True, False):
-            got = claim_verdict((values[0], lows[0], highs[0]), (values[1], lows[1], highs[1]), lower)
-            expected = compare_methods(long, "a", "b", "s", "m", lower)
-            assert tuple(bool(g) for g in got) == (expected["holds"], expected["clearly (95% CIs apart)"]), (
-                f"ours {values[0]:.2f} [{lows[0]:.2f}, {highs[0]:.2f}], theirs {values[1]:.2f} "
-                f"[{lows[1]:.2f}, {highs[1]:.2f}], lower is better: {lower}: expected "
-                f"{(expected['holds'], expected['clearly (95% CIs apart)'])}, got {tuple(got)}"
-            )
+    with case("a lead of nothing, and the wrong way round", 0.5):
+        swing = np.where(np.arange(40) % 2 == 0, 1.0, -1.0)
+        verdict = tuple(bool(v) for v in claim_verdict(doors + swing - 0.01, doors, True))
+        assert verdict == (True, False), "0.01 N lower on average with a +-1 N swing: it holds, not clearly"
+        verdict = tuple(bool(v) for v in claim_verdict(doors - 0.5, doors, False))
+        assert verdict == (False, False), "lower values do not support 'higher is better'"
+    with case("random pairs, lower and higher is better", 1.0):
+        for _ in range(100):
+            n = int(rng.integers(20, 80))
+            base = rng.uniform(0, 10, n)
+            noise = rng.normal(0.0, 1.0, n)
+            shift = rng.choice([-1.0, 0.0, 1.0]) * (1.0 if rng.random() < 0.5 else 0.0)
+            ours = base + noise + shift
+            difference = ours - base
+            means = difference[rng.integers(0, n, (4000, n))].mean(axis=1)
+            low, high = np.percentile(means, [2.5, 97.5])
+            if min(abs(low), abs(high), abs(difference.mean())) < 0.05:
+                continue  # too close to an edge for the resamples to agree
+            for lower in (True, False):
+                expected = reference((float(difference.mean()), float(low), float(high)), lower)
+                got = tuple(bool(v) for v in claim_verdict(ours, base, lower))
+                assert got == expected, (
+                    f"{n} scenarios, mean difference {difference.mean():+.2f} [{low:+.2f}, {high:+.2f}], lower is "
+                    f"better: {lower}: expected {expected}, got {got}"
+                )

@@ -102,10 +102,14 @@ EXERCISES: dict[str, Exercise] = {
         Exercise(
             "08.claim_verdict",
             "08_results",
-            "whether a claim holds, and whether it holds clearly (95% intervals apart)",
-            1,
+            "whether a claim holds, and clearly: the paired bootstrap interval of the difference",
+            2,
             checks.check_claim_verdict,
-            ("safediff_core.studies.table1:compare_methods",),
+            (
+                "safediff_core.studies.table1:compare_methods",
+                "safediff_core.studies.table1:claim_verdict",
+                "safediff_core.studies.table1:paired_differences",
+            ),
         ),
     )
 }

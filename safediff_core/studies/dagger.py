@@ -18,6 +18,7 @@ Round ``r`` executes the model of round ``r - 1`` and adds its episodes to every
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -115,17 +116,22 @@ def target_deviations(split_dir: Path, max_episodes: int | None = None) -> np.nd
     return np.concatenate(out) if out else np.zeros(0)
 
 
-def dagger_claims(long: pd.DataFrame, methods: tuple[str, ...]) -> pd.DataFrame:
-    """What DAgger changes, checked on a long table with intervals (both splits): each method with
-    DAgger against itself without, and SafeDiff V+T against every other method with DAgger on both
-    (the paper's claims, on equal data)."""
+def dagger_claims(
+    long: pd.DataFrame, traces: Mapping[tuple[str, str], pd.DataFrame], methods: tuple[str, ...]
+) -> pd.DataFrame:
+    """What DAgger changes, checked on a long table and the traces behind it (both splits; "clearly"
+    from the paired interval, ``studies.table1.compare_methods``): each method with DAgger against itself
+    without, and SafeDiff V+T against every other method with DAgger on both (the paper's claims, on
+    equal data)."""
     rows = []
     for split in sorted(long["split"].unique()):
         for method in methods:
             for metric, lower in (("AHF", True), ("SuR", False)):
-                rows.append(compare_methods(long, method + DAGGER, method, split, metric, lower))
+                rows.append(compare_methods(long, traces, method + DAGGER, method, split, metric, lower))
         if "safediff" in methods:
             for other in (m for m in methods if m != "safediff"):
                 for metric, lower in (("AHF", True), ("SuR", False)):
-                    rows.append(compare_methods(long, "safediff" + DAGGER, other + DAGGER, split, metric, lower))
+                    rows.append(
+                        compare_methods(long, traces, "safediff" + DAGGER, other + DAGGER, split, metric, lower)
+                    )
     return pd.DataFrame(rows)

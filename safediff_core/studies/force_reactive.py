@@ -285,11 +285,11 @@ def paired_labels(results: Path, rows: list[dict], eval_root: Path, labels: str 
     """The same learner trained on ``labels`` and on ``against`` (same recipe, images, selection and training
     seed), evaluated on the same scenarios: per condition, SuR (reading b) and AHF of the first minus the
     second, with 95 % intervals from one set of scenario resamples shared by both sides
-    (``studies.samplers.paired_differences``). One row per pair in the ``results`` log, from the rows'
+    (``studies.table1.paired_differences``). One row per pair in the ``results`` log, from the rows'
     saved traces (pairs whose traces are gone are skipped); force-ablated twins are not paired."""
     import pandas as pd
 
-    from safediff_core.studies.samplers import paired_differences
+    from safediff_core.studies.table1 import paired_differences
 
     measured = [r for r in rows if r["labels"] in (labels, against) and r["force_ablation"] is None]
     cells = {(r["labels"], _pair_key(r)): r for r in measured}

@@ -17,6 +17,7 @@ import pandas as pd
 
 from safediff_core.errors import ConfigError
 from safediff_core.studies.paper_tables import paper_table1, paper_table2
+from safediff_core.studies.table1 import CLEARLY
 from safediff_core.task.methods import METHOD_LABELS
 from safediff_core.utils.atomic import write_text_atomic
 
@@ -227,7 +228,8 @@ def onpolicy_summary(figures_dir: Path) -> pd.DataFrame | None:
 
 def claims_summary(figures_dir: Path) -> pd.DataFrame:
     """The generated claims of the paper's Table 1 (04, then 03's that 04 does not check) stacked:
-    split, claim, holds, clearly. Both notebooks check V+T against V; that claim counts once."""
+    split, claim, holds, clearly (from the paired interval of the difference, ``studies.table1.CLEARLY``).
+    Both notebooks check V+T against V; that claim counts once."""
     parts = []
     for name in ("04_claims.csv", "03_claims.csv"):
         table = _read(figures_dir, name)
@@ -285,10 +287,14 @@ def results_markdown(figures_dir: Path) -> str:
         out += [table1.to_markdown(index=False), ""]
     claims = claims_summary(figures_dir)
     if not claims.empty:
-        holds, clearly = int(claims["holds"].sum()), int(claims.get("clearly (95% CIs apart)", pd.Series()).sum())
+        holds, clearly = int(claims["holds"].sum()), int(claims.get(CLEARLY, pd.Series()).sum())
         out += [
             f"### The paper's claims on our numbers: {holds} of {len(claims)} hold by point estimate"
-            + (f", {clearly} clearly (95% intervals apart)" if "clearly (95% CIs apart)" in claims else ""),
+            + (
+                f", {clearly} clearly (the paired 95% interval of the difference clear of 0)"
+                if CLEARLY in claims
+                else ""
+            ),
             "",
             claims.drop(columns=["source"]).to_markdown(index=False),
             "",

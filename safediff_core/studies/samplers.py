@@ -36,8 +36,7 @@ from safediff_core.models.diffusion import DiffusionConfig
 from safediff_core.models.latency import model_latency_ms
 from safediff_core.paths import profile_dir, relative_to_root
 from safediff_core.shipping import shipped_run
-from safediff_core.studies.table1 import interval_cell, interval_scores
-from safediff_core.task.metrics import metrics_over_draws, summarize_episodes
+from safediff_core.studies.table1 import interval_cell, interval_scores, paired_differences
 from safediff_core.utils.measurement import write_measurement
 
 NON_INFERIORITY = {"SuR": -3.0, "AHF": 0.3}
@@ -96,25 +95,6 @@ class SamplerEntry:
     label: str
     checkpoint: Path
     steps: int | None = None
-
-
-def paired_differences(
-    traces: pd.DataFrame, reference: pd.DataFrame, resamples: int = 1000, seed: int = 0
-) -> dict[str, float | list[float]]:
-    """SuR and AHF of ``traces`` minus ``reference``'s (the same scenarios, by episode index) with 95 %
-    intervals from one set of scenario resamples shared by both."""
-    mine, theirs = summarize_episodes(traces), summarize_episodes(reference)
-    if mine["episode"].tolist() != theirs["episode"].tolist():
-        raise ValueError("a paired comparison needs the same scenarios on both sides")
-    n = len(mine)
-    draws = np.vstack([np.arange(n)[None, :], np.random.default_rng(seed).integers(0, n, (resamples, n))])
-    a, b = metrics_over_draws(mine, draws), metrics_over_draws(theirs, draws)
-    out: dict[str, float | list[float]] = {}
-    for key in NON_INFERIORITY:
-        delta = a[key] - b[key]
-        out[f"d{key}"] = float(delta[0])
-        out[f"d{key}_ci"] = [float(v) for v in np.percentile(delta[1:], [2.5, 97.5])]
-    return out
 
 
 def non_inferior(row: dict) -> bool:

@@ -6,6 +6,8 @@ is always recomputable from ``artifacts/<profile>/eval``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 import pandas as pd
 
@@ -102,42 +104,93 @@ def wide_with_intervals(long: pd.DataFrame, digits: int = 2) -> pd.DataFrame:
     return wide[[c for c in TABLE_COLUMNS if c in wide.columns]].reset_index()
 
 
-def compare_methods(long: pd.DataFrame, a: str, b: str, split: str, metric: str, lower_is_better: bool) -> dict:
-    """One claim "``a`` is better than ``b`` on ``metric``" checked on a long table (with intervals);
-    "clearly" = the two 95% intervals do not overlap."""
+def paired_differences(
+    traces: pd.DataFrame,
+    reference: pd.DataFrame,
+    metrics: tuple[str, ...] = ("SuR", "AHF"),
+    resamples: int = 1000,
+    seed: int = 0,
+) -> dict[str, float | list[float]]:
+    """Each of ``metrics`` of ``traces`` minus ``reference``'s (the same scenarios, by episode index),
+    ``d<metric>`` and its 95 % interval ``d<metric>_ci`` from one set of scenario resamples shared by
+    both: a hard door is hard for both, so the scenario-to-scenario spread cancels in the difference."""
+    mine, theirs = summarize_episodes(traces), summarize_episodes(reference)
+    if mine["episode"].tolist() != theirs["episode"].tolist():
+        raise ValueError("a paired comparison needs the same scenarios on both sides")
+    n = len(mine)
+    draws = np.vstack([np.arange(n)[None, :], np.random.default_rng(seed).integers(0, n, (resamples, n))])
+    a, b = metrics_over_draws(mine, draws), metrics_over_draws(theirs, draws)
+    out: dict[str, float | list[float]] = {}
+    for key in metrics:
+        delta = a[key] - b[key]
+        out[f"d{key}"] = float(delta[0])
+        out[f"d{key}_ci"] = [float(v) for v in np.percentile(delta[1:], [2.5, 97.5])]
+    return out
+
+
+def claim_verdict(difference: tuple[float, float, float], lower_is_better: bool) -> tuple[bool, bool]:
+    """(holds, clearly) of "ours is better" from the paired difference ours - theirs, (value, low, high):
+    it holds when the difference points the better way, clearly when its 95 % interval does too (clear of 0)."""
+    value, low, high = difference
+    if lower_is_better:
+        return bool(value < 0), bool(high < 0)
+    return bool(value > 0), bool(low > 0)
+
+
+CLEARLY = "clearly (paired 95% interval clear of 0)"
+"""The claims tables' column: the paired interval of the difference, not two intervals that do not overlap."""
+
+
+def compare_methods(
+    long: pd.DataFrame,
+    traces: Mapping[tuple[str, str], pd.DataFrame],
+    a: str,
+    b: str,
+    split: str,
+    metric: str,
+    lower_is_better: bool,
+) -> dict:
+    """One claim "``a`` is better than ``b`` on ``metric``", read from the two methods' traces on the same
+    scenarios of ``split`` (``traces[method, split]``): "holds" by the paired difference's value,
+    "clearly" by its 95 % interval (:func:`claim_verdict`). ``long`` gives each side's own value."""
     value = long.set_index(["method", "split", "metric"])
     ra, rb = value.loc[(a, split, metric)], value.loc[(b, split, metric)]
-    better = ra["value"] < rb["value"] if lower_is_better else ra["value"] > rb["value"]
-    separated = ra["high"] < rb["low"] if lower_is_better else ra["low"] > rb["high"]
+    paired = paired_differences(traces[a, split], traces[b, split], metrics=(metric,))
+    low, high = paired[f"d{metric}_ci"]
+    holds, clearly = claim_verdict((paired[f"d{metric}"], low, high), lower_is_better)
     return {
         "split": split,
         "claim": f"{METHOD_LABELS.get(a, a)} {'lower' if lower_is_better else 'higher'} {metric} than "
         f"{METHOD_LABELS.get(b, b)}",
-        "holds": bool(better),
-        "clearly (95% CIs apart)": bool(better and separated),
+        "holds": holds,
+        CLEARLY: clearly,
         "ours": f"{ra['value']:.2f} vs {rb['value']:.2f}",
+        "difference [95% CI]": f"{paired[f'd{metric}']:+.2f} [{low:+.2f}, {high:+.2f}]",
     }
 
 
-def claims_table(long: pd.DataFrame, learned_baselines: tuple[str, ...]) -> pd.DataFrame:
-    """The paper's Table 1 claims, checked on our numbers; "clearly" = the 95% intervals do not overlap."""
+def claims_table(
+    long: pd.DataFrame, traces: Mapping[tuple[str, str], pd.DataFrame], learned_baselines: tuple[str, ...]
+) -> pd.DataFrame:
+    """The paper's Table 1 claims, checked on our numbers (:func:`compare_methods`: "clearly" from the
+    paired interval of the difference)."""
     rows = []
     for split in sorted(long["split"].unique()):
         for other in ("safediff_v", *learned_baselines):
-            rows.append(compare_methods(long, "safediff", other, split, "AHF", lower_is_better=True))
-            rows.append(compare_methods(long, "safediff", other, split, "SuR", lower_is_better=False))
+            rows.append(compare_methods(long, traces, "safediff", other, split, "AHF", lower_is_better=True))
+            rows.append(compare_methods(long, traces, "safediff", other, split, "SuR", lower_is_better=False))
     return pd.DataFrame(rows)
 
 
-def q1_claims(long: pd.DataFrame) -> pd.DataFrame:
+def q1_claims(long: pd.DataFrame, traces: Mapping[tuple[str, str], pd.DataFrame]) -> pd.DataFrame:
     """The paper's Q1 claims (Sec. 5): V+T against V on AHF and SuR, and against the geometric planner
     with a 3 cm hinge error on AHF; the same wording as :func:`claims_table`, so that a report that
     gathers both tables counts a claim once."""
     rows = []
     for split in sorted(long["split"].unique()):
-        rows.append(compare_methods(long, "safediff", "safediff_v", split, "AHF", lower_is_better=True))
-        rows.append(compare_methods(long, "safediff", "safediff_v", split, "SuR", lower_is_better=False))
-        rows.append(compare_methods(long, "safediff", "geometric", split, "AHF", lower_is_better=True))
+        rows.append(compare_methods(long, traces, "safediff", "safediff_v", split, "AHF", lower_is_better=True))
+        rows.append(compare_methods(long, traces, "safediff", "safediff_v", split, "SuR", lower_is_better=False))
+        rows.append(compare_methods(long, traces, "safediff", "geometric", split, "AHF", lower_is_better=True))
     return pd.DataFrame(rows)
 
 

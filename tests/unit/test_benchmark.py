@@ -39,17 +39,25 @@ def test_interval_contains_the_value_and_widens_with_spread():
     )
 
 
-def test_claims_say_clearly_only_when_intervals_separate():
+def test_a_claim_is_clear_when_its_paired_interval_is_even_where_the_two_intervals_overlap():
+    from safediff_core.studies.table1 import CLEARLY
+
+    doors = [2.0, 4.0, 9.0, 16.0] * 3  # how hard each scenario is, shared by every method
     traces = {
-        ("safediff", "test_unseen"): traces_of([2.0, 2.5, 3.0] * 4),
-        ("safediff_v", "test_unseen"): traces_of([8.0, 9.0, 10.0] * 4),
-        ("shf", "test_unseen"): traces_of([1.0, 3.0, 4.0] * 4),
+        ("safediff", "test_unseen"): traces_of([d - 0.5 for d in doors]),  # 0.5 N lower on every scenario
+        ("safediff_v", "test_unseen"): traces_of(doors),
+        ("shf", "test_unseen"): traces_of([d + (1.0 if i % 2 else -1.0) - 0.45 for i, d in enumerate(doors)]),
     }
-    claims = claims_table(benchmark_table(traces, resamples=300), learned_baselines=("shf",)).set_index("claim")
+    long = benchmark_table(traces, resamples=300)
+    value = long.set_index(["method", "split", "metric"])
+    ours, theirs = value.loc[("safediff", "test_unseen", "AHF")], value.loc[("safediff_v", "test_unseen", "AHF")]
+    assert ours["high"] > theirs["low"], "the two methods' own intervals overlap"
+    claims = claims_table(long, traces, learned_baselines=("shf",)).set_index("claim")
     versus_v = claims[claims.index.str.contains("lower AHF than SafeDiff \\(V\\)")].iloc[0]
     versus_shf = claims[claims.index.str.contains("lower AHF than See-Hear-Feel")].iloc[0]
-    assert versus_v["holds"] and versus_v["clearly (95% CIs apart)"]
-    assert versus_shf["holds"] and not versus_shf["clearly (95% CIs apart)"]  # 2.5 vs 2.67, overlapping
+    assert versus_v["holds"] and versus_v[CLEARLY], "paired, 0.5 N on every scenario is clear"
+    assert versus_v["difference [95% CI]"] == "-0.50 [-0.50, -0.50]"
+    assert versus_shf["holds"] and not versus_shf[CLEARLY], "0.05 N lower on average, +-1 N per scenario: not clear"
 
 
 def test_a_claim_that_notebooks_03_and_04_both_check_counts_once(tmp_path):
@@ -59,8 +67,8 @@ def test_a_claim_that_notebooks_03_and_04_both_check_counts_once(tmp_path):
     levels = {"safediff": 2.0, "safediff_v": 3.0, "geometric": 9.0, "shf": 1.0}
     traces = {(m, "test_unseen"): traces_of([level] * 4) for m, level in levels.items()}
     long = benchmark_table(traces, resamples=50)
-    q1_claims(long).to_csv(tmp_path / "03_claims.csv", index=False)
-    claims_table(long, learned_baselines=("shf",)).to_csv(tmp_path / "04_claims.csv", index=False)
+    q1_claims(long, traces).to_csv(tmp_path / "03_claims.csv", index=False)
+    claims_table(long, traces, learned_baselines=("shf",)).to_csv(tmp_path / "04_claims.csv", index=False)
     summary = claims_summary(tmp_path)
     # 04: V+T vs V and vs SHF on AHF and SuR (4); 03 adds only the geometric planner (1).
     assert len(summary) == 5 and summary["claim"].is_unique
