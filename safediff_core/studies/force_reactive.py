@@ -412,14 +412,16 @@ def study_markdown(
             "mm the first planned state moves per N added across the arc to every reading of the force history",
             "(median [quartiles]), vertically, and across the arc along the lean's own signatures (`lean held`:",
             "the readings it still acts on, a rise; `lean released`: one tick after it ends, the rise and its",
-            "decay); each `law` column: what the labels' relief law gives the same force.",
+            "decay); each `law` column: what the force-reactive labels' relief law gives the same force",
+            "(the oracle's labels follow no law of the window).",
             "",
-            "| planner | selection | epochs | training seed | split (base seed) | plans | across the arc | law "
-            "| vertical | lean held | law | lean released | law |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+            "| planner | labels | selection | epochs | training seed | split (base seed) | plans | across the arc "
+            "| law | vertical | lean held | law | lean released | law |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for r in sensitivity:
-            cells = [r["method"], r["selection"], str(r.get("epochs", "recipe's")), str(r["train_seed"])]
+            cells = [r["method"], r.get("labels", "reactive"), r["selection"], str(r.get("epochs", "recipe's"))]
+            cells.append(str(r["train_seed"]))
             cells += [f"{r['split']} ({r.get('scenario_seed', 0)})", str(r["plans"])]
             columns = [
                 ("radial", "constant_shift"), ("vertical", None),
