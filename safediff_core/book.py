@@ -69,15 +69,23 @@ INJECTED_TAG = "injected-parameters"
 """papermill's tag on the cell it adds with the run's parameters (this build's folders among them)."""
 
 
+SITE_FIGURES = "figures"
+"""Where the site keeps its copy of the figures: a notebook's own figures folder is shown as this, so a
+link to a saved figure or scene opens the site's copy."""
+
+
 def build_paths(executed: dict, root: Path | None = None) -> dict[str, str]:
     """The absolute paths of one build that a page must not show, each with what it shows instead: the
-    checkout ``root`` (shown as ``.``) and every absolute path papermill injected as a parameter (shown by
-    its last part, ``figures``, ``artifacts``), longest first so a folder inside another is named by its own."""
+    checkout ``root`` (shown as ``.``) and every absolute path papermill injected as a parameter, the
+    notebook's ``figures_dir`` as the site's :data:`SITE_FIGURES` and any other by its last part
+    (``artifacts``); longest first, so a folder inside another is named by its own."""
     found = {str(root): "."} if root is not None else {}
     for cell in executed["cells"]:
         if INJECTED_TAG in cell.get("metadata", {}).get("tags", []):
-            for value in re.findall(r"[\"']((?:/|[A-Za-z]:\\)[^\"']+)[\"']", "".join(cell.get("source", ""))):
-                found.setdefault(value.rstrip("/"), Path(value).name)
+            source = "".join(cell.get("source", ""))
+            for name, value in re.findall(r"^(\w+)\s*=\s*[\"']((?:/|[A-Za-z]:\\)[^\"']+)[\"']", source, re.M):
+                shown = SITE_FIGURES if name == "figures_dir" else Path(value).name
+                found.setdefault(value.rstrip("/"), shown)
     return dict(sorted(found.items(), key=lambda item: -len(item[0])))
 
 
@@ -168,7 +176,7 @@ def write_source_tree(sources: BookSources, folder: Path) -> None:
     for path in sources.notebooks:
         page = site_notebook(_read_notebook(path), sources.figures, sources.root)
         (folder / path.name).write_text(json.dumps(page, indent=1))
-    shutil.copytree(sources.figures, folder / "figures", ignore=shutil.ignore_patterns("*.json", "*.csv", "*.md"))
+    shutil.copytree(sources.figures, folder / SITE_FIGURES, ignore=shutil.ignore_patterns("*.json", "*.csv", "*.md"))
     (folder / "figures.md").write_text(_figures_page(sources.figures))
 
 

@@ -54,4 +54,4 @@ def test_the_study_trains_on_reactive_labels_and_logs_each_cell_once(tmp_path):
     )
     assert "## The first question, calm: `val` (base seed 0)" in markdown and "| execute8 | grasp-40 |" in markdown
     assert "| SafeDiff (V+T) | mean | 0 |" in markdown and "`val` (base seed 0), reactive labels" in markdown
-    assert "| safediff (teacher) | calm |" in markdown
+    assert "| safediff (teacher) | reactive | calm |" in markdown, "each sensitivity row names its labels"
