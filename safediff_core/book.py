@@ -33,7 +33,8 @@ html_theme = "sphinx_book_theme"
 html_title = project
 nb_execution_mode = "off"  # the notebooks come executed (make reproduce, or the smoke runs)
 myst_enable_extensions = ["dollarmath", "amsmath"]
-exclude_patterns = ["_build"]
+exclude_patterns = ["_build", "extra"]
+html_extra_path = ["extra"]  # copied as they are: the figures' 3-D scenes, which pages link to
 html_theme_options = {{"show_toc_level": 2}}
 """
 
@@ -177,6 +178,10 @@ def write_source_tree(sources: BookSources, folder: Path) -> None:
         page = site_notebook(_read_notebook(path), sources.figures, sources.root)
         (folder / path.name).write_text(json.dumps(page, indent=1))
     shutil.copytree(sources.figures, folder / SITE_FIGURES, ignore=shutil.ignore_patterns("*.json", "*.csv", "*.md"))
+    scenes = folder / "extra" / SITE_FIGURES  # served at the site's figures/, beside the pages that link them
+    scenes.mkdir(parents=True)
+    for page in sorted(sources.figures.glob("*.html")):
+        shutil.copy2(page, scenes / page.name)
     (folder / "figures.md").write_text(_figures_page(sources.figures))
 
 
