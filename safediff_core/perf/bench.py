@@ -348,12 +348,7 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
         "figures": figures,
         "notes": {"model": MODEL_NOTE, "plan": PLAN_NOTE},
         "pending": {},
-        "targets": {
-            "episode_s": "<= 0.2",
-            "env_overhead_ratio": "<= 3",
-            "plan_ms_p50": "<= 5",
-            "eval_scenarios_per_s_batch": ">= 3",
-        },
+        "targets": dict(TARGETS),
         "git_commit": git_commit(),
         "machine": machine_description(),
         "bench_wall_time_s": time.perf_counter() - start,
@@ -365,11 +360,35 @@ def run_bench(out_path: Path, quick: bool = False) -> dict:
     return record
 
 
+TARGETS: dict[str, str] = {
+    "env_overhead_ratio": "<= 3",
+    "episode_s": "<= 0.15",
+    "frame_ms": "<= 1.5",
+    "plan_ms_p50": "<= 5",
+    "eval_scenarios_per_s_batch": ">= 6",
+}
+"""The figures the project holds itself to (a figure's key, or a ratio's), on a 2-core CPU: the step within
+3x a bare physics step, an oracle episode with a frame at every tick within 0.15 s, a frame within 1.5 ms,
+a plan within the paper's 5 ms budget, and batched learned evaluation at 6 scenarios/s or more."""
+
+
+def _target(key: str, unit: str = "", suffix: str = "") -> str:
+    """A row's target text, or empty where the figure has none."""
+    return f"{TARGETS[key]}{unit}{suffix}" if key in TARGETS else ""
+
+
 def table_rows() -> tuple[tuple, ...]:
     """The bench table's rows (key, unit, reference key, its label, ratio key, target), with a latency row
     for every learned method but SafeDiff (whose figures are the plain keys), as the records say now."""
     return (
-        ("env_step_us", "µs", "physics_step_us", "bare physics step (µs)", "env_overhead_ratio", "<= 3 (ratio)"),
+        (
+            "env_step_us",
+            "µs",
+            "physics_step_us",
+            "bare physics step (µs)",
+            "env_overhead_ratio",
+            _target("env_overhead_ratio", suffix=" (ratio)"),
+        ),
         (
             "env_step_api_us",
             "µs",
@@ -379,11 +398,18 @@ def table_rows() -> tuple[tuple, ...]:
             "ratio with no Python work",
         ),
         ("env_step_python_us", "µs", None, None, None, "control-law call, force split, bookkeeping"),
-        ("episode_s", "s", "episode_simulated_s", "simulated seconds", "episode_realtime_factor", "<= 0.15 s"),
-        ("frame_ms", "ms", None, None, None, "<= 1.5 ms"),
+        (
+            "episode_s",
+            "s",
+            "episode_simulated_s",
+            "simulated seconds",
+            "episode_realtime_factor",
+            _target("episode_s", " s"),
+        ),
+        ("frame_ms", "ms", None, None, None, _target("frame_ms", " ms")),
         ("generate_eps_per_s_2w", "episodes/s", "generate_eps_per_s_1w", "1 worker", "generate_speedup_2w", ""),
         ("paper_profile_projected_hours", "h", None, None, None, ""),
-        ("plan_ms_p50", "ms", "plan_ms_p50_eager", "eager (ms)", None, "<= 5 ms"),
+        ("plan_ms_p50", "ms", "plan_ms_p50_eager", "eager (ms)", None, _target("plan_ms_p50", " ms")),
         ("plan_ms_p90", "ms", "plan_ms_batch32_per_env", "batch 32, per env (ms)", None, ""),
         *(
             (f"plan_ms_p50_{m}", "ms", f"plan_ms_batch32_per_env_{m}", "batch 32, per env (ms)", None, "")
@@ -391,7 +417,14 @@ def table_rows() -> tuple[tuple, ...]:
             if m != "safediff"
         ),
         ("eval_scenarios_per_s", "scenarios/s", "eval_ticks_per_s", "control ticks/s", None, ""),
-        ("eval_scenarios_per_s_batch", "scenarios/s", "eval_scenarios_per_s", "one env at a time", None, ">= 3"),
+        (
+            "eval_scenarios_per_s_batch",
+            "scenarios/s",
+            "eval_scenarios_per_s",
+            "one env at a time",
+            None,
+            _target("eval_scenarios_per_s_batch"),
+        ),
         (
             "eval_plan_seconds_per_scenario",
             "s",
