@@ -57,6 +57,11 @@ CATALOGUE: dict[str, FigureEntry] = {
         "plan latency at batch 1, one thread, traced (the deployment path); cpu_share: the share of a core it got", "-"
     ),
     "02_one_pass.png": FigureEntry("plans' spread across starting noises and error, per sampler", "-"),
+    "02_from_scratch.png": FigureEntry(
+        "a mini SafeDiff built from scratch: its training loss, and its closed loop beside a mean-offset baseline"
+        " and the package's model on 8 unseen smoke scenarios",
+        "Sec. 3 (the architecture, small)",
+    ),
     "03_tactile_ablation.csv": FigureEntry("V+T, V, oracle, geometric rows next to the paper's", "Table 1, Q1"),
     "03_tactile_ablation.md": FigureEntry("the same, as markdown", "Table 1, Q1"),
     "03_claims.csv": FigureEntry("which of the paper's Q1 claims hold, and clearly", "Q1"),

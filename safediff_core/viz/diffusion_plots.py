@@ -159,3 +159,34 @@ def plot_sampler_spread(table: pd.DataFrame) -> plt.Figure:
         ax.tick_params(axis="x", labelsize=8, rotation=15)
     fig.tight_layout()
     return fig
+
+
+def plot_from_scratch(losses: list[float], episodes: dict[str, pd.DataFrame]) -> plt.Figure:
+    """Notebook 02's from-scratch planner: its training loss per optimiser step (with a running mean),
+    and every planner's mean harmful force per episode (a dot each, filled where the episode succeeded,
+    the bar at the planner's mean) on the same scenarios. No 20 N line: the success limit bounds an
+    episode's peak harmful force, not the mean plotted here."""
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.6), gridspec_kw={"width_ratios": [1, 1.3]})
+    steps = np.arange(len(losses))
+    left.plot(steps, losses, color="0.75", lw=0.8, label="per step")
+    window = max(1, len(losses) // 20)
+    running = pd.Series(losses).rolling(window, min_periods=1).mean()
+    left.plot(steps, running, color="#1f77b4", label=f"running mean of {window}")
+    left.set(yscale="log", xlabel="optimiser step", ylabel="denoising loss (normalised units²)")
+    left.legend(fontsize=8)
+    rng = np.random.default_rng(0)  # the dots' horizontal jitter only
+    for i, table in enumerate(episodes.values()):
+        harmful = table["mean_harmful"].to_numpy(dtype=float)
+        succeeded = table["success"].to_numpy(dtype=bool)
+        x = i + rng.uniform(-0.15, 0.15, len(harmful))
+        right.scatter(x[succeeded], harmful[succeeded], color="#2ca02c", s=22, zorder=3)
+        right.scatter(x[~succeeded], harmful[~succeeded], facecolor="none", edgecolor="#d1242f", s=22, zorder=3)
+        right.hlines(harmful.mean(), i - 0.3, i + 0.3, color="black", lw=2)
+    right.scatter([], [], color="#2ca02c", s=22, label="episode succeeded")
+    right.scatter([], [], facecolor="none", edgecolor="#d1242f", s=22, label="episode failed")
+    right.set_xticks(range(len(episodes)), [name.replace(", ", ",\n") for name in episodes], fontsize=8)
+    right.set_ylabel("mean harmful force per episode (N)")
+    right.set_ylim(bottom=0)
+    right.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    return fig

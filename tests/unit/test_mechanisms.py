@@ -70,6 +70,61 @@ def test_02_the_written_out_training_step_is_the_packages_loss_and_gradients():
             torch.testing.assert_close(q.grad, p.grad, rtol=1e-5, atol=1e-7, msg=name)
 
 
+def _definitions(number: str, names: set[str]) -> dict:
+    """The functions and aliases ``names`` of notebook ``number``'s instructor copy (wherever their cells
+    are), defined on their own: a cell's other statements need the notebook's state."""
+    import ast
+    import math
+    from collections.abc import Callable
+
+    path = next(p for p in notebook_paths(instructor=True) if p.name.startswith(number + "_"))
+    namespace: dict = {"torch": torch, "math": math, "Callable": Callable}
+    for cell in json.loads(path.read_text())["cells"]:
+        if cell["cell_type"] != "code":
+            continue
+        for node in ast.parse("".join(cell["source"])).body:
+            defined = node.name if isinstance(node, ast.FunctionDef) else None
+            if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name):
+                defined = node.targets[0].id
+            if defined in names:
+                exec(compile(ast.Module([node], []), f"<{path.name} {defined}>", "exec"), namespace)
+    missing = names - namespace.keys()
+    assert not missing, f"{path.name} defines no {sorted(missing)}"
+    return namespace
+
+
+def test_02_the_from_scratch_ddim_loop_on_the_instructors_step_is_the_packages_sampler():
+    """The build-it-yourself section samples with the student's graded ``ddim_step``: run on the
+    package's network (its weights jittered so that the clean-plan clipping acts), the loop gives
+    ``ConditionalDiffusion.sample``'s plans at 1, 2 and 10 steps, on the package's schedule. To float
+    rounding: the loop takes the schedule's square roots in double precision, diffusers in single, about
+    1e-6 a step, which an untrained network amplifies over ten steps to about 1e-5."""
+    f = _definitions("02", {"ddim_step", "ddim_sample", "cosine_alpha_bars", "Denoise"})
+    model = _smoke_model("safediff").eval()
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(0.02 * torch.randn_like(p))
+    assert model.diffusion_config.sampler == "ddim" and model.sample_scheduler.config.clip_sample
+    alpha_bars = f["cosine_alpha_bars"](model.diffusion_config.train_steps)
+    torch.testing.assert_close(alpha_bars, model.train_scheduler.alphas_cumprod)
+    batch = _batch(n=3)
+    noise = torch.randn(3, 16, 7, generator=torch.Generator().manual_seed(2))
+    with torch.no_grad():
+        conditions = model.net.encode_conditions(batch["image"], batch["state"], batch["force_history"])
+
+        def denoise(x: torch.Tensor, t: int) -> torch.Tensor:
+            return model.net(x, torch.full((x.shape[0],), t), conditions)
+
+        assert denoise(noise, 90).abs().max() > 1.0, "the clipping must act for the test to hold it"
+        for steps in (1, 2, 10):
+            ours = f["ddim_sample"](denoise, noise, alpha_bars, steps, f["ddim_step"])
+            package = model.sample(
+                batch["image"], batch["state"], batch["force_history"], steps=steps, initial_noise=noise
+            )
+            tolerance = 1e-5 if steps <= 2 else 1e-4
+            torch.testing.assert_close(ours, package, rtol=0.0, atol=tolerance, msg=f"{steps} steps")
+
+
 def _traces(seed: int = 0, exempt: bool = False) -> pd.DataFrame:
     rng = np.random.default_rng(seed)
     rows = []
