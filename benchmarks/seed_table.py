@@ -13,7 +13,7 @@ AHF with its interval, the paper's beside them) at the end (see ``safediff_core.
 The second command is notebook 05's table: the same runs under the periodic lean on the arm, V+T also
 with its force ablated, into ``seed_table_full_tool_lean.*``. With ``--scheduler tcp://HOST:PORT`` the
 trainings and evaluations run on that Dask cluster's workers (``--artifacts`` on a filesystem they
-share; the README's "On a cluster").
+share; ``docs/usage.md``'s "On a cluster").
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Command line: ``python -m safediff_core {generate,train,evaluate,import,bench,notebooks} ...``.
 
-The commands and their outputs are a contract (see the README's "Command line"): extend, do not break.
+The commands and their outputs are a contract (``docs/usage.md``, "Command line"): extend, do not break.
 
 Bad input (unknown method, split, profile or door; episodes <= 0; a file that is not what it should
 be) raises a :class:`~safediff_core.errors.SafeDiffError`: one clear error line on stderr and exit

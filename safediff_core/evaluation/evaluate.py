@@ -1,4 +1,4 @@
-"""Run a method on a scenario set and write ``metrics.json`` + ``traces.parquet`` (the README's "Command line").
+"""Run a method on a scenario set and write ``metrics.json`` + ``traces.parquet`` (``docs/usage.md``, "Command line").
 
 Episodes run in worker processes (``spawn`` start method, one BLAS/OpenMP thread each) when
 ``workers > 1``, or on the workers of a Dask cluster when ``scheduler`` names one

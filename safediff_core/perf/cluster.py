@@ -55,7 +55,7 @@ class ClusterLayout:
 
 
 CLUSTER_LAYOUTS = (ClusterLayout(workers=1, slots=2, threads=2), ClusterLayout(workers=2, slots=1, threads=2))
-"""The layouts the reduced seed table runs on (2 cores): the README's (declared threads = cores) and
+"""The layouts the reduced seed table runs on (2 cores): ``docs/usage.md``'s (declared threads = cores) and
 the issue's two worker processes, each declaring a whole training's threads."""
 
 
@@ -200,7 +200,7 @@ def _agreement(rows_agree: dict[str, bool], where: str) -> str:
 
 
 def cluster_markdown(record: dict) -> str:
-    """The record as the README's "On a cluster" tables."""
+    """The record as ``docs/usage.md``'s "On a cluster" tables."""
     figures = record["figures"]
     machine = record["machine"]
     lines = [

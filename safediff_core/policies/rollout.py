@@ -28,7 +28,7 @@ TRACE_COLUMNS = (
     "disturbed",
     "success",
 )
-"""The ``traces.parquet`` contract (the README's "Command line"): one row per executed planned state."""
+"""The ``traces.parquet`` contract (``docs/usage.md``, "Command line"): one row per executed planned state."""
 
 
 @dataclass

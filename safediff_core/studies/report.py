@@ -271,79 +271,114 @@ REPORT_NOTEBOOK = "08_results.ipynb"
 would be its previous run's; the report leaves them out."""
 
 
-def results_markdown(figures_dir: Path) -> str:
-    """The README's results section, from the saved tables alone."""
-    figures_dir = Path(figures_dir)
+def _report_index(figures_dir: Path) -> pd.DataFrame:
+    """The files with provenance that the report reads: every notebook's but the report's own (which
+    would be its previous run's)."""
     index = figures_index(figures_dir)
-    if not index.empty:  # the report's own files would be its previous run's
-        index = index[index["notebook"] != REPORT_NOTEBOOK]
+    return index[index["notebook"] != REPORT_NOTEBOOK] if not index.empty else index
+
+
+def _provenance_line(index: pd.DataFrame) -> str:
     profiles = sorted({str(p) for p in index["profile"].dropna()}) if not index.empty else []
     commits = sorted({str(c) for c in index["commit"].dropna()}) if not index.empty else []
-    out = [
+    return (
         f"Generated from `figures/` ({len(index)} files with provenance from the notebooks before this report; "
-        f"profile(s) {', '.join(profiles) or '-'}, "
-        f"commit(s) {', '.join(commits) or '-'}). `figures/README.md` lists every file, what it reproduces and "
-        "where it came from. The paper's numbers are the columns marked *paper*; nothing of ours is copied from it.",
-        "",
-    ]
+        f"profile(s) {', '.join(profiles) or '-'}, commit(s) {', '.join(commits) or '-'}). `figures/README.md` "
+        "lists every file, what it reproduces and where it came from. The paper's numbers are the columns marked "
+        "*paper*; nothing of ours is copied from it."
+    )
+
+
+def _section(heading: str, *parts: str) -> list[str]:
+    return [f"### {heading}", "", *(line for part in parts for line in (part, ""))]
+
+
+def _table1_section(figures_dir: Path) -> list[str]:
     table1 = table1_summary(figures_dir)
-    if table1 is not None:
-        out += ["### Table 1 (simulation): ours [95% interval] beside the paper's", ""]
-        out += [table1.to_markdown(index=False), ""]
+    if table1 is None:
+        return []
+    return _section("Table 1 (simulation): ours [95% interval] beside the paper's", table1.to_markdown(index=False))
+
+
+def _claims_section(figures_dir: Path, with_table: bool) -> list[str]:
     claims = claims_summary(figures_dir)
-    if not claims.empty:
-        holds, clearly = int(claims["holds"].sum()), int(claims.get(CLEARLY, pd.Series()).sum())
-        out += [
-            f"### The paper's claims on our numbers: {holds} of {len(claims)} hold by point estimate"
-            + (
-                f", {clearly} clearly (the paired 95% interval of the difference clear of 0)"
-                if CLEARLY in claims
-                else ""
-            ),
-            "",
-            claims.drop(columns=["source"]).to_markdown(index=False),
-            "",
-        ]
+    if claims.empty:
+        return []
+    holds, clearly = int(claims["holds"].sum()), int(claims.get(CLEARLY, pd.Series()).sum())
+    heading = f"The paper's claims on our numbers: {holds} of {len(claims)} hold by point estimate" + (
+        f", {clearly} clearly (the paired 95% interval of the difference clear of 0)" if CLEARLY in claims else ""
+    )
+    if not with_table:
+        return [f"**{heading}** (each claim: `figures/08_summary.md`).", ""]
+    return _section(heading, claims.drop(columns=["source"]).to_markdown(index=False))
+
+
+def _onpolicy_section(figures_dir: Path) -> list[str]:
     onpolicy = onpolicy_summary(figures_dir)
-    if onpolicy is not None:
-        out += [
-            "### On-policy data (DAgger, notebook 07): the same models trained on their own relabelled closed loop",
-            "",
-            onpolicy.to_markdown(index=False),
-            "",
-        ]
-        claims = _read(figures_dir, "07_claims.csv")
-        if claims is not None:
-            out += [claims.to_markdown(index=False), ""]
+    if onpolicy is None:
+        return []
+    claims = _read(figures_dir, "07_claims.csv")
+    return _section(
+        "On-policy data (DAgger, notebook 07): the same models trained on their own relabelled closed loop",
+        onpolicy.to_markdown(index=False),
+        *([claims.to_markdown(index=False)] if claims is not None else []),
+    )
+
+
+def _disturbance_section(figures_dir: Path) -> list[str]:
     disturbance = disturbance_summary(figures_dir)
-    if disturbance is not None:
-        out += [
-            "### Disturbance (Q2, unseen doors, a 25 N lean on the arm at 1.5 Hz): ours only (the paper gives a "
-            "figure); SuR (b): each push's first policy tick exempt from the peak, (a): every state counts",
-            "",
-            disturbance.to_markdown(index=False),
-            "",
-        ]
+    if disturbance is None:
+        return []
+    return _section(
+        "Disturbance (Q2, unseen doors, a 25 N lean on the arm at 1.5 Hz): ours only (the paper gives a figure); "
+        "SuR (b): each push's first policy tick exempt from the peak, (a): every state counts",
+        disturbance.to_markdown(index=False),
+    )
+
+
+def _table2_section(figures_dir: Path) -> list[str]:
     table2 = table2_summary(figures_dir)
-    if table2 is not None:
-        out += [
-            "### Table 2 analogue on the real-proxy domain (a shifted simulator) beside the paper's real robot",
-            "",
-            table2.to_markdown(index=False),
-            "",
-        ]
-        reading = figures_dir / "06_reading.md"
-        if reading.exists():
-            out += [reading.read_text().strip(), ""]
-    if not index.empty:
-        times = notebook_times(index)
-        out += [
-            "### Wall time per notebook (the latest provenance record of each; this machine; the report's own "
-            "notebook runs in seconds)",
-            "",
-            times.to_markdown(index=False),
-            "",
-        ]
+    if table2 is None:
+        return []
+    reading = figures_dir / "06_reading.md"
+    return _section(
+        "Table 2 analogue on the real-proxy domain (a shifted simulator) beside the paper's real robot",
+        table2.to_markdown(index=False),
+        *([reading.read_text().strip()] if reading.exists() else []),
+    )
+
+
+def _times_section(index: pd.DataFrame) -> list[str]:
+    if index.empty:
+        return []
+    return _section(
+        "Wall time per notebook (the latest provenance record of each; this machine; the report's own notebook "
+        "runs in seconds)",
+        notebook_times(index).to_markdown(index=False),
+    )
+
+
+def results_markdown(figures_dir: Path) -> str:
+    """The whole results report (``08_summary.md``), from the saved tables alone."""
+    figures_dir = Path(figures_dir)
+    index = _report_index(figures_dir)
+    out = [_provenance_line(index), ""]
+    out += _table1_section(figures_dir) + _claims_section(figures_dir, with_table=True)
+    out += _onpolicy_section(figures_dir) + _disturbance_section(figures_dir)
+    out += _table2_section(figures_dir) + _times_section(index)
+    return "\n".join(out).rstrip() + "\n"
+
+
+def readme_results_markdown(figures_dir: Path) -> str:
+    """The README's results block: the headline tables of the same report (Table 1, how many of the
+    paper's claims hold, the push), short enough for a newcomer; the whole report (each claim, DAgger,
+    Table 2 on the real proxy, the wall times) is ``figures/08_summary.md``."""
+    figures_dir = Path(figures_dir)
+    index = _report_index(figures_dir)
+    whole = " The whole report (each claim, DAgger, Table 2 on the real proxy, wall times): `figures/08_summary.md`."
+    out = [_provenance_line(index) + whole, ""]
+    out += _table1_section(figures_dir) + _claims_section(figures_dir, with_table=False)
+    out += _disturbance_section(figures_dir)
     return "\n".join(out).rstrip() + "\n"
 
 

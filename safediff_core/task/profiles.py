@@ -34,7 +34,7 @@ class Profile:
     """Training epochs of the learned planners (the paper: 500). ``quick`` and ``full`` train 2:
     with clean-plan prediction SafeDiff V+T scored the same after 1 and 3 epochs, and the second is
     the margin for the baselines (``benchmarks/results/seed_study.md``, ``recipe_study.md``; the
-    training time is in the README's Performance section). ``full`` spends its time on scenarios
+    training time is in ``docs/performance.md``). ``full`` spends its time on scenarios
     and training seeds instead."""
     proxy_demos: int = 110
     """Real-proxy demonstrations on the proxy's seen door (the paper: 110 real ones)."""

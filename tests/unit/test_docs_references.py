@@ -20,7 +20,7 @@ DOCUMENTS = [
     *sorted((ROOT / "instructor").glob("[0-9][0-9]_*.ipynb")),
     ROOT / "README.md",
     ROOT / "notebooks" / "README.md",
-    ROOT / "docs" / "design.md",
+    *sorted((ROOT / "docs").glob("*.md")),
     ROOT / "benchmarks" / "README.md",
 ]
 DOTTED = re.compile(r"`((?:safediff_core\.)?([A-Za-z_]\w*)(?:\.[A-Za-z_]\w*)+)")

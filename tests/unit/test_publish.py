@@ -53,3 +53,20 @@ def test_the_reports_wall_time_table_times_each_notebooks_latest_run_and_not_its
     assert times.set_index("notebook")["wall time (s)"].to_dict() == {"01_dataset.ipynb": 250.0, REPORT_NOTEBOOK: 2.0}
     table = results_markdown(tmp_path).split("### Wall time per notebook")[1]
     assert "01_dataset.ipynb" in table and REPORT_NOTEBOOK not in table, "its own record is the previous run's"
+
+
+def test_the_readmes_results_block_is_the_reports_headline_and_points_to_the_whole():
+    """The README carries Table 1, the claims' count and the push from the committed tables; the whole
+    report (each claim, DAgger, Table 2, the wall times) stays in ``08_summary.md``."""
+    from safediff_core.paths import ProjectPaths
+    from safediff_core.studies.report import readme_results_markdown, results_markdown
+
+    figures = ProjectPaths.find().figures
+    block, whole = readme_results_markdown(figures), results_markdown(figures)
+    for heading in ("### Table 1 (simulation)", "### Disturbance (Q2"):
+        assert heading in block and heading in whole
+    assert "The paper's claims on our numbers" in block and "`figures/08_summary.md`" in block
+    for detail in ("### On-policy data", "### Table 2 analogue", "### Wall time per notebook"):
+        assert detail not in block and detail in whole, detail
+    table1 = whole.split("### Table 1 (simulation)")[1].split("###")[0]
+    assert table1.strip() in block, "the README's Table 1 is the report's, not another reading"
