@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -53,13 +54,19 @@ class DoorArc:
         """Unit tangent of the arc at ``angle``, pointing in the opening direction."""
         return np.array([*self.tangent_xy(angle), 0.0])
 
+    @cached_property
+    def _offset_xy(self) -> tuple[float, float]:
+        """``grasp_offset``'s x and y as Python floats, read once: indexing the array costs more than
+        the tangent's arithmetic, and the 500 Hz loop asks for the tangent at every substep."""
+        return float(self.grasp_offset[0]), float(self.grasp_offset[1])
+
     def tangent_xy(self, angle: float) -> tuple[float, float]:
         """The tangent's x and y components (its z is 0) as floats: the 500 Hz force split uses them.
 
         ``axis_sign * (z x radial) / |radial|``, written out in scalars.
         """
         c, s = math.cos(self.axis_sign * angle), math.sin(self.axis_sign * angle)
-        gx, gy = float(self.grasp_offset[0]), float(self.grasp_offset[1])
+        gx, gy = self._offset_xy
         rx, ry = c * gx - s * gy, s * gx + c * gy
         norm = math.hypot(rx, ry)
         return -self.axis_sign * ry / norm, self.axis_sign * rx / norm
