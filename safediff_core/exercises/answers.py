@@ -26,3 +26,14 @@ def check_answer(exercise: str, answer: Callable[[], T], check: Callable[[T], st
         return None
     print(f"{exercise}: {check(value)}")
     return value
+
+
+def written(function: Callable, *probe) -> bool:
+    """Whether the student's ``function`` is written: it runs on ``probe`` without the stub's
+    ``NotImplementedError``. A cell that puts a graded function to work (the notebook driven by the
+    student's own code) runs it only then, and says so otherwise."""
+    try:
+        function(*probe)
+    except NotImplementedError:
+        return False
+    return True

@@ -183,3 +183,15 @@ def test_a_missing_cell_an_endless_loop_and_a_cell_that_does_not_parse_score_zer
 def test_an_unknown_exercise_is_refused_with_the_valid_keys():
     with pytest.raises(ConfigError, match="00.harmful_force"):
         grade("99.nothing", lambda: None)
+
+
+def test_a_graded_function_is_put_to_work_only_once_it_is_written():
+    from safediff_core.exercises.answers import written
+
+    def stub(x):
+        raise NotImplementedError()
+
+    assert not written(stub, 1.0)
+    assert written(lambda x: 2 * x, 1.0)
+    with pytest.raises(ZeroDivisionError):  # a written function's own error is the student's to see
+        written(lambda x: x / 0, 1.0)
