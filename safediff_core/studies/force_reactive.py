@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
-from datetime import UTC, datetime
 from pathlib import Path
 
 from tqdm.auto import tqdm
@@ -36,8 +35,8 @@ from safediff_core.paths import eval_dir
 from safediff_core.studies.table1 import interval_scores
 from safediff_core.task.profiles import get_profile
 from safediff_core.task.regime import CALM, LEAN, Regime
-from safediff_core.utils.atomic import write_json_atomic, write_text_atomic
-from safediff_core.utils.provenance import git_commit
+from safediff_core.utils.atomic import write_text_atomic
+from safediff_core.utils.provenance import declare
 from safediff_core.utils.results_log import ResultsLog, read_rows
 
 CONDITIONS: dict[str, Regime] = {"calm": CALM, "lean": LEAN}
@@ -92,14 +91,7 @@ class Confirmation:
                 f"base seed {self.scenario_seed} of {self.split} has been used by the study's rows already "
                 f"({sorted(seen)}): declare one no earlier choice has seen"
             )
-        if path.exists():
-            if Confirmation.read(path) != self:
-                raise ConfigError(f"{path} declares another confirmation: it stands as committed")
-            return json.loads(path.read_text())
-        declared = datetime.now(UTC).isoformat(timespec="seconds")
-        record = asdict(self) | {"commit": git_commit(), "declared_utc": declared}
-        write_json_atomic(path, record)
-        return record
+        return declare(path, asdict(self), "declares another confirmation: it stands as committed")
 
     @classmethod
     def read(cls, path: Path) -> Confirmation:

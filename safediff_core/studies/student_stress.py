@@ -18,9 +18,7 @@ found by fingerprint. The base seed of the scenarios is declared in the record b
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
-from datetime import UTC, datetime
 from pathlib import Path
 
 from safediff_core.evaluation.config import EvalConfig
@@ -30,7 +28,7 @@ from safediff_core.studies.samplers import NON_INFERIORITY, SamplerEntry, sample
 from safediff_core.studies.table1 import interval_cell, interval_scores
 from safediff_core.training.runs import teacher_checkpoint
 from safediff_core.utils.atomic import write_json_atomic, write_text_atomic
-from safediff_core.utils.provenance import git_commit, machine_description
+from safediff_core.utils.provenance import declare, git_commit, machine_description
 
 STRESS_BASE_SEED = 53
 """The stress scenarios' base seed: declared before the first cell, used by no other record."""
@@ -43,17 +41,10 @@ def interval_non_inferior(row: dict) -> bool:
     return row["dSuR_ci"][0] >= NON_INFERIORITY["SuR"] and row["dAHF_ci"][1] <= NON_INFERIORITY["AHF"]
 
 
-def declare(path: Path, episodes: int, base_seed: int, methods: Sequence[str]) -> dict:
-    """The declaration written before the first cell (kept if it exists and matches; refused otherwise)."""
+def declare_stress(path: Path, episodes: int, base_seed: int, methods: Sequence[str]) -> dict:
+    """The comparison's declaration, written before its first cell (:func:`utils.provenance.declare`)."""
     declaration = {"split": "stress", "episodes": episodes, "base_seed": base_seed, "methods": list(methods)}
-    if path.exists():
-        stored = json.loads(path.read_text())
-        if {k: stored[k] for k in declaration} != declaration:
-            raise ValueError(f"{path} declares {stored}, not {declaration}: a declared comparison is not re-chosen")
-        return stored
-    stored = {**declaration, "commit": git_commit(), "declared_utc": datetime.now(UTC).isoformat(timespec="seconds")}
-    write_json_atomic(path, stored)
-    return stored
+    return declare(path, declaration, "declares another comparison: a declared comparison is not re-chosen")
 
 
 def student_stress(
@@ -62,7 +53,7 @@ def student_stress(
 ) -> dict:  # fmt: skip
     """Train what is missing, pair every student with its teacher on ``episodes`` stress scenarios, score
     the oracle on them, and write ``student_stress.json`` and ``.md`` into ``results_dir``."""
-    declaration = declare(results_dir / "student_stress_declaration.json", episodes, base_seed, methods)
+    declaration = declare_stress(results_dir / "student_stress_declaration.json", episodes, base_seed, methods)
     runs = notebook_runs(list(methods), artifacts, "quick", 0, use_pretrained=False)
     rows = []
     for method in methods:

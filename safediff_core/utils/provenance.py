@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import subprocess
@@ -10,6 +11,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from safediff_core import __version__
+from safediff_core.errors import ConfigError
 from safediff_core.utils.atomic import write_json_atomic
 
 
@@ -115,3 +117,18 @@ class Stopwatch:
     @property
     def elapsed(self) -> float:
         return time.perf_counter() - self._start
+
+
+def declare(path: Path, declaration: dict, refusal: str) -> dict:
+    """Write ``declaration`` to ``path`` with the commit and the time, before the run it declares, so that
+    what the run measures cannot be chosen after seeing it. A declaration already at ``path`` is kept
+    when it declares the same and refused with ``refusal`` when it does not."""
+    path = Path(path)
+    if path.exists():
+        stored = json.loads(path.read_text())
+        if {key: stored.get(key) for key in declaration} != json.loads(json.dumps(declaration)):
+            raise ConfigError(f"{path} {refusal}")
+        return stored
+    record = declaration | {"commit": git_commit(), "declared_utc": datetime.now(UTC).isoformat(timespec="seconds")}
+    write_json_atomic(path, record)
+    return record

@@ -47,7 +47,7 @@ def test_a_student_is_non_inferior_on_the_stress_doors_only_where_its_whole_inte
 
 
 def test_the_stress_declaration_is_kept_and_a_changed_one_refused(tmp_path):
-    from safediff_core.studies.student_stress import declare
+    from safediff_core.studies.student_stress import declare_stress as declare
 
     path = tmp_path / "declaration.json"
     first = declare(path, 150, 53, ("safediff",))
